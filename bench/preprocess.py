@@ -1,7 +1,8 @@
 """Preprocessing benchmark: SSS's radius filter and normals against Open3D's, on a synthetic scan.
 
 In one run, on the same cloud (a ray-cast scan of the synthetic disaster
-scene), with the same radius and neighbour count:
+scene, and the same scene's surfaces sampled uniformly), with the same radius
+and neighbour count:
   - radius filter vs Open3D ``remove_radius_outlier`` (must keep exactly the same points);
   - PCA normals vs Open3D ``estimate_normals(KDTreeSearchParamHybrid)``
     (median angle between the two, sign ignored);
@@ -25,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from extractors.preprocess import PreprocessParams, estimate_normals, radius_filter  # noqa: E402
-from extractors.synthetic import synthetic_scan  # noqa: E402
+from extractors.synthetic import surface_sample, synthetic_scan  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from timing import best_of as timed  # noqa: E402
@@ -42,30 +43,12 @@ print(len(c), r.stats["kept_points"], round(time.perf_counter() - t, 2),
 """
 
 
-def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--points", type=int, default=5_000_000)
-    ap.add_argument("--memory-points", type=int, default=10_000_000)
-    ap.add_argument("--skip-open3d-filter", action="store_true",
-                    help="Open3D's radius search is very slow on dense scans; skip it")
-    args = ap.parse_args(argv)
-    import open3d as o3d
-
-    p = PreprocessParams()
-    t_scan, scan = timed(lambda: synthetic_scan(args.points, seed=0, scanners=3))
-    xyz = scan.cloud.xyz
-    print(f"synthetic scan: {len(xyz)} points from 3 scanners (step {scan.model.angular_step_deg:.3f} deg) "
-          f"in {t_scan:.1f} s")
-    print(f"parameters: radius {p.filter_radius} m, min neighbours {p.min_neighbours}; normals radius "
-          f"{p.normal_radius} m, {p.normal_neighbours} neighbours")
-    # compile outside the timing
-    radius_filter(xyz[:2000], radius=p.filter_radius, min_neighbours=p.min_neighbours)
-    estimate_normals(xyz[:2000])
-
+def compare(xyz, p: PreprocessParams, o3d, open3d_filter: bool) -> None:
+    """Print SSS against Open3D on one cloud: radius filter, then normals."""
     t_ours_f, keep = timed(lambda: radius_filter(xyz, radius=p.filter_radius, min_neighbours=p.min_neighbours),
                            repeat=3)
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(xyz))
-    if args.skip_open3d_filter:
+    if not open3d_filter:
         print(f"radius filter:  SSS {t_ours_f:7.2f} s   Open3D skipped")
     else:
         t_o3d_f, (_, ind) = timed(lambda: pc.remove_radius_outlier(nb_points=p.min_neighbours,
@@ -85,6 +68,36 @@ def main(argv=None) -> None:
     ang = np.degrees(np.arccos(np.clip(cos, 0, 1)))
     print(f"normals:        SSS {t_ours_n:7.2f} s   Open3D {t_o3d_n:7.2f} s   ratio {t_o3d_n / t_ours_n:6.1f}x   "
           f"median angle {np.median(ang):.3f} deg (90th pct {np.percentile(ang, 90):.2f})")
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=5_000_000)
+    ap.add_argument("--memory-points", type=int, default=10_000_000)
+    ap.add_argument("--surface-points", type=int, default=5_000_000,
+                    help="also compare on this many points sampled uniformly from the scene's surfaces (0: skip)")
+    ap.add_argument("--skip-open3d-filter", action="store_true",
+                    help="Open3D's radius search is very slow on dense scans; skip it")
+    args = ap.parse_args(argv)
+    import open3d as o3d
+
+    p = PreprocessParams()
+    t_scan, scan = timed(lambda: synthetic_scan(args.points, seed=0, scanners=3))
+    print(f"parameters: radius {p.filter_radius} m, min neighbours {p.min_neighbours}; normals radius "
+          f"{p.normal_radius} m, {p.normal_neighbours} neighbours")
+    # compile outside the timing
+    radius_filter(scan.cloud.xyz[:2000], radius=p.filter_radius, min_neighbours=p.min_neighbours)
+    estimate_normals(scan.cloud.xyz[:2000])
+    print(f"\n1. synthetic scan: {len(scan.cloud)} points from 3 scanners "
+          f"(step {scan.model.angular_step_deg:.3f} deg) in {t_scan:.1f} s")
+    compare(scan.cloud.xyz, p, o3d, open3d_filter=not args.skip_open3d_filter)
+    if args.surface_points:
+        surf = surface_sample(scan.scene, args.surface_points, seed=0)
+        print(f"\n2. surface sample: {len(surf)} points drawn uniformly by area from the same scene "
+              f"(no occlusion, even density)")
+        compare(surf.xyz, p, o3d, open3d_filter=True)
+        del surf
+    del scan
 
     if args.memory_points:
         from extractors.io import write_las

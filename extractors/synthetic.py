@@ -585,6 +585,28 @@ def synthetic_scan(points: int = 1_000_000, seed: int = 0, size: float = 150.0, 
     return SyntheticScan(cloud, scene, m, params)
 
 
+def surface_sample(scene: Scene, points: int, seed: int = 0) -> PointCloud:
+    """``points`` points drawn uniformly by area from the scene's surfaces, with their labels.
+
+    Unlike a scan there is no occlusion and no fall-off of density with range:
+    every surface is sampled at the same density, the hardest case for a
+    fixed-radius search.
+    """
+    if points < 1:
+        raise ValueError(f"ask for at least 1 point, got {points}")
+    v = scene.vertices[scene.triangles]
+    area = 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
+    rng = np.random.default_rng(seed)
+    tri = rng.choice(len(area), points, p=area / area.sum())
+    u, w = rng.random((2, points))
+    flip = u + w > 1
+    u[flip], w[flip] = 1 - u[flip], 1 - w[flip]
+    t = v[tri]
+    xyz = t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + w[:, None] * (t[:, 2] - t[:, 0])
+    return PointCloud(xyz, offset=np.array(WORLD_OFFSET), classification=scene.tri_class[tri],
+                      instance=scene.tri_instance[tri], source=f"synthetic-surface:seed={scene.seed}")
+
+
 def write_ground_truth(scan: SyntheticScan, path) -> None:
     with open(path, "w", encoding="utf-8") as f:
         json.dump(scan.ground_truth(), f, indent=1)

@@ -187,6 +187,92 @@ def cmd_preprocess(args) -> int:
     return 0
 
 
+def _override_flags(parser, params) -> None:
+    """One --GROUP-NAME option per pipeline parameter, typed by its default."""
+    import dataclasses
+
+    for group in dataclasses.fields(params):
+        obj = getattr(params, group.name)
+        g = parser.add_argument_group(f"{group.name} parameters")
+        for f in dataclasses.fields(obj):
+            flag = f"--{group.name}-{f.name.replace('_', '-')}"
+            default = getattr(obj, f.name)
+            dest = f"set__{group.name}__{f.name}"
+            doc = f"(default {default})"
+            if isinstance(default, bool):
+                g.add_argument(flag, dest=dest, action=argparse.BooleanOptionalAction, default=None, help=doc)
+            elif default is None or isinstance(default, float):
+                g.add_argument(flag, dest=dest, type=_float_or_none, default=None, metavar="X", help=doc)
+            else:
+                g.add_argument(flag, dest=dest, type=type(default), default=None, metavar="V", help=doc)
+
+
+def _float_or_none(text: str):
+    return None if text.lower() == "none" else float(text)
+
+
+def cmd_extract(args) -> int:
+    import json
+
+    from extractors.extract import STAGES, ExtractParams, extract
+    from extractors.io import read_cloud, write_cloud
+
+    overrides = {k[5:].replace("__", "."): v for k, v in vars(args).items() if k.startswith("set__") and v is not None}
+    if args.grid:
+        overrides["area.grid"] = args.grid
+    params = ExtractParams().with_overrides(overrides)
+    cloud = read_cloud(args.input, units=args.units)
+    print(f"read {len(cloud)} points from {args.input}" + (f" (x{cloud.unit_factor} to metres)" if cloud.unit_factor != 1 else ""))
+    print("parameters: " + json.dumps(params.to_dict()))
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(STAGES), desc="extract", unit="stage", file=sys.stderr, leave=False)
+
+    def progress(stage):
+        if bar is not None:
+            bar.set_postfix_str(stage)
+            if stage != STAGES[0]:
+                bar.update(1)
+
+    try:
+        ex = extract(cloud, params, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    st = ex.model.stats
+    print(f"kept {st['kept_points']} of {st['input_points']} points; classes "
+          + ", ".join(f"{k} {v}" for k, v in st["points_per_class"].items()))
+    print("objects: " + ", ".join(f"{k} {v}" for k, v in ex.model.counts()["objects"].items()))
+    print(f"space cells ({params.space.cell:g} m): " + ", ".join(f"{k} {v}" for k, v in st["space"].items()))
+    print("seconds: " + ", ".join(f"{k} {v}" for k, v in st["seconds"].items()))
+    if args.out:
+        ex.model.to_json(args.out)
+        print(f"wrote the semantic model to {args.out}")
+    if args.labels_out:
+        kept = cloud.subset(ex.keep)
+        kept.classification = ex.codes.astype(np.uint8)
+        kept.instance = (ex.segment_ids + 1).astype(np.uint32)   # 0: in no object
+        kept.normals = ex.normals
+        record = {"stage": "extract", "source": str(args.input), "params": params.to_dict(), "stats": st}
+        out = Path(args.labels_out)
+        write_cloud(kept, out, **({"processing": record} if out.suffix.lower() in (".las", ".laz") else {}))
+        print(f"wrote {len(kept)} labelled points to {out}")
+    if args.figures:
+        from dataclasses import replace
+
+        from extractors.area import classify_area
+        from extractors.figures import write_figures
+
+        other = replace(params.area, grid="2d" if params.area.grid == "3d" else "3d", major_fraction=None)
+        alt = classify_area(ex.xyz, ex.normals, other, curvature=ex.prep.curvature).codes
+        c2, c3 = (alt, ex.area.codes) if params.area.grid == "3d" else (ex.area.codes, alt)
+        files = write_figures(args.figures, ex, c2, c3)
+        print(f"wrote {len(files)} figures to {args.figures}")
+    return 0
+
+
 def cmd_serve(args) -> int:
     import uvicorn
 
@@ -289,6 +375,23 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--units", default=None, help="input unit (m, ft, us-ft, cm, mm or metres per unit); "
                     "default: the LAS CRS unit, else metres")
     pp.set_defaults(func=cmd_preprocess)
+
+    from extractors.extract import ExtractParams
+
+    ex = sub.add_parser("extract", help="point cloud to semantic model: filter, normals, space cells, area "
+                        "classes, segments", description="Run the paper's pipeline on a point cloud. Every "
+                        "parameter can be overridden with --GROUP-NAME; the values used are printed and saved.")
+    ex.add_argument("input", metavar="INPUT", help="LAS/LAZ, PLY, PCD, XYZ/PTS or E57")
+    ex.add_argument("--out", metavar="MODEL.json", help="write the semantic model as JSON")
+    ex.add_argument("--labels-out", metavar="OUT.las", help="write the kept points with ASPRS classes "
+                    "(2 ground, 6 building, 5 vegetation, 1 other), object ids and normals")
+    ex.add_argument("--figures", metavar="DIR", help="write PNG figures (space cells, area classes on the 2D "
+                    "and 3D grids, segments; top and perspective views)")
+    ex.add_argument("--grid", choices=("2d", "3d"), help="area classification grid (default 3d)")
+    ex.add_argument("--units", default=None, help="input unit (m, ft, us-ft, cm, mm or metres per unit)")
+    ex.add_argument("--quiet", action="store_true", help="no progress bar")
+    _override_flags(ex, ExtractParams())
+    ex.set_defaults(func=cmd_extract)
 
     s = sub.add_parser("serve", help="serve the SPARQL 1.1 Protocol and REST API over HTTP")
     s.add_argument("--host", default="127.0.0.1")

@@ -6,7 +6,7 @@ import numpy as np
 
 from conftest import run_sss
 from extractors.io import read_cloud, write_las
-from extractors.synthetic import build_scene, hill_slope_deg, synthetic_scan
+from extractors.synthetic import build_scene, hill_slope_deg, surface_sample, synthetic_scan
 
 
 def test_scene_holds_what_a_disaster_site_holds():
@@ -66,3 +66,21 @@ def test_cli_synth_then_preprocess(tmp_path):
     assert "curvature" in r.extra and "planarity" in r.extra
     bad = run_sss("preprocess", tmp_path / "missing.las", "--out", pre)
     assert bad.returncode == 1 and "no such file" in bad.stderr
+
+
+def test_surface_sample_is_uniform_by_area_and_labelled():
+    scene = build_scene(0)
+    a = surface_sample(scene, 200_000, seed=1)
+    b = surface_sample(scene, 200_000, seed=1)
+    assert np.array_equal(a.xyz, b.xyz)
+    a.validate()
+    # every point lies on its labelled triangle's object: ground points sit on the terrain
+    g = a.classification == 2
+    assert g.mean() > 0.3
+    z = scene.ground_height(a.xyz[g, 0], a.xyz[g, 1])
+    assert np.percentile(np.abs(a.xyz[g, 2] - z), 95) < 0.5
+    # density per unit area is the same everywhere: counts in equal ground tiles agree
+    xy = a.xyz[g, :2]
+    h, _, _ = np.histogram2d(xy[:, 0], xy[:, 1], bins=6, range=[[0, scene.size], [0, scene.size]])
+    flat = h[h > 0]
+    assert flat.std() / flat.mean() < 0.5

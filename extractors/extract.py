@@ -1,0 +1,158 @@
+"""The extraction pipeline: read, filter, normals, space cells, area classes, segments, semantic model.
+
+Each stage is a function of its own module; this one runs them in order,
+records the parameters and timings, and builds the :class:`SemanticModel`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from .area import AreaParams, AreaResult, classify_area
+from .model import AREA_CLASSES, SemanticModel, SemanticObject, SpaceCell
+from .pointcloud import AREA_CODES, PointCloud
+from .preprocess import PreprocessParams, PreprocessResult, preprocess
+from .segment import SegmentParams, Segments, demote_small_buildings, segment
+from .space import STATUS_NAMES, SpaceGrid, SpaceParams, classify_space
+
+CODE_TO_CLASS = {code: name for name, code in AREA_CODES.items()}
+STAGES = ("preprocess", "space", "area", "segment", "model")
+
+
+@dataclass(frozen=True)
+class ExtractParams:
+    """All parameters of the pipeline, one group per stage."""
+
+    preprocess: PreprocessParams = field(default_factory=PreprocessParams)
+    space: SpaceParams = field(default_factory=SpaceParams)
+    area: AreaParams = field(default_factory=AreaParams)
+    segment: SegmentParams = field(default_factory=SegmentParams)
+
+    def to_dict(self) -> dict:
+        return {f.name: getattr(self, f.name).to_dict() for f in fields(self)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> ExtractParams:
+        groups = {f.name: f.default_factory for f in fields(cls)}
+        unknown = set(d) - set(groups)
+        if unknown:
+            raise ValueError(f"unknown parameter group(s): {', '.join(sorted(unknown))}")
+        out = {}
+        for name, factory in groups.items():
+            base = factory()
+            given = dict(d.get(name, {}))
+            valid = {f.name for f in fields(base)}
+            bad = set(given) - valid
+            if bad:
+                raise ValueError(f"unknown {name} parameter(s): {', '.join(sorted(bad))}")
+            out[name] = replace(base, **given)
+        return cls(**out)
+
+    def with_overrides(self, overrides: dict) -> ExtractParams:
+        """A copy with ``{"group.name": value}`` overrides applied."""
+        groups = {f.name: getattr(self, f.name) for f in fields(self)}
+        for key, value in overrides.items():
+            group, _, name = key.partition(".")
+            if group not in groups or name not in {f.name for f in fields(groups[group])}:
+                raise ValueError(f"unknown parameter {key!r}")
+            groups[group] = replace(groups[group], **{name: value})
+        return ExtractParams(**groups)
+
+
+@dataclass
+class Extraction:
+    """Everything the pipeline produced for one cloud."""
+
+    model: SemanticModel
+    keep: np.ndarray            # (n_input,) bool: points that survived preprocessing
+    xyz: np.ndarray             # (n_kept, 3) local metres
+    codes: np.ndarray           # (n_kept,) ASPRS code of each kept point
+    segment_ids: np.ndarray     # (n_kept,) object id or -1
+    normals: np.ndarray         # (n_kept, 3)
+    prep: PreprocessResult
+    space: SpaceGrid
+    area: AreaResult
+    segments: Segments
+    params: ExtractParams
+
+
+def extract(cloud: PointCloud, params: ExtractParams | None = None, progress=None) -> Extraction:
+    """Run the whole pipeline on a cloud.
+
+    ``progress``, if given, is called as ``progress(stage)`` when each stage of
+    :data:`STAGES` starts.
+    """
+    p = params or ExtractParams()
+    cloud.validate()
+    if len(cloud) == 0:
+        raise ValueError("the point cloud is empty")
+    timings = {}
+
+    def stage(name):
+        if progress is not None:
+            progress(name)
+        return time.perf_counter()
+
+    t = stage("preprocess")
+    prep = preprocess(cloud.xyz, p.preprocess, origins=cloud.scanner_origins, scanner_index=cloud.scanner_index)
+    xyz = np.ascontiguousarray(cloud.xyz[prep.keep])
+    if len(xyz) == 0:
+        raise ValueError("no point survived preprocessing: the cloud is too sparse for the radius filter and "
+                         "normal radius (try --radius / --normal-radius for an airborne scan)")
+    timings["preprocess"] = time.perf_counter() - t
+    origins = cloud.scanner_origins
+    t = stage("space")
+    space = classify_space(xyz, origins, p.space)
+    timings["space"] = time.perf_counter() - t
+    t = stage("area")
+    area = classify_area(xyz, prep.normals, p.area, curvature=prep.curvature)
+    timings["area"] = time.perf_counter() - t
+    t = stage("segment")
+    seg = segment(xyz, area.codes, p.segment)
+    codes = demote_small_buildings(seg, area.codes, p.segment)
+    timings["segment"] = time.perf_counter() - t
+    t = stage("model")
+    model = build_model(cloud, seg, space, p)
+    timings["model"] = time.perf_counter() - t
+    model.stats = {
+        "input_points": int(len(cloud)),
+        "kept_points": int(len(xyz)),
+        "points_per_class": {name: int((codes == code).sum()) for name, code in AREA_CODES.items()},
+        "preprocess": prep.stats,
+        "area": area.stats,
+        "space": space.tally(),
+        "objects": len(model.objects),
+        "seconds": {k: round(v, 3) for k, v in timings.items()},
+    }
+    return Extraction(model, prep.keep, xyz, codes, seg.labels, prep.normals, prep, space, area, seg, p)
+
+
+def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: ExtractParams) -> SemanticModel:
+    """The semantic model, in world coordinates, from the segments and space cells."""
+    off = np.asarray(cloud.offset, dtype=float)
+
+    def w(v):
+        return [round(float(x), 3) for x in (np.asarray(v) + off)]
+
+    objects = []
+    for i in range(len(seg)):
+        objects.append(SemanticObject(
+            id=i, area_class=CODE_TO_CLASS[int(seg.area_class[i])], bbox_min=w(seg.bbox_min[i]),
+            bbox_max=w(seg.bbox_max[i]), points=int(seg.count[i]), centroid=w(seg.centroid[i]),
+            obb_centre=w(seg.obb_centre[i]), obb_half=[round(float(x), 3) for x in seg.obb_half[i]],
+            obb_yaw_deg=round(float(np.degrees(seg.obb_yaw[i])), 2)))
+    cells = []
+    status = space.status
+    for idx in np.argwhere(np.ones(status.shape, bool)):
+        lo, hi = space.cell_bounds(idx)
+        i, j, k = (int(x) for x in idx)
+        cells.append(SpaceCell(index=[i, j, k], bbox_min=w(lo), bbox_max=w(hi),
+                               status=STATUS_NAMES[int(status[i, j, k])], points=int(space.count[i, j, k]),
+                               fill=round(float(space.fill[i, j, k]), 4)))
+    origins = [] if cloud.scanner_origins is None else [w(o) for o in cloud.scanner_origins]
+    assert all(o.area_class in AREA_CLASSES for o in objects)
+    return SemanticModel(source=cloud.source or "", objects=objects, space_cells=cells, params=params.to_dict(),
+                         crs_wkt=cloud.crs_wkt, scanner_origins=origins)

@@ -1,0 +1,158 @@
+"""PNG figures like the paper's figures 3 to 5: space cells, area classes (2D grid next to 3D grid), segments.
+
+Each figure is drawn as a top view and as a perspective view. Points are
+subsampled (deterministically) to keep the files small and quick to draw.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .pointcloud import ASPRS_BUILDING, ASPRS_GROUND, ASPRS_OTHER, ASPRS_VEGETATION
+from .space import ATTENTION_NEEDED, DANGEROUS, FREE, UNKNOWN
+
+CLASS_COLOURS = {ASPRS_GROUND: ("ground", "#a0785a"), ASPRS_BUILDING: ("building", "#d62728"),
+                 ASPRS_VEGETATION: ("vegetation", "#2ca02c"), ASPRS_OTHER: ("other", "#1f77b4")}
+# the paper's colours: red dangerous, orange attention needed, green free
+STATUS_COLOURS = {DANGEROUS: ("dangerous", "#d62728"), ATTENTION_NEEDED: ("attention needed", "#ff7f0e"),
+                  FREE: ("free", "#2ca02c"), UNKNOWN: ("unknown", "#7f7f7f")}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _sample(n: int, limit: int) -> np.ndarray:
+    if n <= limit:
+        return np.arange(n)
+    return np.sort(np.random.default_rng(0).choice(n, limit, replace=False))
+
+
+def _axes(fig, view: str, pos):
+    if view == "top":
+        ax = fig.add_subplot(*pos)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        return ax
+    ax = fig.add_subplot(*pos, projection="3d")
+    ax.view_init(elev=30, azim=-60)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    return ax
+
+
+def _scatter(ax, view, xyz, colours, size=0.3):
+    if view == "top":
+        order = np.argsort(xyz[:, 2])   # higher points drawn last, as seen from above
+        ax.scatter(xyz[order, 0], xyz[order, 1], c=np.asarray(colours)[order], s=size, linewidths=0)
+    else:
+        ax.scatter(xyz[:, 0], xyz[:, 1], xyz[:, 2], c=colours, s=size, linewidths=0, depthshade=False)
+        _equal_3d(ax, xyz)
+
+
+def _equal_3d(ax, xyz):
+    lo, hi = xyz.min(axis=0), xyz.max(axis=0)
+    ax.set_box_aspect(np.maximum(hi - lo, 1e-3))
+
+
+def _legend(ax, items):
+    from matplotlib.patches import Patch
+
+    ax.legend(handles=[Patch(color=c, label=name) for name, c in items], loc="upper right", fontsize=7)
+
+
+def class_figure(path, xyz, codes_2d, codes_3d, view: str = "top", limit: int = 200_000) -> Path:
+    """Area classes on the 2D grid (left) and the 3D grid (right), like the paper's figure 4."""
+    plt = _plt()
+    idx = _sample(len(xyz), limit)
+    fig = plt.figure(figsize=(13, 6))
+    for k, (codes, title) in enumerate(((codes_2d, "2D grid"), (codes_3d, "3D grid"))):
+        ax = _axes(fig, view, (1, 2, k + 1))
+        colours = [CLASS_COLOURS.get(int(c), ("", "#000000"))[1] for c in codes[idx]]
+        _scatter(ax, view, xyz[idx], colours)
+        ax.set_title(f"area classes, {title}")
+        _legend(ax, CLASS_COLOURS.values())
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+def space_figure(path, space, xyz, view: str = "top", limit: int = 100_000) -> Path:
+    """Space cells by status over the points, like the paper's figure 3 (free cells not drawn)."""
+    plt = _plt()
+    fig = plt.figure(figsize=(8, 7))
+    ax = _axes(fig, view, (1, 1, 1))
+    idx = _sample(len(xyz), limit)
+    status = space.status
+    if view == "top":
+        # a column shows its most severe status: dangerous, then attention needed
+        col = np.full(status.shape[:2], -1)
+        col[(status == ATTENTION_NEEDED).any(axis=2)] = ATTENTION_NEEDED
+        col[(status == DANGEROUS).any(axis=2)] = DANGEROUS
+        col[(col < 0) & (status == FREE).any(axis=2)] = FREE
+        rgba = np.zeros(status.shape[:2] + (4,))
+        from matplotlib.colors import to_rgba
+
+        for code, (_, c) in STATUS_COLOURS.items():
+            rgba[col == code] = to_rgba(c, 0.55)
+        x0, y0 = space.origin[0], space.origin[1]
+        ext = [x0, x0 + status.shape[0] * space.cell, y0, y0 + status.shape[1] * space.cell]
+        ax.imshow(np.transpose(rgba, (1, 0, 2)), origin="lower", extent=ext, interpolation="nearest")
+        ax.scatter(xyz[idx, 0], xyz[idx, 1], c="k", s=0.05, linewidths=0)
+    else:
+        ax.scatter(xyz[idx, 0], xyz[idx, 1], xyz[idx, 2], c="k", s=0.05, linewidths=0, depthshade=False)
+        filled = (status == DANGEROUS) | (status == ATTENTION_NEEDED)
+        colours = np.empty(status.shape, dtype=object)
+        colours[status == DANGEROUS] = STATUS_COLOURS[DANGEROUS][1] + "55"
+        colours[status == ATTENTION_NEEDED] = STATUS_COLOURS[ATTENTION_NEEDED][1] + "88"
+        gx, gy, gz = (space.origin[a] + np.arange(status.shape[a] + 1) * space.cell for a in range(3))
+        X, Y, Z = np.meshgrid(gx, gy, gz, indexing="ij")
+        ax.voxels(X, Y, Z, filled, facecolors=colours, edgecolor="#00000022")
+        _equal_3d(ax, np.c_[[gx[0], gy[0], gz[0]], [gx[-1], gy[-1], gz[-1]]].T)
+    ax.set_title("space cells ({:g} m)".format(space.cell))
+    _legend(ax, [STATUS_COLOURS[k] for k in (DANGEROUS, ATTENTION_NEEDED, FREE)])
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+def segment_figure(path, xyz, labels, view: str = "top", limit: int = 200_000) -> Path:
+    """Segments in random colours (points of no segment in grey), like the paper's figure 5."""
+    plt = _plt()
+    idx = _sample(len(xyz), limit)
+    m = int(labels.max()) + 1 if len(labels) and labels.max() >= 0 else 0
+    palette = np.random.default_rng(1).uniform(0.15, 0.95, (max(m, 1), 3))
+    lab = labels[idx]
+    colours = np.where(lab[:, None] >= 0, palette[np.maximum(lab, 0)], 0.8)
+    fig = plt.figure(figsize=(8, 7))
+    ax = _axes(fig, view, (1, 1, 1))
+    _scatter(ax, view, xyz[idx], colours)
+    ax.set_title(f"segments ({m})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+def write_figures(directory, extraction, codes_2d: np.ndarray, codes_3d: np.ndarray) -> list[Path]:
+    """All figures of an extraction, top and perspective views; returns the files written."""
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    xyz = extraction.xyz
+    written = []
+    for view in ("top", "perspective"):
+        written.append(space_figure(out / f"space_{view}.png", extraction.space, xyz, view))
+        written.append(class_figure(out / f"area_{view}.png", xyz, codes_2d, codes_3d, view))
+        written.append(segment_figure(out / f"segments_{view}.png", xyz, extraction.segment_ids, view))
+    return written

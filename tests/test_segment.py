@@ -1,0 +1,75 @@
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from extractors.segment import SegmentParams, point_components, segment
+
+
+def brute_components(xyz, d):
+    pairs = cKDTree(xyz).query_pairs(d, output_type="ndarray")
+    # query_pairs uses <= d; the seed-growth rule is strictly closer than d
+    if len(pairs):
+        dist = np.linalg.norm(xyz[pairs[:, 0]] - xyz[pairs[:, 1]], axis=1)
+        pairs = pairs[dist < d]
+    n = len(xyz)
+    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)) if len(pairs) else coo_matrix((n, n))
+    return connected_components(g, directed=False)[1]
+
+
+def same_partition(a, b):
+    # two labelings describe the same partition when each label of one maps to exactly one of the other
+    pairs = np.unique(np.c_[a, b], axis=0)
+    return len(pairs) == len(np.unique(a)) == len(np.unique(b))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2 ** 31), st.integers(2, 1500), st.floats(0.05, 0.6), st.sampled_from([0.5, 1.0, 3.0]))
+def test_components_match_brute_force(seed, n, d, spread):
+    rng = np.random.default_rng(seed)
+    xyz = rng.uniform(0, spread, (n, 3))
+    xyz[: n // 3, 2] = 0.0          # a flat patch: many points exactly on voxel faces
+    assert same_partition(point_components(xyz, d), brute_components(xyz, d))
+
+
+def test_components_on_a_synthetic_scan(small_scan):
+    xyz = small_scan.cloud.xyz[::4]
+    assert same_partition(point_components(xyz, 0.2), brute_components(xyz, 0.2))
+
+
+def test_segments_keep_class_and_boxes():
+    rng = np.random.default_rng(0)
+    # two boxes of building points 1 m apart and one vegetation blob touching the first
+    a = rng.uniform([0, 0, 0], [4, 2, 3], (3000, 3))
+    b = rng.uniform([5, 0, 0], [9, 2, 3], (3000, 3))
+    v = rng.uniform([0, 2.0, 0], [2, 3, 2], (1000, 3))
+    xyz = np.vstack([a, b, v])
+    codes = np.r_[np.full(6000, 6), np.full(1000, 5)]
+    s = segment(xyz, codes, SegmentParams(distance=0.4, min_points=10))
+    assert len(s) == 3
+    assert sorted(s.area_class.tolist()) == [5, 6, 6]
+    for obj in range(3):
+        pts = xyz[s.labels == obj]
+        assert np.allclose(s.bbox_min[obj], pts.min(0)) and np.allclose(s.bbox_max[obj], pts.max(0))
+        assert np.allclose(s.centroid[obj], pts.mean(0))
+        assert s.count[obj] == len(pts)
+
+
+def test_oriented_box_follows_a_rotated_wall():
+    rng = np.random.default_rng(1)
+    t = rng.uniform(-5, 5, 4000)
+    yaw = np.radians(30)
+    xyz = np.c_[t * np.cos(yaw), t * np.sin(yaw), rng.uniform(0, 3, 4000)] + [10, 20, 0]
+    s = segment(xyz, np.full(4000, 6), SegmentParams(distance=0.5))
+    assert len(s) == 1
+    assert abs(np.degrees(s.obb_yaw[0]) % 180 - 30) < 1
+    assert abs(s.obb_half[0, 0] - 5) < 0.05 and s.obb_half[0, 1] < 0.01
+    assert np.allclose(s.obb_centre[0, :2], [10, 20], atol=0.05)
+
+
+def test_small_segments_are_left_out_but_keep_no_id():
+    xyz = np.array([[0.0, 0, 0], [0.1, 0, 0], [5, 5, 5]])
+    s = segment(xyz, np.array([6, 6, 6]), SegmentParams(distance=0.2, min_points=2))
+    assert len(s) == 1 and s.labels.tolist() == [0, 0, -1]
