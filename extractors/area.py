@@ -5,15 +5,18 @@ The paper's phases, on a 2D grid (B x B columns) or a 3D grid (B x B x H cells):
 1. **Ground seed**: normals are grouped in a direction histogram; on the most
    populous group of upward normals a RANSAC plane is searched; the points
    within A of the plane whose normals agree with it (within E) are the seed.
-   One change: a candidate plane is scored by its inliers minus the points
-   lying more than A below it, because ground is the lowest surface. In an
-   airborne scan of a dense town roofs outnumber the ground, and the plain
-   inlier count picks a roof.
+   One change: ground is the lowest surface, so the plane chosen is the best
+   supported one with at most 3 % of the points more than A below it (or, if
+   every plane cuts the terrain, as on a hillside, the lowest well supported
+   one). In an airborne scan of a dense town roofs outnumber the ground, and
+   the plain inlier count picks a roof.
 2. **Ground growth** (our extension; a single plane fails on hills and
    rubble): the ground grows from the seed over voxels of upward-facing points
    whose mean normals differ by less than E and whose centroids lie within
    ``ground_step`` of each other's tangent plane. Walls, kerbs and rubble
-   edges stop it. ``ground_growth=False`` gives the paper's single plane.
+   edges stop it. ``ground_method="plane"`` gives the paper's single plane,
+   and ``"surface"`` the lowest smooth surface (see :mod:`extractors.ground`),
+   for airborne scans of steep built-up slopes.
 3. **Direction histograms** per grid cell (only cells with at least
    ``min_cell_points`` points): a group is one direction bin of about
    ``bin_deg`` degrees; it is dominating above 50 % of the cell's points,
@@ -43,7 +46,8 @@ import numba as nb
 import numpy as np
 
 from .pointcloud import ASPRS_BUILDING, ASPRS_GROUND, ASPRS_OTHER, ASPRS_VEGETATION
-from .segment import _link_voxels, _roots, voxelise
+from .grid import bounds
+from .ground import connected_to, ground_seed, grow_ground, surface_ground
 
 # cell classes, in this order on the cell grids
 C_NONE, C_GROUND, C_BUILDING, C_VEGETATION, C_OTHER = 0, 1, 2, 3, 4
@@ -70,6 +74,8 @@ class AreaParams:
         D: more direction groups than this means vegetation.
     extension_deg : float
         E: normal difference (degrees) for ground seed, growth and extension.
+    ground_extension : bool
+        Run the paper's ground extension step (phase 4).
     min_cell_points : int
         Only cells with at least this many points are checked.
     bin_deg : float
@@ -78,8 +84,10 @@ class AreaParams:
         A bin counts as a group when it holds at least this many points.
     ransac_iterations : int
         RANSAC planes tried (ground seed, and per cell on the 2D grid).
-    ground_growth : bool
-        Grow the ground from the seed (see module notes); False: the paper's single plane.
+    ground_method : str
+        "growth": the seed plane, then ground growth (terrestrial scans, the
+        default); "plane": the paper's seed plane alone; "surface": the lowest
+        smooth surface (airborne scans, steep built-up slopes).
     ground_voxel : float
         Growth: voxel edge, m.
     ground_link : float
@@ -88,6 +96,10 @@ class AreaParams:
         Growth: largest offset of a voxel centroid from its neighbour's tangent plane, m.
     ground_max_slope_deg : float
         Growth: points whose normal is steeper than this are never ground.
+    surface_cell, surface_slope, surface_window, surface_threshold, surface_slope_scale : float
+        Lowest surface: grid cell (m), slope limit of the opening (m per m),
+        largest object (m), height above the surface still ground (m), and
+        the extra height allowed per unit of local slope (m per m).
     rough_curvature : float
         With curvatures given: a point is rough above this surface variation
         (lambda_min / sum; a plane with 2 mm noise is about 1e-3, leaves 0.03 to 0.2).
@@ -106,20 +118,28 @@ class AreaParams:
     major_fraction: float | None = None
     vegetation_groups: int = 10
     extension_deg: float = 15.0
+    ground_extension: bool = True
     min_cell_points: int = 100
     bin_deg: float = 15.0
     min_group_points: int = 2
     ransac_iterations: int = 200
-    ground_growth: bool = True
+    ground_method: str = "growth"
     ground_voxel: float = 0.25
     ground_link: float = 0.6
     ground_step: float = 0.15
     ground_max_slope_deg: float = 50.0
+    surface_cell: float = 1.5
+    surface_slope: float = 0.2
+    surface_window: float = 24.0
+    surface_threshold: float = 0.3
+    surface_slope_scale: float = 2.0
     rough_curvature: float = 0.02
     vegetation_rough_fraction: float = 0.35
     seed: int = 0
 
     def __post_init__(self):
+        if self.ground_method not in ("growth", "plane", "surface"):
+            raise ValueError(f"ground_method must be 'growth', 'plane' or 'surface', got {self.ground_method!r}")
         if self.grid not in ("2d", "3d"):
             raise ValueError(f"grid must be '2d' or '3d', got {self.grid!r}")
         for name in ("ground_distance", "cell", "cell_height", "bin_deg", "ground_voxel", "ground_link"):
@@ -169,16 +189,23 @@ def _turn(half_bin: float) -> np.ndarray:
 @nb.njit(cache=True, parallel=True)
 def _bin_of(normals, table, rot, out):
     bands = table.shape[0] - 1
+    # band edges as cosines (descending), so no arccos per point
+    cos_edge = np.empty(bands + 1)
+    for b in range(bands):
+        cos_edge[b] = math.cos(table[b, 1])
+    cos_edge[bands] = -2.0
     for i in nb.prange(normals.shape[0]):
         x = rot[0, 0] * normals[i, 0] + rot[0, 1] * normals[i, 1] + rot[0, 2] * normals[i, 2]
         y = rot[1, 0] * normals[i, 0] + rot[1, 1] * normals[i, 1] + rot[1, 2] * normals[i, 2]
         z = rot[2, 0] * normals[i, 0] + rot[2, 1] * normals[i, 1] + rot[2, 2] * normals[i, 2]
-        theta = math.acos(min(max(z, -1.0), 1.0))
         b = 0
-        while b < bands - 1 and theta >= table[b + 1, 1]:
+        while b < bands - 1 and z <= cos_edge[b + 1]:
             b += 1
         first = np.int64(table[b, 0])
         per = np.int64(table[b + 1, 0]) - first
+        if per == 1:
+            out[i] = first
+            continue
         az = math.atan2(y, x) + math.pi
         a = min(int(az / (2 * math.pi) * per), per - 1)
         out[i] = first + a
@@ -191,115 +218,6 @@ def bin_normals(normals: np.ndarray, bin_deg: float, turned: bool = False) -> tu
     out = np.empty(len(normals), dtype=np.int64)
     _bin_of(np.ascontiguousarray(normals, dtype=np.float64), table, rot, out)
     return out, nbins
-
-
-# ---------------------------------------------------------------------------
-# Ground seed
-# ---------------------------------------------------------------------------
-
-def _plane_through(p):
-    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    norm = np.linalg.norm(n, axis=1)
-    ok = norm > 1e-12
-    n[ok] /= norm[ok, None]
-    n[n[:, 2] < 0] *= -1
-    d = -np.einsum("ij,ij->i", n, p[:, 0])
-    return n, d, ok
-
-
-def ground_seed(xyz: np.ndarray, normals: np.ndarray, bins: np.ndarray, *, distance: float = 0.3,
-                agree_deg: float = 15.0, iterations: int = 200, seed: int = 0, sample: int = 60000):
-    """The paper's ground seed: (mask of seed points, plane normal, plane offset d with n.x + d = 0).
-
-    ``bins`` are the direction bins of the (upward-flipped) normals.
-    """
-    up = normals[:, 2] >= math.cos(math.radians(agree_deg))
-    if up.sum() < 3:
-        return np.zeros(len(xyz), bool), np.array([0.0, 0.0, 1.0]), 0.0
-    ids, counts = np.unique(bins[up], return_counts=True)
-    group = np.flatnonzero(up & (bins == ids[np.argmax(counts)]))
-    rng = np.random.default_rng(seed)
-    gsample = xyz[rng.choice(group, min(sample, len(group)), replace=False)]
-    allsample = xyz[rng.choice(len(xyz), min(sample, len(xyz)), replace=False)]
-    tri = gsample[rng.integers(0, len(gsample), (iterations, 3))]
-    n, d, ok = _plane_through(tri)
-    ok &= n[:, 2] >= math.cos(math.radians(agree_deg))
-    if not ok.any():
-        return np.zeros(len(xyz), bool), np.array([0.0, 0.0, 1.0]), 0.0
-    n, d = n[ok], d[ok]
-    dist_g = gsample @ n.T + d              # (sample, planes)
-    inliers = (np.abs(dist_g) <= distance).sum(axis=0)
-    below = ((allsample @ n.T + d) < -distance).sum(axis=0) * (len(gsample) / len(allsample))
-    best = int(np.argmax(inliers - 2.0 * below))
-    nb_, db = n[best], d[best]
-    # least-squares refinement on the inliers
-    inl = gsample[np.abs(gsample @ nb_ + db) <= distance]
-    if len(inl) >= 3:
-        c = inl.mean(axis=0)
-        w, v = np.linalg.eigh(np.cov((inl - c).T))
-        nb_ = v[:, 0] * (1 if v[2, 0] >= 0 else -1)
-        db = -float(nb_ @ c)
-    mask = (np.abs(xyz @ nb_ + db) <= distance) & (normals @ nb_ >= math.cos(math.radians(agree_deg)))
-    return mask, nb_, float(db)
-
-
-# ---------------------------------------------------------------------------
-# Ground growth over voxels
-# ---------------------------------------------------------------------------
-
-@nb.njit(cache=True)
-def _voxel_means(pts, nrm, begin, end, cv, nv):
-    for v in range(begin.shape[0]):
-        sx = sy = sz = 0.0
-        ax = ay = az = 0.0
-        for i in range(begin[v], end[v]):
-            sx += pts[i, 0]
-            sy += pts[i, 1]
-            sz += pts[i, 2]
-            ax += nrm[i, 0]
-            ay += nrm[i, 1]
-            az += nrm[i, 2]
-        k = end[v] - begin[v]
-        cv[v, 0] = sx / k
-        cv[v, 1] = sy / k
-        cv[v, 2] = sz / k
-        norm = math.sqrt(ax * ax + ay * ay + az * az)
-        if norm > 0:
-            nv[v, 0] = ax / norm
-            nv[v, 1] = ay / norm
-            nv[v, 2] = az / norm
-
-
-def grow_ground(xyz: np.ndarray, up_normals: np.ndarray, seed_mask: np.ndarray, *, voxel: float = 0.25,
-                link: float = 0.6, step: float = 0.15, agree_deg: float = 15.0,
-                max_slope_deg: float = 50.0) -> np.ndarray:
-    """Grow the ground from the seed points over smooth, upward-facing surfaces; returns the ground mask."""
-    cand = np.flatnonzero((up_normals[:, 2] >= math.cos(math.radians(max_slope_deg))) | seed_mask)
-    out = np.zeros(len(xyz), dtype=bool)
-    if len(cand) == 0:
-        return out
-    order, vkeys, begin, end, dims = voxelise(xyz[cand], voxel)
-    pts = np.ascontiguousarray(xyz[cand][order])
-    nrm = np.ascontiguousarray(up_normals[cand][order], dtype=np.float64)
-    nvox = len(vkeys)
-    cv = np.zeros((nvox, 3))
-    nv = np.zeros((nvox, 3))
-    _voxel_means(pts, nrm, begin, end, cv, nv)
-    # voxels up to two apart are visited: the link distance cannot exceed that reach
-    reach = min(link, 2 * voxel)
-    parent = np.arange(nvox, dtype=np.int64)
-    _link_voxels(1, vkeys, dims, begin, end, pts, reach * reach, cv, nv, math.cos(math.radians(agree_deg)),
-                 step, parent)
-    root = _roots(parent)
-    seeded_sorted = seed_mask[cand][order]
-    has_seed = np.zeros(nvox, dtype=bool)
-    vox_of = np.repeat(np.arange(nvox), end - begin)
-    has_seed[root[vox_of[seeded_sorted]]] = True
-    ground_sorted = has_seed[root[vox_of]]
-    # a point joins only when its own normal agrees with its voxel's (keeps wall feet and bush leaves out)
-    agree = np.einsum("ij,ij->i", nrm, nv[vox_of]) >= math.cos(math.radians(agree_deg))
-    out[cand[order[ground_sorted & (agree | seeded_sorted)]]] = True
-    return out
 
 
 # ---------------------------------------------------------------------------
@@ -461,16 +379,35 @@ def _correct(cls, checked, offsets, weak_majority):
     return out, resolved
 
 
-def _cell_index(xyz, lo, cell, height):
+@nb.njit(cache=True, parallel=True)
+def _flat_cells(xyz, lo, cell, height, shape, out):
+    for i in nb.prange(xyz.shape[0]):
+        a = min(np.int64((xyz[i, 0] - lo[0]) / cell), shape[0] - 1)
+        b = min(np.int64((xyz[i, 1] - lo[1]) / cell), shape[1] - 1)
+        c = min(np.int64((xyz[i, 2] - lo[2]) / height), shape[2] - 1) if height > 0 else 0
+        out[i] = (a * shape[1] + b) * shape[2] + c
+
+
+@nb.njit(cache=True)
+def _sum_by_cell(flat, mask, vec, count, total):
+    for i in range(flat.shape[0]):
+        if mask[i]:
+            c = flat[i]
+            count[c] += 1
+            total[c, 0] += vec[i, 0]
+            total[c, 1] += vec[i, 1]
+            total[c, 2] += vec[i, 2]
+
+
+def _cell_index(xyz, lo, cell, height, hi):
     """Flat cell index of each point and the grid shape; ``height`` None makes columns (2D grid)."""
-    ijk = np.zeros((len(xyz), 3), dtype=np.int64)
-    ijk[:, :2] = np.floor((xyz[:, :2] - lo[:2]) / cell).astype(np.int64)
-    if height is not None:
-        ijk[:, 2] = np.floor((xyz[:, 2] - lo[2]) / height).astype(np.int64)
-    shape = ijk.max(axis=0) + 1
+    shape = np.array([np.floor((hi[0] - lo[0]) / cell) + 1, np.floor((hi[1] - lo[1]) / cell) + 1,
+                      1 if height is None else np.floor((hi[2] - lo[2]) / height) + 1], dtype=np.int64)
     if float(np.prod(shape.astype(float))) > 200_000_000:
         raise ValueError(f"area grid of {tuple(shape)} cells is too large; use larger cells")
-    return (ijk[:, 0] * shape[1] + ijk[:, 1]) * shape[2] + ijk[:, 2], shape
+    flat = np.empty(len(xyz), dtype=np.int64)
+    _flat_cells(xyz, lo, float(cell), -1.0 if height is None else float(height), shape, flat)
+    return flat, shape
 
 
 def _classify_cells(p, xyz, normals, bins, bins2, nbins, rough, rest, flat, ncell):
@@ -544,21 +481,30 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     if normals.shape != xyz.shape:
         raise ValueError(f"normals shape {normals.shape} does not match points {xyz.shape}")
     up = normals * np.where(normals[:, 2] < 0, -1.0, 1.0)[:, None]
-    up_bins, _ = bin_normals(up, p.bin_deg)
+    # the seed looks at upward normals only
+    steep = up[:, 2] < math.cos(math.radians(p.extension_deg))
+    up_bins = np.full(n, -1, dtype=np.int64)
+    up_bins[~steep] = bin_normals(up[~steep], p.bin_deg)[0]
     cos_e = math.cos(math.radians(p.extension_deg))
 
     seed, pn, pd = ground_seed(xyz, up, up_bins, distance=p.ground_distance, agree_deg=p.extension_deg,
                                iterations=p.ransac_iterations, seed=p.seed)
-    if p.ground_growth and seed.any():
+    if p.ground_method == "growth" and seed.any():
         ground = grow_ground(xyz, up, seed, voxel=p.ground_voxel, link=p.ground_link, step=p.ground_step,
                              agree_deg=p.extension_deg, max_slope_deg=p.ground_max_slope_deg) | seed
+    elif p.ground_method == "surface":
+        ground = surface_ground(xyz, cell=p.surface_cell, slope=p.surface_slope, window=p.surface_window,
+                                threshold=p.surface_threshold, slope_scale=p.surface_slope_scale)
+        # a roof wider than the window, or cut by the edge of the scan, survives the opening:
+        # keep only the surface connected to the seed
+        ground = connected_to(xyz, ground, seed, p.ground_link)
     else:
         ground = seed.copy()
 
     # the grid over all points; ground points are counted apart from the rest
-    lo = xyz.min(axis=0)
+    lo, hi = bounds(xyz)
     height = p.cell_height if p.grid == "3d" else None
-    flat, shape = _cell_index(xyz, lo, p.cell, height)
+    flat, shape = _cell_index(xyz, lo, p.cell, height, hi)
     ncell = int(np.prod(shape))
     rest = np.flatnonzero(~ground)
     bins, nbins = bin_normals(normals, p.bin_deg)
@@ -569,17 +515,17 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     # same tests on cells twice and four times as large
     coarse = []
     for factor in (2, 4):
-        cflat, cshape = _cell_index(xyz, lo, p.cell * factor, None if height is None else height * factor)
+        cflat, cshape = _cell_index(xyz, lo, p.cell * factor, None if height is None else height * factor, hi)
         ccls, cchecked = _classify_cells(p, xyz, normals, bins, bins2, nbins, rough, rest, cflat,
                                          int(np.prod(cshape)))
         coarse.append((cflat, np.where(cchecked, ccls, C_NONE)))
     point_cls = np.full(n, C_OTHER, dtype=np.uint8)
 
     # ground extension: building cells next to ground, where their normals agree with that ground
-    gcount = np.bincount(flat[ground], minlength=ncell).reshape(tuple(shape))
+    gcount = np.zeros(ncell, dtype=np.int64)
     gnorm = np.zeros((ncell, 3))
-    for a in range(3):
-        gnorm[:, a] = np.bincount(flat[ground], weights=up[ground, a], minlength=ncell)
+    _sum_by_cell(flat, ground, up, gcount, gnorm)
+    gcount = gcount.reshape(tuple(shape))
     gnorm = gnorm.reshape(tuple(shape) + (3,))
     offsets = _neighbour_offsets(2 if p.grid == "2d" else 3)
     near = np.zeros(tuple(shape) + (3,))
@@ -592,7 +538,7 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     near_unit = np.zeros_like(near)
     near_unit[has_ground] = near[has_ground] / nlen[has_ground, None]
     cell_grid = cls.reshape(tuple(shape))
-    ext_cells = (cell_grid == C_BUILDING) & has_ground
+    ext_cells = (cell_grid == C_BUILDING) & has_ground & p.ground_extension
     extended = np.zeros(n, dtype=bool)
     if ext_cells.any():
         pts_ext = rest[ext_cells.reshape(-1)[flat[rest]]]

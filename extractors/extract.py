@@ -15,10 +15,23 @@ from .area import AreaParams, AreaResult, classify_area
 from .model import AREA_CLASSES, SemanticModel, SemanticObject, SpaceCell
 from .pointcloud import AREA_CODES, PointCloud
 from .preprocess import PreprocessParams, PreprocessResult, preprocess
-from .segment import SegmentParams, Segments, demote_small_buildings, segment
+from .segment import SegmentParams, Segments, segment
 from .space import STATUS_NAMES, SpaceGrid, SpaceParams, classify_space
 
 CODE_TO_CLASS = {code: name for name, code in AREA_CODES.items()}
+
+# Parameter sets for the two kinds of scan. The defaults (the paper's values) suit a terrestrial
+# scanner: millimetre noise, a few cm between points. An airborne scan has a point or two per
+# square metre, so the radii and cells grow, and its ground is found as the lowest surface.
+PROFILES = {
+    "terrestrial": {},
+    "airborne": {
+        "preprocess.filter_radius": 3.0, "preprocess.min_neighbours": 1, "preprocess.normal_radius": 3.0,
+        "area.cell": 8.0, "area.cell_height": 8.0, "area.min_cell_points": 30,
+        "area.ground_method": "surface", "area.ground_extension": False, "area.ground_link": 4.0,
+        "segment.distance": 1.5, "segment.merge_gap": 1.0,
+    },
+}
 STAGES = ("preprocess", "space", "area", "segment", "model")
 
 
@@ -50,6 +63,13 @@ class ExtractParams:
                 raise ValueError(f"unknown {name} parameter(s): {', '.join(sorted(bad))}")
             out[name] = replace(base, **given)
         return cls(**out)
+
+    @classmethod
+    def profile(cls, name: str) -> ExtractParams:
+        """The parameters of a named profile (see :data:`PROFILES`)."""
+        if name not in PROFILES:
+            raise ValueError(f"unknown profile {name!r}; expected one of {', '.join(PROFILES)}")
+        return cls().with_overrides(PROFILES[name])
 
     def with_overrides(self, overrides: dict) -> ExtractParams:
         """A copy with ``{"group.name": value}`` overrides applied."""
@@ -112,7 +132,7 @@ def extract(cloud: PointCloud, params: ExtractParams | None = None, progress=Non
     timings["area"] = time.perf_counter() - t
     t = stage("segment")
     seg = segment(xyz, area.codes, p.segment)
-    codes = demote_small_buildings(seg, area.codes, p.segment)
+    codes = seg.codes
     timings["segment"] = time.perf_counter() - t
     t = stage("model")
     model = build_model(cloud, seg, space, p)

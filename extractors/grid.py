@@ -85,6 +85,44 @@ def bounds(xyz):
     return out_lo, out_hi
 
 
+@nb.njit(cache=True)
+def radix_argsort(keys):
+    """Stable argsort of non-negative int64 keys by LSD radix sort (11-bit digits).
+
+    Linear in the number of keys; the keys travel with the indices so every
+    pass reads sequentially. Faster than numpy's argsort on voxel keys, which
+    are short and mostly sorted already (scan order).
+    """
+    n = keys.shape[0]
+    order = np.arange(n, dtype=np.int64)
+    if n == 0:
+        return order
+    kmax = keys.max()
+    cur = keys.copy()
+    nxt = np.empty(n, dtype=np.int64)
+    tmp = np.empty(n, dtype=np.int64)
+    shift = 0
+    while True:
+        count = np.zeros(2049, dtype=np.int64)
+        for i in range(n):
+            count[((cur[i] >> shift) & 0x7FF) + 1] += 1
+        if count.max() != n:   # a digit that is the same for every key changes nothing
+            for d in range(2048):
+                count[d + 1] += count[d]
+            for i in range(n):
+                d = (cur[i] >> shift) & 0x7FF
+                t = count[d]
+                nxt[t] = cur[i]
+                tmp[t] = order[i]
+                count[d] = t + 1
+            cur, nxt = nxt, cur
+            order, tmp = tmp, order
+        shift += 11
+        if shift >= 63 or (kmax >> shift) == 0:
+            break
+    return order
+
+
 @nb.njit(cache=True, parallel=True)
 def _gather(xyz, order, out):
     for i in nb.prange(order.shape[0]):

@@ -21,6 +21,7 @@ from dataclasses import asdict, dataclass
 import numba as nb
 import numpy as np
 
+from .grid import bounds, radix_argsort
 from .pointcloud import AREA_CODES
 
 
@@ -34,21 +35,28 @@ class SegmentParams:
         F: a point within this distance (m) of an object's point, with the same class, joins it.
     min_points : int
         Segments with fewer points are left out of the model (their points keep their class).
-    merge_gap : float or None
-        Segments of one class whose boxes come within this distance (m) are
-        merged: far from the scanner a wall breaks into pieces farther apart
-        than F (None: no merging, the paper's rule alone).
-    building_min_height, building_min_footprint : float
-        A building segment lower than this (m) and with a smaller oriented
-        footprint (m2) is a car, a container or a loose slab: it becomes "other".
-        The grid classes see only planes, and a car is made of planes.
+    merge_gap, merge_gap_z : float or None, float
+        Segments of one class whose boxes come within ``merge_gap`` (m)
+        across and ``merge_gap_z`` vertically are merged: far from the scanner
+        a surface breaks into pieces farther apart than F (None: no merging,
+        the paper's rule alone).
+    building_min_height, building_min_footprint, slab_max_thickness : float
+        A building segment lower (m) and smaller in footprint (m2) than these,
+        and thicker than a wall (m), is a car, a container or a loose block:
+        it becomes "other".
+    pillar_max_width : float
+        A building segment narrower than this (m) is a trunk (touching
+        vegetation: vegetation) or a pole (other).
     """
 
     distance: float = 0.2
     min_points: int = 30
-    merge_gap: float | None = 0.5
+    merge_gap: float | None = 1.0
+    merge_gap_z: float = 3.0
     building_min_height: float = 2.5
     building_min_footprint: float = 15.0
+    slab_max_thickness: float = 0.6
+    pillar_max_width: float = 1.5
 
     def __post_init__(self):
         if not self.distance > 0:
@@ -74,12 +82,13 @@ def _find(parent, a):
 
 
 @nb.njit(cache=True)
-def _link_voxels(mode, vkeys, dims, begin, end, pts, link2, cv, nv, cos_max, step, parent):
+def _link_voxels(mode, vkeys, dims, begin, end, pts, link2, cv, nv, cos_max, step, parent, reach=2):
     """Union the voxels that are linked; ``mode`` 0: a point pair within sqrt(link2);
     mode 1: smooth surface (centroids within sqrt(link2), mean normals within acos(cos_max),
     centroid off the other's tangent plane by at most ``step``).
 
     ``vkeys`` are the sorted keys (x * NY + y) * NZ + z of the occupied voxels (coordinates >= 2).
+    Only voxels up to ``reach`` (1 or 2) apart on each axis are visited.
     """
     nvox = vkeys.shape[0]
     nrow = _ROWS.shape[0]
@@ -91,10 +100,12 @@ def _link_voxels(mode, vkeys, dims, begin, end, pts, link2, cv, nv, cos_max, ste
         for r in range(nrow):
             dx = _ROWS[r, 0]
             dy = _ROWS[r, 1]
-            dz0 = _ROWS[r, 2]
+            if abs(dx) > reach or abs(dy) > reach:
+                continue
+            dz0 = _ROWS[r, 2] if _ROWS[r, 2] > 0 else -reach
             base = ka + (dx * ny + dy) * nz
             lo = base + dz0
-            hi = base + 2
+            hi = base + reach
             p = ptr[r]
             while p < nvox and vkeys[p] < lo:
                 p += 1
@@ -150,24 +161,71 @@ def _roots(parent):
     return parent
 
 
+@nb.njit(cache=True, parallel=True)
+def _voxel_keys(xyz, lo, voxel, dims, out):
+    inv = 1.0 / voxel
+    for i in nb.prange(xyz.shape[0]):
+        ix = np.int64((xyz[i, 0] - lo[0]) * inv) + 2
+        iy = np.int64((xyz[i, 1] - lo[1]) * inv) + 2
+        iz = np.int64((xyz[i, 2] - lo[2]) * inv) + 2
+        out[i] = (ix * dims[1] + iy) * dims[2] + iz
+
+
+@nb.njit(cache=True)
+def _voxel_runs(keys, order):
+    n = order.shape[0]
+    starts = np.empty(n + 1, dtype=np.int64)
+    m = 0
+    for t in range(n):
+        if t == 0 or keys[order[t]] != keys[order[t - 1]]:
+            starts[m] = t
+            m += 1
+    starts[m] = n
+    vkeys = np.empty(m, dtype=np.int64)
+    for v in range(m):
+        vkeys[v] = keys[order[starts[v]]]
+    return vkeys, starts[:m].copy(), starts[1:m + 1].copy()
+
+
 def voxelise(xyz: np.ndarray, voxel: float):
     """Sort points into voxels: (order, sorted voxel keys, begin, end, dims).
 
     Keys are (x * NY + y) * NZ + z of voxel coordinates shifted by 2, so that
     the neighbours two voxels away never wrap.
     """
-    lo = xyz.min(axis=0)
-    iv = np.floor((xyz - lo) / voxel).astype(np.int64) + 2
-    dims = iv.max(axis=0) + 3
+    xyz = np.ascontiguousarray(xyz, dtype=np.float64)
+    lo, hi = bounds(xyz)
+    dims = np.floor((hi - lo) / voxel).astype(np.int64) + 5
     if float(dims[0]) * float(dims[1]) * float(dims[2]) >= 2.0 ** 62:
         raise ValueError(f"cloud extent too large for voxels of {voxel} m")
-    key = (iv[:, 0] * dims[1] + iv[:, 1]) * dims[2] + iv[:, 2]
-    order = np.argsort(key, kind="stable")
-    sk = key[order]
-    starts = np.flatnonzero(np.r_[True, sk[1:] != sk[:-1]])
-    begin = starts
-    end = np.r_[starts[1:], len(sk)]
-    return order, sk[starts], begin, end, dims
+    keys = np.empty(len(xyz), dtype=np.int64)
+    _voxel_keys(xyz, lo, float(voxel), dims, keys)
+    order = radix_argsort(keys)
+    vkeys, begin, end = _voxel_runs(keys, order)
+    return order, vkeys, begin, end, dims
+
+
+@nb.njit(cache=True)
+def _first_appearance(labels):
+    """Renumber labels 0..m-1 in order of first appearance."""
+    mx = labels.max() + 1
+    new = np.full(mx, -1, dtype=np.int64)
+    out = np.empty_like(labels)
+    m = 0
+    for i in range(labels.shape[0]):
+        l = labels[i]
+        if new[l] < 0:
+            new[l] = m
+            m += 1
+        out[i] = new[l]
+    return out
+
+
+@nb.njit(cache=True, parallel=True)
+def _scatter_roots(order, begin, end, root, out):
+    for v in nb.prange(begin.shape[0]):
+        for t in range(begin[v], end[v]):
+            out[order[t]] = root[v]
 
 
 def point_components(xyz: np.ndarray, distance: float) -> np.ndarray:
@@ -184,15 +242,15 @@ def point_components(xyz: np.ndarray, distance: float) -> np.ndarray:
     pts = xyz[order]
     parent = np.arange(len(vkeys), dtype=np.int64)
     cv = np.full((1, 3), voxel * voxel)   # mode 0 reads the squared voxel edge from cv[0, 0]
-    _link_voxels(0, vkeys, dims, begin, end, pts, distance * distance, cv, np.zeros((1, 3)), 0.0, 0.0, parent)
+    # touching voxels first: they join most of an object, so the costlier pairs two voxels
+    # apart are then mostly in one component already and skipped
+    for reach in (1, 2):
+        _link_voxels(0, vkeys, dims, begin, end, pts, distance * distance, cv, np.zeros((1, 3)), 0.0, 0.0, parent,
+                     reach)
     root = _roots(parent)
-    per_sorted = np.repeat(root, end - begin)
     labels = np.empty(n, dtype=np.int64)
-    labels[order] = per_sorted
-    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
-    rank = np.empty(len(first), dtype=np.int64)
-    rank[np.argsort(first)] = np.arange(len(first))
-    return rank[inverse]
+    _scatter_roots(order, begin, end, root, labels)
+    return _first_appearance(labels)
 
 
 @nb.njit(cache=True)
@@ -223,40 +281,25 @@ def _object_stats(xyz, labels, m, out_min, out_max, out_sum, out_cov, out_count)
 
 
 @nb.njit(cache=True)
-def _merge_boxes(order, bmin, bmax, cls, gap, parent):
-    """Union the boxes of one class that come within ``gap``, by a sweep along x."""
+def _merge_boxes(order, bmin, bmax, cls, gaps, gap_z, parent):
+    """Union the boxes of one class within their class's gap across and ``gap_z`` vertically (sweep along x)."""
     m = order.shape[0]
+    gmax = gaps.max() if m else 0.0
     for t in range(m):
         a = order[t]
         for u in range(t + 1, m):
             b = order[u]
-            if bmin[b, 0] > bmax[a, 0] + gap:
+            if bmin[b, 0] > bmax[a, 0] + gmax:
                 break
             if cls[a] != cls[b]:
                 continue
-            if (bmin[b, 1] <= bmax[a, 1] + gap and bmin[a, 1] <= bmax[b, 1] + gap
-                    and bmin[b, 2] <= bmax[a, 2] + gap and bmin[a, 2] <= bmax[b, 2] + gap):
+            gap = gaps[a]
+            if (bmin[b, 0] <= bmax[a, 0] + gap and bmin[b, 1] <= bmax[a, 1] + gap and bmin[a, 1] <= bmax[b, 1] + gap
+                    and bmin[b, 2] <= bmax[a, 2] + gap_z and bmin[a, 2] <= bmax[b, 2] + gap_z):
                 ra = _find(parent, a)
                 rb = _find(parent, b)
                 if ra != rb:
                     parent[max(ra, rb)] = min(ra, rb)
-
-
-def _merge_fragments(xyz, raw, m, codes, gap):
-    bmin = np.full((m, 3), np.inf)
-    bmax = np.full((m, 3), -np.inf)
-    cen = np.zeros((m, 3))
-    cov = np.zeros((m, 3))
-    cnt = np.zeros(m, dtype=np.int64)
-    _object_stats(xyz, raw, m, bmin, bmax, cen, cov, cnt)
-    cls = np.zeros(m, dtype=np.int64)
-    has = raw >= 0
-    cls[raw[has]] = codes[has]
-    parent = np.arange(m, dtype=np.int64)
-    _merge_boxes(np.argsort(bmin[:, 0], kind="stable"), bmin, bmax, cls, float(gap), parent)
-    root = _roots(parent)
-    _, dense = np.unique(root, return_inverse=True)
-    return np.where(has, dense[np.maximum(raw, 0)], -1)
 
 
 @nb.njit(cache=True)
@@ -290,19 +333,80 @@ class Segments:
     obb_centre: np.ndarray   # (m, 3)
     obb_half: np.ndarray     # (m, 3) half extents along (major, minor, z)
     obb_yaw: np.ndarray      # (m,) radians
+    codes: np.ndarray        # (n,) ASPRS code per point after the shape check
 
     def __len__(self) -> int:
         return len(self.count)
 
 
+def _measure(xyz, labels, m):
+    """Boxes, centroids, counts and oriented boxes of the labelled segments."""
+    bmin = np.full((m, 3), np.inf)
+    bmax = np.full((m, 3), -np.inf)
+    cen = np.zeros((m, 3))
+    cov = np.zeros((m, 3))
+    cnt = np.zeros(m, dtype=np.int64)
+    _object_stats(xyz, labels, m, bmin, bmax, cen, cov, cnt)
+    yaw = 0.5 * np.arctan2(2 * cov[:, 1], cov[:, 0] - cov[:, 2])
+    lo = np.full((m, 2), np.inf)
+    hi = np.full((m, 2), -np.inf)
+    _obb_extents(xyz, labels, cen, yaw, lo, hi)
+    mid = 0.5 * (lo + hi)
+    c, s = np.cos(yaw), np.sin(yaw)
+    obb_c = np.c_[cen[:, 0] + c * mid[:, 0] - s * mid[:, 1], cen[:, 1] + s * mid[:, 0] + c * mid[:, 1],
+                  0.5 * (bmin[:, 2] + bmax[:, 2])]
+    obb_h = np.c_[0.5 * (hi - lo), 0.5 * (bmax[:, 2] - bmin[:, 2])]
+    return bmin, bmax, cen, cnt, obb_c, obb_h, yaw
+
+
+def _blocks(cls, bmin, bmax, obb_h, p):
+    """Building segments that are cars, containers or loose blocks: low, small and thicker than a wall.
+
+    The grid classes see planes, and a car is made of planes.
+    """
+    height = bmax[:, 2] - bmin[:, 2]
+    width, thickness = 2 * obb_h[:, 0], 2 * obb_h[:, 1]
+    return (cls == AREA_CODES["building"]) & (height < p.building_min_height) & \
+        (width * thickness < p.building_min_footprint) & (thickness >= p.slab_max_thickness)
+
+
+def _pillars(cls, bmin, bmax, obb_h, p):
+    """New classes for building segments narrower than ``pillar_max_width``: trunks under a crown, else poles."""
+    out = cls.copy()
+    pillar = (cls == AREA_CODES["building"]) & (2 * obb_h[:, 0] < p.pillar_max_width)
+    out[pillar] = AREA_CODES["other"]
+    veg = np.flatnonzero(cls == AREA_CODES["vegetation"])
+    pil = np.flatnonzero(pillar)
+    if len(veg) and len(pil):
+        g = p.merge_gap or 0.0
+        touch = ((bmin[pil][:, None] <= bmax[veg][None] + g) & (bmin[veg][None] <= bmax[pil][:, None] + g)).all(axis=2)
+        out[pil[touch.any(axis=1)]] = AREA_CODES["vegetation"]
+    return out
+
+
+def _relabel_points(out_codes, labels, old_cls, new_cls):
+    changed = new_cls != old_cls
+    if changed.any():
+        hit = np.flatnonzero(labels >= 0)
+        hit = hit[changed[labels[hit]]]
+        out_codes[hit] = new_cls[labels[hit]]
+
+
 def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = None) -> Segments:
     """Seed-growth segmentation of a classified cloud (ASPRS ``codes`` per point).
+
+    The paper's seed growth per class (exact, distance F), then two steps
+    of our own: pieces of one object are merged (boxes within ``merge_gap``
+    across and ``merge_gap_z`` vertically), and each building segment is
+    checked by its shape: narrow pillars become trunks or poles
+    (:func:`_pillars`), low small blocks become other (:func:`_blocks`). The
+    refined per-point classes are in ``Segments.codes``.
 
     Examples
     --------
     >>> import numpy as np
     >>> a = np.c_[np.linspace(0, 1, 50), np.zeros(50), np.zeros(50)]
-    >>> s = segment(np.vstack([a, a + [3, 0, 0]]), np.full(100, 6), SegmentParams(min_points=10))
+    >>> s = segment(np.vstack([a, a + [3, 0, 0]]), np.full(100, 5), SegmentParams(min_points=10))
     >>> len(s), s.count.tolist()
     (2, [50, 50])
     """
@@ -319,49 +423,33 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
         lab = point_components(xyz[idx], p.distance)
         raw[idx] = lab + nxt
         nxt += int(lab.max()) + 1
-    if p.merge_gap is not None and nxt > 1:
-        raw = _merge_fragments(xyz, raw, nxt, codes, p.merge_gap)
-        nxt = int(raw.max()) + 1
-    counts = np.bincount(raw[raw >= 0], minlength=nxt)
+    has = raw >= 0
+    cls = np.zeros(nxt, dtype=np.uint8)
+    cls[raw[has]] = codes[has]
+    out_codes = np.array(codes, dtype=np.uint8, copy=True)
+    if nxt:
+        if p.merge_gap is not None and nxt > 1:
+            bmin, bmax, _, _, _, _, _ = _measure(xyz, raw, nxt)
+            gap = np.full(nxt, p.merge_gap)
+            parent = np.arange(nxt, dtype=np.int64)
+            _merge_boxes(np.argsort(bmin[:, 0], kind="stable"), bmin, bmax, cls.astype(np.int64), gap,
+                         max(p.merge_gap, p.merge_gap_z), parent)
+            root = _roots(parent)
+            _, dense = np.unique(root, return_inverse=True)
+            raw = np.where(has, dense[np.maximum(raw, 0)], -1)
+            merged_cls = np.zeros(int(dense.max()) + 1, dtype=np.uint8)
+            merged_cls[dense] = cls
+            cls, nxt = merged_cls, int(dense.max()) + 1
+        bmin, bmax, _, _, _, obb_h, _ = _measure(xyz, raw, nxt)
+        new_cls = _pillars(cls, bmin, bmax, obb_h, p)
+        new_cls[_blocks(cls, bmin, bmax, obb_h, p) & (new_cls == cls)] = AREA_CODES["other"]
+        _relabel_points(out_codes, raw, cls, new_cls)
+        cls = new_cls
+    counts = np.bincount(raw[has], minlength=nxt)
     keep = counts >= p.min_points
     new_id = np.full(nxt, -1, dtype=np.int64)
     new_id[keep] = np.arange(int(keep.sum()))
-    labels = np.where(raw >= 0, new_id[np.maximum(raw, 0)], -1)
+    labels = np.where(has, new_id[np.maximum(raw, 0)], -1)
     m = int(keep.sum())
-    cls = np.zeros(m, dtype=np.uint8)
-    has = labels >= 0
-    cls[labels[has]] = codes[has]
-    bmin = np.full((m, 3), np.inf)
-    bmax = np.full((m, 3), -np.inf)
-    cen = np.zeros((m, 3))
-    cov = np.zeros((m, 3))
-    cnt = np.zeros(m, dtype=np.int64)
-    _object_stats(xyz, labels, m, bmin, bmax, cen, cov, cnt)
-    yaw = 0.5 * np.arctan2(2 * cov[:, 1], cov[:, 0] - cov[:, 2])
-    lo = np.full((m, 2), np.inf)
-    hi = np.full((m, 2), -np.inf)
-    _obb_extents(xyz, labels, cen, yaw, lo, hi)
-    mid = 0.5 * (lo + hi)
-    c, s = np.cos(yaw), np.sin(yaw)
-    obb_c = np.c_[cen[:, 0] + c * mid[:, 0] - s * mid[:, 1], cen[:, 1] + s * mid[:, 0] + c * mid[:, 1],
-                  0.5 * (bmin[:, 2] + bmax[:, 2])]
-    obb_h = np.c_[0.5 * (hi - lo), 0.5 * (bmax[:, 2] - bmin[:, 2])]
-    return Segments(labels, cls, cnt, bmin, bmax, cen, obb_c, obb_h, yaw)
-
-
-def demote_small_buildings(seg: Segments, codes: np.ndarray, params: SegmentParams | None = None) -> np.ndarray:
-    """Turn building segments too small to be a building into "other"; returns the new per-point codes.
-
-    ``seg.area_class`` is updated in place.
-    """
-    p = params or SegmentParams()
-    height = seg.bbox_max[:, 2] - seg.bbox_min[:, 2]
-    footprint = 4.0 * seg.obb_half[:, 0] * seg.obb_half[:, 1]
-    small = (seg.area_class == AREA_CODES["building"]) & (height < p.building_min_height) & \
-            (footprint < p.building_min_footprint)
-    seg.area_class[small] = AREA_CODES["other"]
-    out = np.array(codes, copy=True)
-    hit = seg.labels >= 0
-    hit[hit] = small[seg.labels[hit]]
-    out[hit] = AREA_CODES["other"]
-    return out
+    bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, labels, m)
+    return Segments(labels, cls[keep], cnt, bmin, bmax, cen, obb_c, obb_h, yaw, out_codes)

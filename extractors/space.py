@@ -31,6 +31,8 @@ from dataclasses import asdict, dataclass
 import numba as nb
 import numpy as np
 
+from .grid import bounds
+
 FREE, DANGEROUS, ATTENTION_NEEDED, UNKNOWN = 0, 1, 2, 3
 STATUS_NAMES = ("free", "dangerous", "attention_needed", "unknown")
 
@@ -109,9 +111,9 @@ def _count_and_fill(xyz, origin, cell, shape, div, count, bits):
         cy = min(max(int(fy), 0), shape[1] - 1)
         cz = min(max(int(fz), 0), shape[2] - 1)
         count[cx, cy, cz] += 1
-        sx = min(int((xyz[i, 0] - origin[0] - cx * cell) / sub), div - 1)
-        sy = min(int((xyz[i, 1] - origin[1] - cy * cell) / sub), div - 1)
-        sz = min(int((xyz[i, 2] - origin[2] - cz * cell) / sub), div - 1)
+        sx = min(max(int((xyz[i, 0] - origin[0] - cx * cell) / sub), 0), div - 1)
+        sy = min(max(int((xyz[i, 1] - origin[1] - cy * cell) / sub), 0), div - 1)
+        sz = min(max(int((xyz[i, 2] - origin[2] - cz * cell) / sub), 0), div - 1)
         b = (sx * div + sy) * div + sz
         w = b >> 6
         if w < words:
@@ -163,9 +165,12 @@ def classify_space(xyz: np.ndarray, origins: np.ndarray | None = None,
         raise ValueError(f"space classification needs an (n, 3) cloud with points, got shape {xyz.shape}")
     if not np.isfinite(xyz).all():
         raise ValueError("space classification: the cloud holds NaN or infinite coordinates")
-    pts = xyz if origins is None or len(origins) == 0 else np.vstack([xyz, np.asarray(origins, float).reshape(-1, 3)])
-    lo = np.floor(pts.min(axis=0) / p.cell) * p.cell - p.cell
-    hi = np.floor(pts.max(axis=0) / p.cell) * p.cell + 2 * p.cell
+    lo, hi = bounds(xyz)
+    if origins is not None and len(origins):
+        o = np.asarray(origins, float).reshape(-1, 3)
+        lo, hi = np.minimum(lo, o.min(axis=0)), np.maximum(hi, o.max(axis=0))
+    lo = np.floor(lo / p.cell) * p.cell - p.cell
+    hi = np.floor(hi / p.cell) * p.cell + 2 * p.cell
     shape = np.round((hi - lo) / p.cell).astype(np.int64)
     if int(np.prod(shape)) > 50_000_000:
         raise ValueError(f"space grid of {tuple(shape)} cells of {p.cell} m is too large; use a larger cell")

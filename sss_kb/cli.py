@@ -220,7 +220,7 @@ def cmd_extract(args) -> int:
     overrides = {k[5:].replace("__", "."): v for k, v in vars(args).items() if k.startswith("set__") and v is not None}
     if args.grid:
         overrides["area.grid"] = args.grid
-    params = ExtractParams().with_overrides(overrides)
+    params = ExtractParams.profile(args.profile).with_overrides(overrides)
     cloud = read_cloud(args.input, units=args.units)
     print(f"read {len(cloud)} points from {args.input}" + (f" (x{cloud.unit_factor} to metres)" if cloud.unit_factor != 1 else ""))
     print("parameters: " + json.dumps(params.to_dict()))
@@ -376,7 +376,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "default: the LAS CRS unit, else metres")
     pp.set_defaults(func=cmd_preprocess)
 
-    from extractors.extract import ExtractParams
+    from extractors.extract import PROFILES, ExtractParams
 
     ex = sub.add_parser("extract", help="point cloud to semantic model: filter, normals, space cells, area "
                         "classes, segments", description="Run the paper's pipeline on a point cloud. Every "
@@ -388,6 +388,9 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--figures", metavar="DIR", help="write PNG figures (space cells, area classes on the 2D "
                     "and 3D grids, segments; top and perspective views)")
     ex.add_argument("--grid", choices=("2d", "3d"), help="area classification grid (default 3d)")
+    ex.add_argument("--profile", choices=tuple(PROFILES), default="terrestrial",
+                    help="parameter set: terrestrial (the paper's defaults) or airborne (larger radii and cells, "
+                    "ground as the lowest surface); --GROUP-NAME options override it")
     ex.add_argument("--units", default=None, help="input unit (m, ft, us-ft, cm, mm or metres per unit)")
     ex.add_argument("--quiet", action="store_true", help="no progress bar")
     _override_flags(ex, ExtractParams())

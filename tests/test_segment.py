@@ -41,9 +41,9 @@ def test_components_on_a_synthetic_scan(small_scan):
 
 def test_segments_keep_class_and_boxes():
     rng = np.random.default_rng(0)
-    # two boxes of building points 1 m apart and one vegetation blob touching the first
+    # two boxes of building points 2 m apart and one vegetation blob touching the first
     a = rng.uniform([0, 0, 0], [4, 2, 3], (3000, 3))
-    b = rng.uniform([5, 0, 0], [9, 2, 3], (3000, 3))
+    b = rng.uniform([6, 0, 0], [10, 2, 3], (3000, 3))
     v = rng.uniform([0, 2.0, 0], [2, 3, 2], (1000, 3))
     xyz = np.vstack([a, b, v])
     codes = np.r_[np.full(6000, 6), np.full(1000, 5)]
