@@ -162,32 +162,26 @@ class AreaParams:
 # Direction histogram bins: bands of polar angle, each split in azimuth so bins have about equal area
 # ---------------------------------------------------------------------------
 
-def direction_bins(bin_deg: float) -> tuple[np.ndarray, int]:
-    """(first bin of each polar band, total bins) for bins of about ``bin_deg`` degrees.
+def direction_bins(bin_deg: float, shifted: bool = False) -> tuple[np.ndarray, int]:
+    """Bin table (first bin and lower polar edge of each band) and the number of bins.
 
-    The first and last bands are caps of half the width around the poles, so
-    that a horizontal surface falls in one bin.
+    Bands of polar angle about ``bin_deg`` wide, each cut in azimuth so bins
+    have about equal area. The first and last bands are caps around the
+    poles (so a horizontal surface falls in one bin): half a band wide, or,
+    ``shifted``, a full band, which moves every band edge by half a band.
     """
     w = math.radians(bin_deg)
-    inner = max(1, int(round((math.pi - w) / w)))
-    edges = np.r_[0.0, w / 2 + np.arange(inner + 1) * (math.pi - w) / inner, math.pi]
+    start = w if shifted else w / 2
+    inner = max(1, int(round((math.pi - 2 * start) / w)))
+    edges = np.r_[0.0, start + np.arange(inner + 1) * (math.pi - 2 * start) / inner, math.pi]
     per = [1] + [max(1, int(round(2 * math.pi * math.sin(0.5 * (edges[b] + edges[b + 1])) / w)))
                  for b in range(1, len(edges) - 2)] + [1]
     first = np.cumsum([0] + per).astype(np.int64)
     return np.ascontiguousarray(np.c_[first, np.r_[edges[:-1], 0.0][: len(first)]]), int(sum(per))
 
 
-# A second binning, turned by half a bin about two axes: a direction on a bin edge of one
-# binning lies inside a bin of the other (walls along the axes sit exactly on azimuth edges).
-def _turn(half_bin: float) -> np.ndarray:
-    c, s = math.cos(half_bin), math.sin(half_bin)
-    rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-    rx = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-    return rx @ rz
-
-
 @nb.njit(cache=True, parallel=True)
-def _bin_of(normals, table, rot, out):
+def _bin_of(normals, table, azimuth_offset, out):
     bands = table.shape[0] - 1
     # band edges as cosines (descending), so no arccos per point
     cos_edge = np.empty(bands + 1)
@@ -195,9 +189,7 @@ def _bin_of(normals, table, rot, out):
         cos_edge[b] = math.cos(table[b, 1])
     cos_edge[bands] = -2.0
     for i in nb.prange(normals.shape[0]):
-        x = rot[0, 0] * normals[i, 0] + rot[0, 1] * normals[i, 1] + rot[0, 2] * normals[i, 2]
-        y = rot[1, 0] * normals[i, 0] + rot[1, 1] * normals[i, 1] + rot[1, 2] * normals[i, 2]
-        z = rot[2, 0] * normals[i, 0] + rot[2, 1] * normals[i, 1] + rot[2, 2] * normals[i, 2]
+        z = normals[i, 2]
         b = 0
         while b < bands - 1 and z <= cos_edge[b + 1]:
             b += 1
@@ -206,17 +198,22 @@ def _bin_of(normals, table, rot, out):
         if per == 1:
             out[i] = first
             continue
-        az = math.atan2(y, x) + math.pi
-        a = min(int(az / (2 * math.pi) * per), per - 1)
+        az = math.atan2(normals[i, 1], normals[i, 0]) + math.pi
+        a = int(az / (2 * math.pi) * per + azimuth_offset) % per
         out[i] = first + a
 
 
 def bin_normals(normals: np.ndarray, bin_deg: float, turned: bool = False) -> tuple[np.ndarray, int]:
-    """Direction bin of each normal (and the number of bins); ``turned`` uses the second binning."""
-    table, nbins = direction_bins(bin_deg)
-    rot = _turn(math.radians(bin_deg) / 2) if turned else np.eye(3)
+    """Direction bin of each unit normal, and the number of bins.
+
+    ``turned`` uses the second binning, whose band edges and azimuth edges
+    fall half a bin from the first's: a direction on an edge of one lies
+    inside a bin of the other (walls along the axes sit exactly on azimuth
+    edges, and a plane split in two bins could miss "major").
+    """
+    table, nbins = direction_bins(bin_deg, shifted=turned)
     out = np.empty(len(normals), dtype=np.int64)
-    _bin_of(np.ascontiguousarray(normals, dtype=np.float64), table, rot, out)
+    _bin_of(np.ascontiguousarray(normals, dtype=np.float64), table, 0.5 if turned else 0.0, out)
     return out, nbins
 
 
@@ -508,7 +505,8 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     ncell = int(np.prod(shape))
     rest = np.flatnonzero(~ground)
     bins, nbins = bin_normals(normals, p.bin_deg)
-    bins2, _ = bin_normals(normals, p.bin_deg, turned=True)
+    bins2, nbins2 = bin_normals(normals, p.bin_deg, turned=True)
+    nbins = max(nbins, nbins2)
     rough = None if curvature is None else np.asarray(curvature) > p.rough_curvature
     cls, checked = _classify_cells(p, xyz, normals, bins, bins2, nbins, rough, rest, flat, ncell)
     # cells too sparse to check, with no checked neighbour either (far from the scanner): the

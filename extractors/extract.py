@@ -125,7 +125,7 @@ def extract(cloud: PointCloud, params: ExtractParams | None = None, progress=Non
     timings["preprocess"] = time.perf_counter() - t
     origins = cloud.scanner_origins
     t = stage("space")
-    space = classify_space(xyz, origins, p.space)
+    space = classify_space(cloud.xyz if p.space.points == "raw" else xyz, origins, p.space)
     timings["space"] = time.perf_counter() - t
     t = stage("area")
     area = classify_area(xyz, prep.normals, p.area, curvature=prep.curvature)

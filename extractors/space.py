@@ -56,6 +56,11 @@ class SpaceParams:
     max_range : float
         The scanner's maximum range, m (Z+F Imager 5010: 187 m); empty cells
         beyond half of it from every scanner are unknown.
+    points : str
+        Which points the pipeline classifies the space from: "raw", every
+        input point (a thin cable returns a handful of points, which the
+        radius filter removes, and a few stray points are worth attention),
+        or "filtered", the points that survive preprocessing.
     """
 
     cell: float = 10.0
@@ -64,12 +69,15 @@ class SpaceParams:
     attention_max_fill: float = 0.05
     fill_divisions: int = 10
     max_range: float = 187.0
+    points: str = "raw"
 
     def __post_init__(self):
         if not self.cell > 0 or not self.max_range > 0:
             raise ValueError("space cell edge and scanner range must be positive")
         if not 1 <= self.fill_divisions <= 64:
             raise ValueError(f"fill_divisions must be in 1..64, got {self.fill_divisions}")
+        if self.points not in ("raw", "filtered"):
+            raise ValueError(f"space points must be 'raw' or 'filtered', got {self.points!r}")
         if not 0 <= self.attention_max_fill <= 1:
             raise ValueError(f"attention_max_fill is a fraction, got {self.attention_max_fill}")
 

@@ -81,6 +81,21 @@ def run_sss(*args, data=None, check=False, input=None, timeout=300) -> subproces
     return proc
 
 
+# On CI the real scans must be there: a missing folder fails there instead of skipping.
+needs_data = pytest.mark.skipif(not SHARED_DATA.is_dir() and not os.environ.get("CI"),
+                                reason="../shared/data is not here (and this is not CI)")
+
+
+@pytest.fixture(scope="session")
+def extracted_scan():
+    """The whole pipeline on a 5M-point synthetic scan from 3 scanners (about 20 s, shared)."""
+    from extractors.extract import extract
+    from extractors.synthetic import synthetic_scan
+
+    scan = synthetic_scan(5_000_000, seed=0, scanners=3)
+    return scan, extract(scan.cloud)
+
+
 @pytest.fixture(scope="session")
 def small_scan():
     """A 200k-point synthetic scan (seed 0), shared by the tests that need one."""

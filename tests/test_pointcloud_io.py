@@ -5,13 +5,10 @@ import os
 import numpy as np
 import pytest
 
-from conftest import SHARED_DATA
+from conftest import SHARED_DATA, needs_data
 from extractors.io import read_cloud, write_e57, write_las, write_ply
 from extractors.pointcloud import PointCloud, PointCloudError
 
-# On CI the real scans must be there: a missing folder fails there instead of skipping.
-needs_data = pytest.mark.skipif(not SHARED_DATA.is_dir() and not os.environ.get("CI"),
-                                reason="../shared/data is not present")
 
 
 @needs_data

@@ -1,0 +1,99 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from extractors.area import AreaParams, bin_normals, classify_area, direction_bins
+from extractors.ground import ground_seed, surface_ground
+
+
+def unit(v):
+    return v / np.linalg.norm(v, axis=1, keepdims=True)
+
+
+def test_direction_bins_cover_the_sphere_about_evenly():
+    rng = np.random.default_rng(0)
+    v = unit(rng.normal(size=(400_000, 3)))
+    for turned in (False, True):
+        b, n = bin_normals(v, 15.0, turned=turned)
+        counts = np.bincount(b, minlength=n)
+        assert n == direction_bins(15.0, shifted=turned)[1] and (counts > 0).all()
+        inner = counts[1:-1]           # the two polar caps are larger on purpose
+        assert inner.max() / inner.min() < 1.8
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(0, 360), st.floats(-80, 80))
+def test_a_plane_is_a_major_group_in_one_of_the_two_binnings(azimuth, elevation):
+    rng = np.random.default_rng(1)
+    a, e = np.radians(azimuth), np.radians(elevation)
+    n = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+    v = unit(n + rng.normal(0, 0.01, (500, 3)))    # about 0.6 deg of noise
+    # in one binning or the other the plane's normals fall in at most two bins (an azimuth edge can
+    # still split them), so the larger half is a "major" group (C is 20 to 30 %)
+    top = max(np.bincount(bin_normals(v, 15.0, turned=t)[0]).max() for t in (False, True))
+    assert top / len(v) > 0.45
+
+
+def test_ground_and_wall_on_both_grids():
+    rng = np.random.default_rng(0)
+    ground = np.c_[rng.uniform(0, 20, (20000, 2)), rng.normal(0, 0.002, 20000)]
+    wall = np.c_[np.full(5000, 10.0), rng.uniform(2, 8, 5000), rng.uniform(0.5, 6, 5000)]
+    n = np.r_[np.tile([0, 0, 1.0], (20000, 1)), np.tile([1.0, 0, 0], (5000, 1))]
+    for grid in ("2d", "3d"):
+        r = classify_area(np.vstack([ground, wall]), n, AreaParams(grid=grid))
+        assert (r.codes[:20000] == 2).mean() > 0.99 and (r.codes[20000:] == 6).mean() > 0.99
+
+
+def test_foliage_is_vegetation_and_a_heap_of_slabs_is_building():
+    rng = np.random.default_rng(2)
+    ground = np.c_[rng.uniform(0, 30, (30000, 2)), np.zeros(30000)]
+    crown = rng.normal([8, 8, 5], 1.0, (6000, 3))
+    heap = []
+    for _ in range(150):   # rubble: small planar faces in many directions
+        c = rng.uniform([18, 18, 0.5], [22, 22, 2.5])
+        nrm = unit(rng.normal(size=(1, 3)))[0]
+        u = unit(np.cross(nrm, rng.normal(size=3))[None])[0]
+        w = np.cross(nrm, u)
+        st_ = rng.uniform(-0.3, 0.3, (40, 2))
+        heap.append((c + st_[:, :1] * u + st_[:, 1:] * w, np.tile(nrm, (40, 1))))
+    xyz = np.vstack([ground, crown] + [h[0] for h in heap])
+    normals = np.vstack([np.tile([0, 0, 1.0], (30000, 1)), unit(rng.normal(size=(6000, 3)))] + [h[1] for h in heap])
+    curv = np.r_[np.zeros(30000), np.full(6000, 0.1), np.full(6000, 0.001)]
+    r = classify_area(xyz, normals, AreaParams(), curvature=curv)
+    assert (r.codes[30000:36000] == 5).mean() > 0.9
+    assert (r.codes[36000:] == 6).mean() > 0.8
+    # without curvatures the paper's rule alone calls the heap vegetation
+    r0 = classify_area(xyz, normals, AreaParams())
+    assert (r0.codes[36000:] == 5).mean() > 0.5
+
+
+def test_ground_seed_is_the_ground_under_a_wide_roof():
+    rng = np.random.default_rng(3)
+    ground = np.c_[rng.uniform(0, 10, (2000, 2)), rng.normal(0, 0.01, 2000)]
+    roof = np.c_[rng.uniform(10, 80, (30000, 2)), 12 + rng.normal(0, 0.01, 30000)]
+    xyz = np.vstack([ground, roof])
+    up = np.tile([0, 0, 1.0], (len(xyz), 1))
+    bins = bin_normals(up, 15.0)[0]
+    seed, n, d = ground_seed(xyz, up, bins, distance=0.3)
+    assert seed[:2000].mean() > 0.95 and not seed[2000:].any()
+    assert abs(d) < 0.1 and n[2] > 0.999
+
+
+def test_surface_ground_keeps_the_hillside_and_drops_a_house():
+    rng = np.random.default_rng(4)
+    xy = rng.uniform(0, 100, (60000, 2))
+    z = 0.3 * xy[:, 1] + 2 * np.sin(xy[:, 0] / 15)              # a 17 deg slope with waves
+    house = (np.abs(xy[:, 0] - 50) < 8) & (np.abs(xy[:, 1] - 50) < 6)
+    z = z + np.where(house, 7.0, 0.0)
+    g = surface_ground(np.c_[xy, z])
+    assert g[~house].mean() > 0.97 and g[house].mean() < 0.05
+
+
+def test_bad_parameters_name_themselves():
+    with pytest.raises(ValueError, match="ground_method"):
+        AreaParams(ground_method="flood")
+    with pytest.raises(ValueError, match="cell"):
+        AreaParams(cell=0)
+    with pytest.raises(ValueError, match="normals shape"):
+        classify_area(np.zeros((5, 3)), np.zeros((4, 3)))
