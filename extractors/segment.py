@@ -303,6 +303,20 @@ def _merge_boxes(order, bmin, bmax, cls, gaps, gap_z, parent):
 
 
 @nb.njit(cache=True)
+def _boxes(xyz, labels, bmin, bmax):
+    for i in range(xyz.shape[0]):
+        s = labels[i]
+        if s < 0:
+            continue
+        for a in range(3):
+            v = xyz[i, a]
+            if v < bmin[s, a]:
+                bmin[s, a] = v
+            if v > bmax[s, a]:
+                bmax[s, a] = v
+
+
+@nb.njit(cache=True)
 def _obb_extents(xyz, labels, centroid, yaw, out_lo, out_hi):
     for i in range(xyz.shape[0]):
         s = labels[i]
@@ -429,7 +443,9 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
     out_codes = np.array(codes, dtype=np.uint8, copy=True)
     if nxt:
         if p.merge_gap is not None and nxt > 1:
-            bmin, bmax, _, _, _, _, _ = _measure(xyz, raw, nxt)
+            bmin = np.full((nxt, 3), np.inf)
+            bmax = np.full((nxt, 3), -np.inf)
+            _boxes(xyz, raw, bmin, bmax)
             gap = np.full(nxt, p.merge_gap)
             parent = np.arange(nxt, dtype=np.int64)
             _merge_boxes(np.argsort(bmin[:, 0], kind="stable"), bmin, bmax, cls.astype(np.int64), gap,
@@ -440,16 +456,16 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
             merged_cls = np.zeros(int(dense.max()) + 1, dtype=np.uint8)
             merged_cls[dense] = cls
             cls, nxt = merged_cls, int(dense.max()) + 1
-        bmin, bmax, _, _, _, obb_h, _ = _measure(xyz, raw, nxt)
+    bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
+    if nxt:
         new_cls = _pillars(cls, bmin, bmax, obb_h, p)
         new_cls[_blocks(cls, bmin, bmax, obb_h, p) & (new_cls == cls)] = AREA_CODES["other"]
         _relabel_points(out_codes, raw, cls, new_cls)
         cls = new_cls
-    counts = np.bincount(raw[has], minlength=nxt)
-    keep = counts >= p.min_points
+    # dropping the small segments renumbers the rest; their measures stay the same
+    keep = cnt >= p.min_points
     new_id = np.full(nxt, -1, dtype=np.int64)
     new_id[keep] = np.arange(int(keep.sum()))
     labels = np.where(has, new_id[np.maximum(raw, 0)], -1)
-    m = int(keep.sum())
-    bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, labels, m)
-    return Segments(labels, cls[keep], cnt, bmin, bmax, cen, obb_c, obb_h, yaw, out_codes)
+    return Segments(labels, cls[keep], cnt[keep], bmin[keep], bmax[keep], cen[keep], obb_c[keep], obb_h[keep],
+                    yaw[keep], out_codes)

@@ -1,0 +1,189 @@
+"""Extraction benchmark: speed and memory on a 10M-point scan, an Open3D-based equivalent, and accuracy.
+
+1. Speed: the whole extraction (read, filter, normals, space, area,
+   segments) of a 10M-point synthetic scan, in a child process, with its
+   peak memory (targets: 15 s, 4 GB).
+2. Against Open3D on the same cloud (a smaller scan, because Open3D's radius
+   search takes minutes on dense terrestrial scans): remove_radius_outlier,
+   estimate_normals and cluster_dbscan (min_points 1, i.e. seed growth)
+   against SSS's extraction, which does more (space cells, area classes).
+3. Accuracy against ground truth: per-class precision, recall and IoU on the
+   synthetic scan, the 2D grid next to the 3D grid, ground growth next to the
+   paper's single plane, building instances, sample_c.las (building against
+   ground) and ISPRS sample 11 (type I, type II and total error).
+
+    python bench/extract.py [--points 10000000] [--open3d-points 1000000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+DATA = ROOT.parent / "shared" / "data"
+
+from extractors.accuracy import best_iou, class_scores, ground_errors, reference_mask  # noqa: E402
+from extractors.area import classify_area  # noqa: E402
+from extractors.extract import ExtractParams, extract  # noqa: E402
+from extractors.io import read_cloud, write_las  # noqa: E402
+from extractors.synthetic import synthetic_scan  # noqa: E402
+
+CHILD = """
+import json, resource, sys, time
+t = time.perf_counter()
+from extractors.io import read_cloud
+from extractors.extract import extract
+c = read_cloud(sys.argv[1])
+t_read = time.perf_counter() - t
+e = extract(c)
+print(json.dumps({"points": len(c), "read": t_read, "total": time.perf_counter() - t,
+                  "stages": e.model.stats["seconds"], "objects": len(e.model.objects),
+                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024}))
+"""
+
+WARM = "from extractors.extract import extract; from extractors.synthetic import synthetic_scan; " \
+       "extract(synthetic_scan(100000, seed=1).cloud)"
+
+
+def table(rows, header):
+    w = [max(len(str(r[i])) for r in [header] + rows) for i in range(len(header))]
+    line = lambda r: "| " + " | ".join(str(c).ljust(w[i]) for i, c in enumerate(r)) + " |"  # noqa: E731
+    print(line(header))
+    print("|" + "|".join("-" * (x + 2) for x in w) + "|")
+    for r in rows:
+        print(line(r))
+
+
+def class_rows(s, names=("ground", "building", "vegetation", "other")):
+    return [[n, f"{s[n]['precision']:.3f}", f"{s[n]['recall']:.3f}", f"{s[n]['iou']:.3f}", s[n]["support"]]
+            for n in names]
+
+
+def speed(points: int, tmp: Path) -> None:
+    scan = synthetic_scan(points, seed=0, scanners=3)
+    path = write_las(scan.cloud, tmp / "scan.las")
+    del scan
+    subprocess.run([sys.executable, "-c", WARM], cwd=ROOT, check=True, capture_output=True)   # numba cache
+    out = subprocess.run([sys.executable, "-c", CHILD, str(path)], cwd=ROOT, check=True, capture_output=True,
+                         text=True).stdout
+    r = json.loads(out.strip().splitlines()[-1])
+    print(f"\n## 1. Speed: extraction of a {r['points']:,}-point synthetic scan (3 scanners), one process")
+    print(f"total {r['total']:.1f} s (target 15 s): read {r['read']:.1f} s, " +
+          ", ".join(f"{k} {v:.1f} s" for k, v in r["stages"].items()) +
+          f"; {r['objects']} objects; peak RSS {r['peak_mb']} MB (target 4096 MB)")
+
+
+def against_open3d(points: int) -> None:
+    import open3d as o3d
+
+    scan = synthetic_scan(points, seed=2, scanners=3)
+    cloud = scan.cloud
+    extract(synthetic_scan(100000, seed=1).cloud)
+    t = time.perf_counter()
+    ex = extract(cloud)
+    t_sss = time.perf_counter() - t
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cloud.xyz))
+    t = time.perf_counter()
+    kept, _ = pc.remove_radius_outlier(nb_points=5, radius=0.3)
+    t1 = time.perf_counter()
+    kept.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=0.3, max_nn=30))
+    t2 = time.perf_counter()
+    labels = np.asarray(kept.cluster_dbscan(eps=0.2, min_points=1))
+    t3 = time.perf_counter()
+    t_o3d = t3 - t
+    print(f"\n## 2. Against an Open3D pipeline on the same {len(cloud):,}-point scan")
+    table([["SSS extract (filter, normals, space, area, segments)", f"{t_sss:.1f}", f"{len(ex.model.objects)} objects"],
+           ["Open3D remove_radius_outlier + estimate_normals + cluster_dbscan", f"{t_o3d:.1f}",
+            f"{labels.max() + 1} clusters (filter {t1 - t:.1f} s, normals {t2 - t1:.1f} s, dbscan {t3 - t2:.1f} s)"]],
+          ["pipeline", "seconds", "result"])
+    print(f"ratio {t_o3d / t_sss:.1f}x")
+
+
+def accuracy(points: int) -> None:
+    scan = synthetic_scan(points, seed=0, scanners=3)
+    ex = extract(scan.cloud)
+    truth = scan.cloud.classification[ex.keep]
+    s = class_scores(truth, ex.codes)
+    print(f"\n## 3. Accuracy on the synthetic scan ({len(truth):,} points after preprocessing)")
+    print(f"overall accuracy {s['overall_accuracy']:.4f} (3D grid, ground growth, segment checks)")
+    table(class_rows(s), ["class", "precision", "recall", "IoU", "points"])
+    variants = []
+    for name, params in (("3D grid, ground growth (default)", ex.params.area),
+                         ("2D grid, ground growth", replace(ex.params.area, grid="2d", major_fraction=None)),
+                         ("3D grid, the paper's single ground plane", replace(ex.params.area, ground_method="plane"))):
+        codes = classify_area(ex.xyz, ex.normals, params, curvature=ex.prep.curvature).codes
+        v = class_scores(truth, codes)
+        variants.append([name, f"{v['overall_accuracy']:.4f}"] + [f"{v[c]['recall']:.3f}" for c in
+                                                                   ("ground", "building", "vegetation", "other")])
+    print("\narea classification alone (before the segment shape checks), recall per class:")
+    table(variants, ["variant", "OA", "ground", "building", "vegetation", "other"])
+    inst = scan.cloud.instance[ex.keep]
+    buildings = [o.instance for o in scan.scene.objects if o.kind == "building"]
+    iou = best_iou(inst, ex.segment_ids, buildings)
+    seen = {b: int((inst == b).sum()) for b in iou}
+    print(f"\nbuildings matched to one segment with IoU >= 0.8: {sum(v >= 0.8 for v in iou.values())} of {len(iou)} "
+          f"(target 90 %); per building (points, IoU): " +
+          ", ".join(f"{seen[b]}:{iou[b]:.2f}" for b in sorted(iou, key=lambda b: -seen[b])))
+
+
+def real_scans() -> None:
+    air = ExtractParams.profile("airborne")
+    c = read_cloud(DATA / "sample_c.las")
+    ex = extract(c, air)
+    t = c.classification[ex.keep]
+    m = np.isin(t, [2, 6])
+    s = class_scores(t[m], ex.codes[m], {"ground": 2, "building": 6})
+    print(f"\n## 4. sample_c.las, building against ground (airborne profile, {m.sum():,} points)")
+    print(f"overall accuracy {s['overall_accuracy']:.4f} (labelling all 'building' scores "
+          f"{(t[m] == 6).mean():.3f})")
+    table(class_rows(s, ("ground", "building")), ["class", "precision", "recall", "IoU", "points"])
+
+    c = read_cloud(DATA / "isprs_samp11.pcd")
+    ref = read_cloud(DATA / "isprs_samp11_ground.pcd")
+    truth = reference_mask(c.xyz + c.offset, ref.xyz + ref.offset)
+    rows = []
+    for name, params in (("SSS, airborne profile (lowest surface)", air),
+                         ("SSS, ground growth", air.with_overrides({"area.ground_method": "growth", "area.ground_voxel": 1.0,
+                                                                     "area.ground_link": 2.0, "area.ground_step": 0.5})),
+                         ("SSS, the paper's single plane", air.with_overrides({"area.ground_method": "plane"}))):
+        ex = extract(c, params)
+        pred = np.zeros(len(c), bool)
+        pred[np.flatnonzero(ex.keep)[ex.codes == 2]] = True
+        e = ground_errors(truth, pred)
+        rows.append([name, f"{100 * e['type_i']:.1f}", f"{100 * e['type_ii']:.1f}", f"{100 * e['total']:.1f}"])
+    rows += [["SMRF (pysmrf), best of a small grid (issue figure)", "", "", "8.3"],
+             ["CSF (cloth-simulation-filter), best of a grid (issue figure)", "", "", "27.7"]]
+    print(f"\n## 5. ISPRS sample 11 against its reference ground ({len(c):,} points, {truth.sum():,} ground)")
+    table(rows, ["method", "type I %", "type II %", "total %"])
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=10_000_000)
+    ap.add_argument("--open3d-points", type=int, default=1_000_000,
+                    help="scan size for the Open3D comparison (its radius search is slow on dense scans)")
+    ap.add_argument("--skip", nargs="*", default=[], choices=["speed", "open3d", "accuracy", "real"])
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory() as tmp:
+        if "speed" not in args.skip:
+            speed(args.points, Path(tmp))
+    if "open3d" not in args.skip:
+        against_open3d(args.open3d_points)
+    if "accuracy" not in args.skip:
+        accuracy(args.points)
+    if "real" not in args.skip:
+        real_scans()
+
+
+if __name__ == "__main__":
+    main()
