@@ -100,6 +100,7 @@ def space_figure(path, space, xyz, view: str = "top", limit: int = 100_000) -> P
         col[(status == ATTENTION_NEEDED).any(axis=2)] = ATTENTION_NEEDED
         col[(status == DANGEROUS).any(axis=2)] = DANGEROUS
         col[(col < 0) & (status == FREE).any(axis=2)] = FREE
+        col[col < 0] = UNKNOWN
         rgba = np.zeros(status.shape[:2] + (4,))
         from matplotlib.colors import to_rgba
 
@@ -120,7 +121,8 @@ def space_figure(path, space, xyz, view: str = "top", limit: int = 100_000) -> P
         ax.voxels(X, Y, Z, filled, facecolors=colours, edgecolor="#00000022")
         _equal_3d(ax, np.c_[[gx[0], gy[0], gz[0]], [gx[-1], gy[-1], gz[-1]]].T)
     ax.set_title("space cells ({:g} m)".format(space.cell))
-    _legend(ax, [STATUS_COLOURS[k] for k in (DANGEROUS, ATTENTION_NEEDED, FREE)])
+    _legend(ax, [STATUS_COLOURS[k] for k in (DANGEROUS, ATTENTION_NEEDED, FREE)]
+            + ([STATUS_COLOURS[UNKNOWN]] if view == "top" else []))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
