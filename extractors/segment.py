@@ -40,6 +40,10 @@ class SegmentParams:
         across and ``merge_gap_z`` vertically are merged: far from the scanner
         a surface breaks into pieces farther apart than F (None: no merging,
         the paper's rule alone).
+    wall_gap : float
+        A piece of wall (a building slab thinner than ``slab_max_thickness``)
+        joins the building pieces it meets when lengthened by this much (m)
+        at each end: a wall breaks at every door and window. 0: off.
     building_min_height, building_min_footprint, slab_max_thickness : float
         A building segment lower (m) and smaller in footprint (m2) than these,
         and thicker than a wall (m), is a car, a container or a loose block:
@@ -53,6 +57,7 @@ class SegmentParams:
     min_points: int = 30
     merge_gap: float | None = 1.0
     merge_gap_z: float = 3.0
+    wall_gap: float = 3.0
     building_min_height: float = 2.5
     building_min_footprint: float = 15.0
     slab_max_thickness: float = 0.6
@@ -152,6 +157,14 @@ def _link_voxels(mode, vkeys, dims, begin, end, pts, link2, cv, nv, cos_max, ste
                         parent[rb] = ra
                     else:
                         parent[ra] = rb
+
+
+@nb.njit(cache=True)
+def _union(parent, a, b):
+    ra = _find(parent, a)
+    rb = _find(parent, b)
+    if ra != rb:
+        parent[max(ra, rb)] = min(ra, rb)
 
 
 @nb.njit(cache=True)
@@ -398,6 +411,39 @@ def _pillars(cls, bmin, bmax, obb_h, p):
     return out
 
 
+def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p):
+    """Roots after joining building pieces along walls: a wall piece (a thin slab) reaches
+    ``wall_gap`` further along its length (across a door or a window) and 0.5 m across it.
+
+    Returns None when nothing joins.
+    """
+    slab = (cls == AREA_CODES["building"]) & (2 * obb_h[:, 1] < p.slab_max_thickness) & (2 * obb_h[:, 0] >= 1.0)
+    if not slab.any():
+        return None
+    lo, hi = bmin.copy(), bmax.copy()
+    s = np.flatnonzero(slab)
+    c, sn = np.cos(yaw[s]), np.sin(yaw[s])
+    along = obb_h[s, 0] + p.wall_gap
+    across = obb_h[s, 1] + 0.5
+    # the axis-aligned box of the lengthened slab
+    ex = np.abs(c) * along + np.abs(sn) * across
+    ey = np.abs(sn) * along + np.abs(c) * across
+    lo[s, 0], hi[s, 0] = obb_c[s, 0] - ex, obb_c[s, 0] + ex
+    lo[s, 1], hi[s, 1] = obb_c[s, 1] - ey, obb_c[s, 1] + ey
+    # a lengthened piece must meet another piece as it is (two lengthened walls would bridge twice the gap)
+    b = np.flatnonzero(cls == AREA_CODES["building"])
+    gz = max(p.merge_gap or 0.0, p.merge_gap_z)
+    meet = ((lo[b][:, None, :2] <= bmax[b][None, :, :2]) & (bmin[b][None, :, :2] <= hi[b][:, None, :2])).all(axis=2)
+    meet &= (bmin[b][None, :, 2] <= bmax[b][:, None, 2] + gz) & (bmin[b][:, None, 2] <= bmax[b][None, :, 2] + gz)
+    n = len(cls)
+    parent = np.arange(n, dtype=np.int64)
+    for i, j in zip(*np.nonzero(meet | meet.T)):
+        if i < j:
+            _union(parent, b[i], b[j])
+    root = _roots(parent)
+    return root if (root != np.arange(n)).any() else None
+
+
 def _relabel_points(out_codes, labels, old_cls, new_cls):
     changed = new_cls != old_cls
     if changed.any():
@@ -457,6 +503,15 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
             merged_cls[dense] = cls
             cls, nxt = merged_cls, int(dense.max()) + 1
     bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
+    if nxt > 1 and p.wall_gap:
+        merged = _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p)
+        if merged is not None:
+            _, dense = np.unique(merged, return_inverse=True)
+            raw = np.where(has, dense[np.maximum(raw, 0)], -1)
+            merged_cls = np.zeros(int(dense.max()) + 1, dtype=np.uint8)
+            merged_cls[dense] = cls
+            cls, nxt = merged_cls, int(dense.max()) + 1
+            bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
     if nxt:
         new_cls = _pillars(cls, bmin, bmax, obb_h, p)
         new_cls[_blocks(cls, bmin, bmax, obb_h, p) & (new_cls == cls)] = AREA_CODES["other"]

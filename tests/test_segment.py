@@ -73,3 +73,28 @@ def test_small_segments_are_left_out_but_keep_no_id():
     xyz = np.array([[0.0, 0, 0], [0.1, 0, 0], [5, 5, 5]])
     s = segment(xyz, np.array([6, 6, 6]), SegmentParams(distance=0.2, min_points=2))
     assert len(s) == 1 and s.labels.tolist() == [0, 0, -1]
+
+
+def test_wall_pieces_join_across_a_door_but_not_across_the_street():
+    rng = np.random.default_rng(5)
+
+    def wall(x0, x1, y, n=3000):
+        return np.c_[rng.uniform(x0, x1, n), np.full(n, y) + rng.normal(0, 0.01, n), rng.uniform(0, 6, n)]
+
+    # one building's wall broken by a 2 m door, and a second building 6 m further along the street
+    xyz = np.vstack([wall(0, 8, 0), wall(10, 18, 0), wall(24, 32, 0)])
+    s = segment(xyz, np.full(len(xyz), 6), SegmentParams(distance=0.3))
+    assert len(s) == 2
+    assert len(np.unique(s.labels[:6000])) == 1 and s.labels[6000] != s.labels[0]
+    off = segment(xyz, np.full(len(xyz), 6), SegmentParams(distance=0.3, wall_gap=0.0))
+    assert len(off) == 3
+
+
+def test_a_car_by_a_wall_stays_a_car():
+    rng = np.random.default_rng(6)
+    wall = np.c_[rng.uniform(0, 10, 6000), np.zeros(6000), rng.uniform(0, 6, 6000)]
+    car = rng.uniform([3, 2, 0], [7.5, 3.8, 1.5], (3000, 3))      # 4.5 x 1.8 x 1.5 m, 2 m from the wall
+    xyz = np.vstack([wall, car])
+    s = segment(xyz, np.full(len(xyz), 6), SegmentParams(distance=0.3))
+    assert sorted(s.area_class.tolist()) == [1, 6]
+    assert (s.codes[6000:] == 1).all() and (s.codes[:6000] == 6).all()
