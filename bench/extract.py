@@ -9,8 +9,9 @@
    against SSS's extraction, which does more (space cells, area classes).
 3. Accuracy against ground truth: per-class precision, recall and IoU on the
    synthetic scan, the 2D grid next to the 3D grid, ground growth next to the
-   paper's single plane, building instances, sample_c.las (building against
-   ground) and ISPRS sample 11 (type I, type II and total error).
+   paper's single plane, building instances, two other synthetic scenes,
+   sample_c.las (building against ground) and ISPRS sample 11 (type I,
+   type II and total error).
 
     python bench/extract.py [--points 10000000] [--open3d-points 1000000]
 """
@@ -136,6 +137,21 @@ def accuracy(points: int) -> None:
           ", ".join(f"{seen[b]}:{iou[b]:.2f}" for b in sorted(iou, key=lambda b: -seen[b])))
 
 
+def other_scenes(points: int) -> None:
+    rows = []
+    for seed in (1, 2):
+        scan = synthetic_scan(points, seed=seed, scanners=3)
+        ex = extract(scan.cloud)
+        s = class_scores(scan.cloud.classification[ex.keep], ex.codes)
+        b = [o.instance for o in scan.scene.objects if o.kind == "building"]
+        iou = best_iou(scan.cloud.instance[ex.keep], ex.segment_ids, b)
+        rows.append([seed, f"{s['overall_accuracy']:.4f}"] + [f"{s[c]['recall']:.3f}" for c in
+                                                              ("ground", "building", "vegetation", "other")]
+                    + [f"{sum(v >= 0.8 for v in iou.values())} of {len(iou)}"])
+    print(f"\n## 3b. Other scenes (seeds 1 and 2, {points:,}-point scans from 3 scanners), recall per class")
+    table(rows, ["seed", "OA", "ground", "building", "vegetation", "other", "buildings matched"])
+
+
 def real_scans() -> None:
     air = ExtractParams.profile("airborne")
     c = read_cloud(DATA / "sample_c.las")
@@ -172,7 +188,7 @@ def main(argv=None) -> None:
     ap.add_argument("--points", type=int, default=10_000_000)
     ap.add_argument("--open3d-points", type=int, default=1_000_000,
                     help="scan size for the Open3D comparison (its radius search is slow on dense scans)")
-    ap.add_argument("--skip", nargs="*", default=[], choices=["speed", "open3d", "accuracy", "real"])
+    ap.add_argument("--skip", nargs="*", default=[], choices=["speed", "open3d", "accuracy", "seeds", "real"])
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         if "speed" not in args.skip:
@@ -181,6 +197,8 @@ def main(argv=None) -> None:
         against_open3d(args.open3d_points)
     if "accuracy" not in args.skip:
         accuracy(args.points)
+    if "seeds" not in args.skip:
+        other_scenes(args.points // 2)
     if "real" not in args.skip:
         real_scans()
 
