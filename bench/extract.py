@@ -122,7 +122,7 @@ def accuracy(points: int) -> None:
     for name, params in (("3D grid, ground growth (default)", ex.params.area),
                          ("2D grid, ground growth", replace(ex.params.area, grid="2d", major_fraction=None)),
                          ("3D grid, the paper's single ground plane", replace(ex.params.area, ground_method="plane"))):
-        codes = classify_area(ex.xyz, ex.normals, params, curvature=ex.prep.curvature).codes
+        codes = classify_area(ex.xyz, ex.normals, params, curvature=ex.prep.curvature, planarity=ex.prep.planarity).codes
         v = class_scores(truth, codes)
         variants.append([name, f"{v['overall_accuracy']:.4f}"] + [f"{v[c]['recall']:.3f}" for c in
                                                                    ("ground", "building", "vegetation", "other")])

@@ -100,13 +100,18 @@ class AreaParams:
         Lowest surface: grid cell (m), slope limit of the opening (m per m),
         largest object (m), height above the surface still ground (m), and
         the extra height allowed per unit of local slope (m per m).
+    rough_planarity : float
+        With planarities given: a point is rough below this planarity
+        ((lambda_mid - lambda_min) / lambda_max; measured medians: walls 0.79,
+        rubble 0.56, trees 0.29, bushes 0.33).
     rough_curvature : float
-        With curvatures given: a point is rough above this surface variation
-        (lambda_min / sum; a plane with 2 mm noise is about 1e-3, leaves 0.03 to 0.2).
+        With only curvatures given: a point is rough above this surface
+        variation (lambda_min / sum; a plane with 2 mm noise is about 1e-3,
+        leaves 0.03 to 0.2).
     vegetation_rough_fraction : float
-        With curvatures given: a cell with more than D groups is vegetation only
-        when at least this fraction of its points is rough; otherwise it is a
-        heap of planar slabs, i.e. rubble, and building.
+        With planarities or curvatures given: a cell with more than D groups is
+        vegetation only when at least this fraction of its points is rough;
+        otherwise it is a heap of planar slabs, i.e. rubble, and building.
     seed : int
         Random seed of the RANSAC searches.
     """
@@ -134,6 +139,7 @@ class AreaParams:
     surface_threshold: float = 0.3
     surface_slope_scale: float = 2.0
     rough_curvature: float = 0.02
+    rough_planarity: float = 0.3
     vegetation_rough_fraction: float = 0.35
     seed: int = 0
 
@@ -438,7 +444,7 @@ def _classify_cells(p, xyz, normals, bins, bins2, nbins, rough, rest, flat, ncel
         cls[scattered & (rough_frac >= p.vegetation_rough_fraction)] = C_VEGETATION
         building = building | (scattered & (rough_frac < p.vegetation_rough_fraction))
     cls[building] = C_BUILDING
-    return cls, checked
+    return cls, checked, scattered
 
 
 @dataclass
@@ -452,10 +458,11 @@ class AreaResult:
     cell_size: np.ndarray       # (3,) B, B, H (H = column height on the 2D grid)
     cell_class: np.ndarray      # (nx, ny, nz) uint8 C_* after correction
     stats: dict
+    heap: np.ndarray | None = None   # (n,) bool: in a checked cell with more than D direction groups
 
 
 def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | None = None,
-                  curvature: np.ndarray | None = None) -> AreaResult:
+                  curvature: np.ndarray | None = None, planarity: np.ndarray | None = None) -> AreaResult:
     """Classify every point of a cloud with normals into ground, building, vegetation or other.
 
     Examples
@@ -507,15 +514,21 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     bins, nbins = bin_normals(normals, p.bin_deg)
     bins2, nbins2 = bin_normals(normals, p.bin_deg, turned=True)
     nbins = max(nbins, nbins2)
-    rough = None if curvature is None else np.asarray(curvature) > p.rough_curvature
-    cls, checked = _classify_cells(p, xyz, normals, bins, bins2, nbins, rough, rest, flat, ncell)
+    # rough: foliage-like neighbourhoods; planarity tells leaves from the faces and edges of rubble
+    # better than curvature does (rubble edges curve too, but stay planar on one side)
+    rough = None
+    if planarity is not None:
+        rough = np.asarray(planarity) < p.rough_planarity
+    elif curvature is not None:
+        rough = np.asarray(curvature) > p.rough_curvature
+    cls, checked, scattered = _classify_cells(p, xyz, normals, bins, bins2, nbins, rough, rest, flat, ncell)
     # cells too sparse to check, with no checked neighbour either (far from the scanner): the
     # same tests on cells twice and four times as large
     coarse = []
     for factor in (2, 4):
         cflat, cshape = _cell_index(xyz, lo, p.cell * factor, None if height is None else height * factor, hi)
-        ccls, cchecked = _classify_cells(p, xyz, normals, bins, bins2, nbins, rough, rest, cflat,
-                                         int(np.prod(cshape)))
+        ccls, cchecked, _ = _classify_cells(p, xyz, normals, bins, bins2, nbins, rough, rest, cflat,
+                                            int(np.prod(cshape)))
         coarse.append((cflat, np.where(cchecked, ccls, C_NONE)))
     point_cls = np.full(n, C_OTHER, dtype=np.uint8)
 
@@ -565,5 +578,6 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
         "cells_other": int((corrected == C_OTHER).sum()),
         "corrected_cells": int((corrected != cell_grid).sum()),
     }
+    heap = scattered[flat] & ~(ground | extended)
     h = (xyz[:, 2].max() - lo[2]) + 1e-9 if p.grid == "2d" else p.cell_height
-    return AreaResult(codes, seed, np.r_[pn, pd], lo, np.array([p.cell, p.cell, h]), cell_final, stats)
+    return AreaResult(codes, seed, np.r_[pn, pd], lo, np.array([p.cell, p.cell, h]), cell_final, stats, heap)

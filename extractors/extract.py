@@ -128,10 +128,10 @@ def extract(cloud: PointCloud, params: ExtractParams | None = None, progress=Non
     space = classify_space(cloud.xyz if p.space.points == "raw" else xyz, origins, p.space)
     timings["space"] = time.perf_counter() - t
     t = stage("area")
-    area = classify_area(xyz, prep.normals, p.area, curvature=prep.curvature)
+    area = classify_area(xyz, prep.normals, p.area, curvature=prep.curvature, planarity=prep.planarity)
     timings["area"] = time.perf_counter() - t
     t = stage("segment")
-    seg = segment(xyz, area.codes, p.segment)
+    seg = segment(xyz, area.codes, p.segment, heap=area.heap)
     codes = seg.codes
     timings["segment"] = time.perf_counter() - t
     t = stage("model")

@@ -44,6 +44,10 @@ class SegmentParams:
         A piece of wall (a building slab thinner than ``slab_max_thickness``)
         joins the building pieces it meets when lengthened by this much (m)
         at each end: a wall breaks at every door and window. 0: off.
+    heap_fraction : float
+        With a heap mask given (points in cells of many direction groups):
+        touching building and vegetation segments with more than this fraction
+        of heap points take the majority class (rubble or a crown).
     building_min_height, building_min_footprint, slab_max_thickness : float
         A building segment lower (m) and smaller in footprint (m2) than these,
         and thicker than a wall (m), is a car, a container or a loose block:
@@ -58,6 +62,7 @@ class SegmentParams:
     merge_gap: float | None = 1.0
     merge_gap_z: float = 3.0
     wall_gap: float = 3.0
+    heap_fraction: float = 0.5
     building_min_height: float = 2.5
     building_min_footprint: float = 15.0
     slab_max_thickness: float = 0.6
@@ -452,7 +457,41 @@ def _relabel_points(out_codes, labels, old_cls, new_cls):
         out_codes[hit] = new_cls[labels[hit]]
 
 
-def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = None) -> Segments:
+def _settle_heaps(cls, raw, has, heap, bmin, bmax, p):
+    """New classes for heaps: touching building and vegetation segments, each mostly made of points
+    from cells with many direction groups, take the class that holds most of their points.
+
+    Such a heap is rubble with a few rough patches, or a crown with a few flat leaves; the
+    cell rule alone splits either one between the two classes.
+    """
+    n = len(cls)
+    count = np.bincount(raw[has], minlength=n)
+    heaped = np.bincount(raw[has], weights=heap[has].astype(float), minlength=n)
+    cand = np.flatnonzero(np.isin(cls, (AREA_CODES["building"], AREA_CODES["vegetation"]))
+                          & (heaped > p.heap_fraction * np.maximum(count, 1)))
+    if len(cand) < 2:
+        return cls
+    g = p.merge_gap or 0.0
+    lo, hi = bmin[cand], bmax[cand]
+    touch = ((lo[:, None] <= hi[None] + g) & (lo[None] <= hi[:, None] + g)).all(axis=2)
+    touch &= cls[cand][:, None] != cls[cand][None]
+    parent = np.arange(n, dtype=np.int64)
+    for i, j in zip(*np.nonzero(np.triu(touch, 1))):
+        _union(parent, cand[i], cand[j])
+    root = _roots(parent)
+    out = cls.copy()
+    groups = np.unique(root[cand])
+    for r in groups:
+        members = cand[root[cand] == r]
+        if len(members) < 2:
+            continue
+        votes = {c: count[members[cls[members] == c]].sum() for c in (AREA_CODES["building"], AREA_CODES["vegetation"])}
+        out[members] = max(votes, key=votes.get)
+    return out
+
+
+def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = None,
+            heap: np.ndarray | None = None) -> Segments:
     """Seed-growth segmentation of a classified cloud (ASPRS ``codes`` per point).
 
     The paper's seed growth per class (exact, distance F), then two steps
@@ -512,6 +551,10 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
             merged_cls[dense] = cls
             cls, nxt = merged_cls, int(dense.max()) + 1
             bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
+    if nxt and heap is not None:
+        new_cls = _settle_heaps(cls, raw, has, np.asarray(heap, bool), bmin, bmax, p)
+        _relabel_points(out_codes, raw, cls, new_cls)
+        cls = new_cls
     if nxt:
         new_cls = _pillars(cls, bmin, bmax, obb_h, p)
         new_cls[_blocks(cls, bmin, bmax, obb_h, p) & (new_cls == cls)] = AREA_CODES["other"]

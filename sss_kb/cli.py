@@ -266,7 +266,8 @@ def cmd_extract(args) -> int:
         from extractors.figures import write_figures
 
         other = replace(params.area, grid="2d" if params.area.grid == "3d" else "3d", major_fraction=None)
-        alt = classify_area(ex.xyz, ex.normals, other, curvature=ex.prep.curvature).codes
+        alt = classify_area(ex.xyz, ex.normals, other, curvature=ex.prep.curvature,
+                            planarity=ex.prep.planarity).codes
         c2, c3 = (alt, ex.area.codes) if params.area.grid == "3d" else (ex.area.codes, alt)
         files = write_figures(args.figures, ex, c2, c3)
         print(f"wrote {len(files)} figures to {args.figures}")

@@ -98,3 +98,17 @@ def test_a_car_by_a_wall_stays_a_car():
     s = segment(xyz, np.full(len(xyz), 6), SegmentParams(distance=0.3))
     assert sorted(s.area_class.tolist()) == [1, 6]
     assert (s.codes[6000:] == 1).all() and (s.codes[:6000] == 6).all()
+
+
+def test_a_heap_takes_its_majority_class():
+    rng = np.random.default_rng(7)
+    pile = rng.uniform([0, 0, 0], [6, 6, 2], (8000, 3))
+    crown = rng.normal([20, 20, 5], 1.0, (6000, 3))
+    xyz = np.vstack([pile, crown])
+    codes = np.r_[np.where(pile[:, 0] < 2, 5, 6), np.where(crown[:, 0] < 19.3, 6, 5)].astype(np.uint8)
+    heap = np.ones(len(xyz), bool)
+    s = segment(xyz, codes, SegmentParams(distance=0.5), heap=heap)
+    assert (s.codes[:8000] == 6).all() and (s.codes[8000:] == 5).all()
+    # without the heap mask the cell classes stand
+    s0 = segment(xyz, codes, SegmentParams(distance=0.5))
+    assert (s0.codes == codes).mean() > 0.99
