@@ -458,8 +458,9 @@ def _relabel_points(out_codes, labels, old_cls, new_cls):
 
 
 def _settle_heaps(cls, raw, has, heap, bmin, bmax, p):
-    """New classes for heaps: touching building and vegetation segments, each mostly made of points
-    from cells with many direction groups, take the class that holds most of their points.
+    """New classes for heaps, and the segments they merge into: touching building and vegetation
+    segments, each mostly made of points from cells with many direction groups, become one segment
+    of the class that holds most of their points.
 
     Such a heap is rubble with a few rough patches, or a crown with a few flat leaves; the
     cell rule alone splits either one between the two classes.
@@ -470,7 +471,7 @@ def _settle_heaps(cls, raw, has, heap, bmin, bmax, p):
     cand = np.flatnonzero(np.isin(cls, (AREA_CODES["building"], AREA_CODES["vegetation"]))
                           & (heaped > p.heap_fraction * np.maximum(count, 1)))
     if len(cand) < 2:
-        return cls
+        return cls, None
     g = p.merge_gap or 0.0
     lo, hi = bmin[cand], bmax[cand]
     touch = ((lo[:, None] <= hi[None] + g) & (lo[None] <= hi[:, None] + g)).all(axis=2)
@@ -487,7 +488,7 @@ def _settle_heaps(cls, raw, has, heap, bmin, bmax, p):
             continue
         votes = {c: count[members[cls[members] == c]].sum() for c in (AREA_CODES["building"], AREA_CODES["vegetation"])}
         out[members] = max(votes, key=votes.get)
-    return out
+    return out, root
 
 
 def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = None,
@@ -552,9 +553,16 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
             cls, nxt = merged_cls, int(dense.max()) + 1
             bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
     if nxt and heap is not None:
-        new_cls = _settle_heaps(cls, raw, has, np.asarray(heap, bool), bmin, bmax, p)
+        new_cls, root = _settle_heaps(cls, raw, has, np.asarray(heap, bool), bmin, bmax, p)
         _relabel_points(out_codes, raw, cls, new_cls)
         cls = new_cls
+        if root is not None:
+            _, dense = np.unique(root, return_inverse=True)
+            raw = np.where(has, dense[np.maximum(raw, 0)], -1)
+            merged_cls = np.zeros(int(dense.max()) + 1, dtype=np.uint8)
+            merged_cls[dense] = cls
+            cls, nxt = merged_cls, int(dense.max()) + 1
+            bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
     if nxt:
         new_cls = _pillars(cls, bmin, bmax, obb_h, p)
         new_cls[_blocks(cls, bmin, bmax, obb_h, p) & (new_cls == cls)] = AREA_CODES["other"]
