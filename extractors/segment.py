@@ -459,8 +459,8 @@ def _relabel_points(out_codes, labels, old_cls, new_cls):
 
 def _settle_heaps(cls, raw, has, heap, bmin, bmax, p):
     """New classes for heaps, and the segments they merge into: touching building and vegetation
-    segments, each mostly made of points from cells with many direction groups, become one segment
-    of the class that holds most of their points.
+    segments, each mostly made of points from cells with many direction groups, take the class
+    that holds most of their points; a piece that changes class joins its largest neighbour.
 
     Such a heap is rubble with a few rough patches, or a crown with a few flat leaves; the
     cell rule alone splits either one between the two classes.
@@ -474,21 +474,28 @@ def _settle_heaps(cls, raw, has, heap, bmin, bmax, p):
         return cls, None
     g = p.merge_gap or 0.0
     lo, hi = bmin[cand], bmax[cand]
-    touch = ((lo[:, None] <= hi[None] + g) & (lo[None] <= hi[:, None] + g)).all(axis=2)
-    touch &= cls[cand][:, None] != cls[cand][None]
+    near = ((lo[:, None] <= hi[None] + g) & (lo[None] <= hi[:, None] + g)).all(axis=2)
+    touch = near & (cls[cand][:, None] != cls[cand][None])
     parent = np.arange(n, dtype=np.int64)
     for i, j in zip(*np.nonzero(np.triu(touch, 1))):
         _union(parent, cand[i], cand[j])
     root = _roots(parent)
     out = cls.copy()
-    groups = np.unique(root[cand])
-    for r in groups:
+    for r in np.unique(root[cand]):
         members = cand[root[cand] == r]
         if len(members) < 2:
             continue
         votes = {c: count[members[cls[members] == c]].sum() for c in (AREA_CODES["building"], AREA_CODES["vegetation"])}
         out[members] = max(votes, key=votes.get)
-    return out, root
+    # a piece that changed class joins the largest piece it touches that kept that class; the
+    # pieces that kept their class stay apart (two rubble piles linked by a tree are two buildings)
+    merged = np.arange(n, dtype=np.int64)
+    changed = out[cand] != cls[cand]
+    for i in np.flatnonzero(changed):
+        js = np.flatnonzero(near[i] & ~changed & (out[cand] == out[cand[i]]))
+        if len(js):
+            _union(merged, cand[i], cand[js[np.argmax(count[cand][js])]])
+    return out, _roots(merged)
 
 
 def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = None,
