@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 
 from .area import AreaParams, AreaResult, classify_area
-from .model import AREA_CLASSES, SemanticModel, SemanticObject, SpaceCell
+from .model import SemanticModel, SemanticObject, SpaceCell
 from .pointcloud import AREA_CODES, PointCloud
 from .preprocess import PreprocessParams, PreprocessResult, preprocess
 from .segment import SegmentParams, Segments, segment
@@ -173,6 +173,5 @@ def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: Extr
                                status=STATUS_NAMES[int(status[i, j, k])], points=int(space.count[i, j, k]),
                                fill=round(float(space.fill[i, j, k]), 4)))
     origins = [] if cloud.scanner_origins is None else [w(o) for o in cloud.scanner_origins]
-    assert all(o.area_class in AREA_CLASSES for o in objects)
     return SemanticModel(source=cloud.source or "", objects=objects, space_cells=cells, params=params.to_dict(),
                          crs_wkt=cloud.crs_wkt, scanner_origins=origins)

@@ -1,7 +1,5 @@
 """Point-cloud readers and writers, on the real scans in ../shared/data and on broken copies of them."""
 
-import os
-
 import numpy as np
 import pytest
 
