@@ -129,6 +129,13 @@ def accuracy(points: int) -> None:
     print("\narea classification alone (before the segment shape checks), recall per class:")
     table(variants, ["variant", "OA", "ground", "building", "vegetation", "other"])
     inst = scan.cloud.instance[ex.keep]
+    kinds = {"standing building": [o.instance for o in scan.scene.objects
+                                   if o.kind == "building" and o.damage != "collapsed"],
+             "collapsed building": [o.instance for o in scan.scene.objects if o.damage == "collapsed"],
+             "tree": [o.instance for o in scan.scene.objects if o.kind == "tree"],
+             "bush": [o.instance for o in scan.scene.objects if o.kind == "bush"]}
+    print("\nmedian planarity (what tells rubble from foliage): " + ", ".join(
+        f"{k} {np.median(ex.prep.planarity[np.isin(inst, v)]):.2f}" for k, v in kinds.items()))
     buildings = [o.instance for o in scan.scene.objects if o.kind == "building"]
     iou = best_iou(inst, ex.segment_ids, buildings)
     seen = {b: int((inst == b).sum()) for b in iou}

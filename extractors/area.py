@@ -102,8 +102,9 @@ class AreaParams:
         the extra height allowed per unit of local slope (m per m).
     rough_planarity : float
         With planarities given: a point is rough below this planarity
-        ((lambda_mid - lambda_min) / lambda_max; measured medians: walls 0.79,
-        rubble 0.56, trees 0.29, bushes 0.33).
+        ((lambda_mid - lambda_min) / lambda_max; medians on the synthetic
+        scan, from ``bench/extract.py``: standing buildings 0.80, collapsed
+        0.79, trees 0.32, bushes 0.30).
     rough_curvature : float
         With only curvatures given: a point is rough above this surface
         variation (lambda_min / sum; a plane with 2 mm noise is about 1e-3,

@@ -166,9 +166,8 @@ def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: Extr
             obb_yaw_deg=round(float(np.degrees(seg.obb_yaw[i])), 2)))
     cells = []
     status = space.status
-    for idx in np.argwhere(np.ones(status.shape, bool)):
-        lo, hi = space.cell_bounds(idx)
-        i, j, k = (int(x) for x in idx)
+    for i, j, k in np.ndindex(status.shape):
+        lo, hi = space.cell_bounds((i, j, k))
         cells.append(SpaceCell(index=[i, j, k], bbox_min=w(lo), bbox_max=w(hi),
                                status=STATUS_NAMES[int(status[i, j, k])], points=int(space.count[i, j, k]),
                                fill=round(float(space.fill[i, j, k]), 4)))

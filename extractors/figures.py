@@ -29,6 +29,13 @@ def _plt():
     return plt
 
 
+def _save(plt, fig, path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
 def _sample(n: int, limit: int) -> np.ndarray:
     if n <= limit:
         return np.arange(n)
@@ -81,10 +88,7 @@ def class_figure(path, xyz, codes_2d, codes_3d, view: str = "top", limit: int = 
         _scatter(ax, view, xyz[idx], colours)
         ax.set_title(f"area classes, {title}")
         _legend(ax, CLASS_COLOURS.values())
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return _save(plt, fig, path)
 
 
 def space_figure(path, space, xyz, view: str = "top", limit: int = 100_000) -> Path:
@@ -123,10 +127,7 @@ def space_figure(path, space, xyz, view: str = "top", limit: int = 100_000) -> P
     ax.set_title("space cells ({:g} m)".format(space.cell))
     _legend(ax, [STATUS_COLOURS[k] for k in (DANGEROUS, ATTENTION_NEEDED, FREE)]
             + ([STATUS_COLOURS[UNKNOWN]] if view == "top" else []))
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return _save(plt, fig, path)
 
 
 def segment_figure(path, xyz, labels, view: str = "top", limit: int = 200_000) -> Path:
@@ -141,10 +142,7 @@ def segment_figure(path, xyz, labels, view: str = "top", limit: int = 200_000) -
     ax = _axes(fig, view, (1, 1, 1))
     _scatter(ax, view, xyz[idx], colours)
     ax.set_title(f"segments ({m})")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return _save(plt, fig, path)
 
 
 def write_figures(directory, extraction, codes_2d: np.ndarray, codes_3d: np.ndarray) -> list[Path]:

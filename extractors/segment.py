@@ -299,25 +299,18 @@ def _object_stats(xyz, labels, m, out_min, out_max, out_sum, out_cov, out_count)
 
 
 @nb.njit(cache=True)
-def _merge_boxes(order, bmin, bmax, cls, gaps, gap_z, parent):
-    """Union the boxes of one class within their class's gap across and ``gap_z`` vertically (sweep along x)."""
+def _merge_boxes(order, bmin, bmax, cls, gap, gap_z, parent):
+    """Union the boxes of one class within ``gap`` across and ``gap_z`` vertically (sweep along x)."""
     m = order.shape[0]
-    gmax = gaps.max() if m else 0.0
     for t in range(m):
         a = order[t]
         for u in range(t + 1, m):
             b = order[u]
-            if bmin[b, 0] > bmax[a, 0] + gmax:
+            if bmin[b, 0] > bmax[a, 0] + gap:
                 break
-            if cls[a] != cls[b]:
-                continue
-            gap = gaps[a]
-            if (bmin[b, 0] <= bmax[a, 0] + gap and bmin[b, 1] <= bmax[a, 1] + gap and bmin[a, 1] <= bmax[b, 1] + gap
+            if (cls[a] == cls[b] and bmin[b, 1] <= bmax[a, 1] + gap and bmin[a, 1] <= bmax[b, 1] + gap
                     and bmin[b, 2] <= bmax[a, 2] + gap_z and bmin[a, 2] <= bmax[b, 2] + gap_z):
-                ra = _find(parent, a)
-                rb = _find(parent, b)
-                if ra != rb:
-                    parent[max(ra, rb)] = min(ra, rb)
+                _union(parent, a, b)
 
 
 @nb.njit(cache=True)
@@ -449,6 +442,14 @@ def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p):
     return root if (root != np.arange(n)).any() else None
 
 
+def _collapse(raw, has, root, cls):
+    """Point labels, classes and count after merging segments into their roots (numbered 0..m-1)."""
+    _, dense = np.unique(root, return_inverse=True)
+    merged_cls = np.zeros(int(dense.max()) + 1, dtype=np.uint8)
+    merged_cls[dense] = cls
+    return np.where(has, dense[np.maximum(raw, 0)], -1), merged_cls, len(merged_cls)
+
+
 def _relabel_points(out_codes, labels, old_cls, new_cls):
     changed = new_cls != old_cls
     if changed.any():
@@ -539,36 +540,22 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
             bmin = np.full((nxt, 3), np.inf)
             bmax = np.full((nxt, 3), -np.inf)
             _boxes(xyz, raw, bmin, bmax)
-            gap = np.full(nxt, p.merge_gap)
             parent = np.arange(nxt, dtype=np.int64)
-            _merge_boxes(np.argsort(bmin[:, 0], kind="stable"), bmin, bmax, cls.astype(np.int64), gap,
-                         max(p.merge_gap, p.merge_gap_z), parent)
-            root = _roots(parent)
-            _, dense = np.unique(root, return_inverse=True)
-            raw = np.where(has, dense[np.maximum(raw, 0)], -1)
-            merged_cls = np.zeros(int(dense.max()) + 1, dtype=np.uint8)
-            merged_cls[dense] = cls
-            cls, nxt = merged_cls, int(dense.max()) + 1
+            _merge_boxes(np.argsort(bmin[:, 0], kind="stable"), bmin, bmax, cls.astype(np.int64),
+                         float(p.merge_gap), float(max(p.merge_gap, p.merge_gap_z)), parent)
+            raw, cls, nxt = _collapse(raw, has, _roots(parent), cls)
     bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
     if nxt > 1 and p.wall_gap:
         merged = _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p)
         if merged is not None:
-            _, dense = np.unique(merged, return_inverse=True)
-            raw = np.where(has, dense[np.maximum(raw, 0)], -1)
-            merged_cls = np.zeros(int(dense.max()) + 1, dtype=np.uint8)
-            merged_cls[dense] = cls
-            cls, nxt = merged_cls, int(dense.max()) + 1
+            raw, cls, nxt = _collapse(raw, has, merged, cls)
             bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
     if nxt and heap is not None:
         new_cls, root = _settle_heaps(cls, raw, has, np.asarray(heap, bool), bmin, bmax, p)
         _relabel_points(out_codes, raw, cls, new_cls)
         cls = new_cls
         if root is not None:
-            _, dense = np.unique(root, return_inverse=True)
-            raw = np.where(has, dense[np.maximum(raw, 0)], -1)
-            merged_cls = np.zeros(int(dense.max()) + 1, dtype=np.uint8)
-            merged_cls[dense] = cls
-            cls, nxt = merged_cls, int(dense.max()) + 1
+            raw, cls, nxt = _collapse(raw, has, root, cls)
             bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
     if nxt:
         new_cls = _pillars(cls, bmin, bmax, obb_h, p)
