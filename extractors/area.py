@@ -460,6 +460,7 @@ class AreaResult:
     cell_class: np.ndarray      # (nx, ny, nz) uint8 C_* after correction
     stats: dict
     heap: np.ndarray | None = None   # (n,) bool: in a checked cell with more than D direction groups
+    rough: np.ndarray | None = None  # (n,) bool: foliage-like neighbourhood (None without planarity or curvature)
 
 
 def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | None = None,
@@ -581,4 +582,4 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     }
     heap = scattered[flat] & ~(ground | extended)
     h = (xyz[:, 2].max() - lo[2]) + 1e-9 if p.grid == "2d" else p.cell_height
-    return AreaResult(codes, seed, np.r_[pn, pd], lo, np.array([p.cell, p.cell, h]), cell_final, stats, heap)
+    return AreaResult(codes, seed, np.r_[pn, pd], lo, np.array([p.cell, p.cell, h]), cell_final, stats, heap, rough)

@@ -48,6 +48,10 @@ class SegmentParams:
         With a heap mask given (points in cells of many direction groups):
         touching building and vegetation segments with more than this fraction
         of heap points take the majority class (rubble or a crown).
+    foliage_rough_fraction : float
+        With a rough mask given (foliage-like neighbourhoods): a vegetation
+        segment with at least this fraction of rough points stays vegetation
+        even when the heap it touches is mostly building (a tree beside rubble).
     building_min_height, building_min_footprint, slab_max_thickness : float
         A building segment lower (m) and smaller in footprint (m2) than these,
         and thicker than a wall (m), is a car, a container or a loose block:
@@ -63,6 +67,7 @@ class SegmentParams:
     merge_gap_z: float = 3.0
     wall_gap: float = 3.0
     heap_fraction: float = 0.5
+    foliage_rough_fraction: float = 0.35
     building_min_height: float = 2.5
     building_min_footprint: float = 15.0
     slab_max_thickness: float = 0.6
@@ -458,17 +463,22 @@ def _relabel_points(out_codes, labels, old_cls, new_cls):
         out_codes[hit] = new_cls[labels[hit]]
 
 
-def _settle_heaps(cls, raw, has, heap, bmin, bmax, p):
+def _settle_heaps(cls, raw, has, heap, rough, bmin, bmax, p):
     """New classes for heaps, and the segments they merge into: touching building and vegetation
     segments, each mostly made of points from cells with many direction groups, take the class
     that holds most of their points; a piece that changes class joins its largest neighbour.
 
     Such a heap is rubble with a few rough patches, or a crown with a few flat leaves; the
-    cell rule alone splits either one between the two classes.
+    cell rule alone splits either one between the two classes. A rough vegetation piece
+    (``rough``, per point) is a tree or a bush beside the rubble, not part of it: it stays.
     """
     n = len(cls)
     count = np.bincount(raw[has], minlength=n)
     heaped = np.bincount(raw[has], weights=heap[has].astype(float), minlength=n)
+    foliage = np.zeros(n, dtype=bool)
+    if rough is not None:
+        rough_count = np.bincount(raw[has], weights=rough[has].astype(float), minlength=n)
+        foliage = (cls == AREA_CODES["vegetation"]) & (rough_count >= p.foliage_rough_fraction * np.maximum(count, 1))
     cand = np.flatnonzero(np.isin(cls, (AREA_CODES["building"], AREA_CODES["vegetation"]))
                           & (heaped > p.heap_fraction * np.maximum(count, 1)))
     if len(cand) < 2:
@@ -487,7 +497,8 @@ def _settle_heaps(cls, raw, has, heap, bmin, bmax, p):
         if len(members) < 2:
             continue
         votes = {c: count[members[cls[members] == c]].sum() for c in (AREA_CODES["building"], AREA_CODES["vegetation"])}
-        out[members] = max(votes, key=votes.get)
+        winner = max(votes, key=votes.get)
+        out[members[~foliage[members]]] = winner
     # a piece that changed class joins the largest piece it touches that kept that class; the
     # pieces that kept their class stay apart (two rubble piles linked by a tree are two buildings)
     merged = np.arange(n, dtype=np.int64)
@@ -500,15 +511,18 @@ def _settle_heaps(cls, raw, has, heap, bmin, bmax, p):
 
 
 def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = None,
-            heap: np.ndarray | None = None) -> Segments:
+            heap: np.ndarray | None = None, rough: np.ndarray | None = None) -> Segments:
     """Seed-growth segmentation of a classified cloud (ASPRS ``codes`` per point).
 
-    The paper's seed growth per class (exact, distance F), then two steps
-    of our own: pieces of one object are merged (boxes within ``merge_gap``
-    across and ``merge_gap_z`` vertically), and each building segment is
-    checked by its shape: narrow pillars become trunks or poles
-    (:func:`_pillars`), low small blocks become other (:func:`_blocks`). The
-    refined per-point classes are in ``Segments.codes``.
+    The paper's seed growth per class (exact, distance F), then steps of
+    our own: pieces of one object are merged (boxes within ``merge_gap``
+    across and ``merge_gap_z`` vertically), wall pieces are joined across
+    openings (:func:`_join_walls`), heaps settle on one class
+    (:func:`_settle_heaps`, with ``heap`` and ``rough`` per point from the
+    area classification), and each building segment is checked by its
+    shape: narrow pillars become trunks or poles (:func:`_pillars`), low
+    small blocks become other (:func:`_blocks`). The refined per-point
+    classes are in ``Segments.codes``.
 
     Examples
     --------
@@ -551,7 +565,8 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
             raw, cls, nxt = _collapse(raw, has, merged, cls)
             bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
     if nxt and heap is not None:
-        new_cls, root = _settle_heaps(cls, raw, has, np.asarray(heap, bool), bmin, bmax, p)
+        new_cls, root = _settle_heaps(cls, raw, has, np.asarray(heap, bool), None if rough is None else np.asarray(rough, bool),
+                                      bmin, bmax, p)
         _relabel_points(out_codes, raw, cls, new_cls)
         cls = new_cls
         if root is not None:

@@ -112,3 +112,22 @@ def test_a_heap_takes_its_majority_class():
     # without the heap mask the cell classes stand
     s0 = segment(xyz, codes, SegmentParams(distance=0.5))
     assert (s0.codes == codes).mean() > 0.99
+
+
+def test_a_rough_tree_beside_rubble_stays_vegetation():
+    rng = np.random.default_rng(8)
+    pile = rng.uniform([0, 0, 0], [8, 8, 2], (12000, 3))
+    tree = rng.normal([9.5, 4, 3], [0.8, 0.8, 1.2], (4000, 3))   # its crown reaches into the pile's box
+    xyz = np.vstack([pile, tree])
+    codes = np.r_[np.full(len(pile), 6), np.full(len(tree), 5)].astype(np.uint8)
+    heap = np.ones(len(xyz), bool)
+    rough = np.r_[rng.random(len(pile)) < 0.1, rng.random(len(tree)) < 0.6]
+    # without roughness the larger rubble wins the heap and takes the tree
+    s0 = segment(xyz, codes, SegmentParams(distance=0.5), heap=heap)
+    assert (s0.codes[len(pile):] == 6).mean() > 0.9
+    s = segment(xyz, codes, SegmentParams(distance=0.5), heap=heap, rough=rough)
+    assert (s.codes[:len(pile)] == 6).all() and (s.codes[len(pile):] == 5).all()
+    assert len(np.unique(s.labels[len(pile):])) == 1 and s.labels[0] != s.labels[-1]
+    # a smooth vegetation piece of the same heap still joins the rubble
+    s2 = segment(xyz, codes, SegmentParams(distance=0.5), heap=heap, rough=np.zeros(len(xyz), bool))
+    assert (s2.codes == 6).all()
