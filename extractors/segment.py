@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass
 
 import numba as nb
 import numpy as np
+from scipy import ndimage
 
 from .grid import bounds, radix_argsort
 from .pointcloud import AREA_CODES
@@ -48,6 +49,10 @@ class SegmentParams:
         With a heap mask given (points in cells of many direction groups):
         touching building and vegetation segments with more than this fraction
         of heap points take the majority class (rubble or a crown).
+    ground_cell, ground_clearance : float
+        Building points less than ``ground_clearance`` (m) above the lowest
+        ground point of their ``ground_cell`` (m) column do not count in the
+        boxes that merge and join pieces.
     foliage_rough_fraction : float
         With a rough mask given (foliage-like neighbourhoods): a vegetation
         segment with at least this fraction of rough points stays vegetation
@@ -67,6 +72,8 @@ class SegmentParams:
     merge_gap_z: float = 3.0
     wall_gap: float = 3.0
     heap_fraction: float = 0.5
+    ground_cell: float = 2.0
+    ground_clearance: float = 0.3
     foliage_rough_fraction: float = 0.35
     building_min_height: float = 2.5
     building_min_footprint: float = 15.0
@@ -447,6 +454,24 @@ def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p):
     return root if (root != np.arange(n)).any() else None
 
 
+def _lifted(xyz, codes, p):
+    """Points more than ``ground_clearance`` above the lowest ground point of their
+    ``ground_cell`` column (columns without ground take the nearest column's)."""
+    ground = codes == AREA_CODES["ground"]
+    if not ground.any():
+        return np.ones(len(xyz), dtype=bool)
+    lo = xyz[:, :2].min(axis=0)
+    ij = ((xyz[:, :2] - lo) / p.ground_cell).astype(np.int64)
+    shape = tuple(ij.max(axis=0) + 1)
+    floor = np.full(shape, np.inf)
+    np.minimum.at(floor, (ij[ground, 0], ij[ground, 1]), xyz[ground, 2])
+    empty = ~np.isfinite(floor)
+    if empty.any():
+        _, (ni, nj) = ndimage.distance_transform_edt(empty, return_indices=True)
+        floor = floor[ni, nj]
+    return xyz[:, 2] > floor[ij[:, 0], ij[:, 1]] + p.ground_clearance
+
+
 def _collapse(raw, has, root, cls):
     """Point labels, classes and count after merging segments into their roots (numbered 0..m-1)."""
     _, dense = np.unique(root, return_inverse=True)
@@ -549,18 +574,24 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
     cls = np.zeros(nxt, dtype=np.uint8)
     cls[raw[has]] = codes[has]
     out_codes = np.array(codes, dtype=np.uint8, copy=True)
+    # building points at ground level (a floor, or ground taken for building) do not reach out
+    # to other pieces: they glue neighbouring buildings together through the ground
+    reach = np.where(_lifted(xyz, codes, p) | (codes != AREA_CODES["building"]), raw, -1)
     if nxt:
         if p.merge_gap is not None and nxt > 1:
             bmin = np.full((nxt, 3), np.inf)
             bmax = np.full((nxt, 3), -np.inf)
-            _boxes(xyz, raw, bmin, bmax)
+            _boxes(xyz, reach, bmin, bmax)
             parent = np.arange(nxt, dtype=np.int64)
             _merge_boxes(np.argsort(bmin[:, 0], kind="stable"), bmin, bmax, cls.astype(np.int64),
                          float(p.merge_gap), float(max(p.merge_gap, p.merge_gap_z)), parent)
             raw, cls, nxt = _collapse(raw, has, _roots(parent), cls)
     bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
     if nxt > 1 and p.wall_gap:
-        merged = _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p)
+        rmin = np.full((nxt, 3), np.inf)
+        rmax = np.full((nxt, 3), -np.inf)
+        _boxes(xyz, np.where(reach >= 0, raw, -1), rmin, rmax)
+        merged = _join_walls(cls, rmin, rmax, obb_c, obb_h, yaw, p)
         if merged is not None:
             raw, cls, nxt = _collapse(raw, has, merged, cls)
             bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)

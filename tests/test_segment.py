@@ -131,3 +131,19 @@ def test_a_rough_tree_beside_rubble_stays_vegetation():
     # a smooth vegetation piece of the same heap still joins the rubble
     s2 = segment(xyz, codes, SegmentParams(distance=0.5), heap=heap, rough=np.zeros(len(xyz), bool))
     assert (s2.codes == 6).all()
+
+
+def test_ground_taken_for_building_does_not_glue_two_buildings():
+    rng = np.random.default_rng(9)
+    a = rng.uniform([0, 0, 0.4], [6, 6, 5], (6000, 3))
+    b = rng.uniform([14, 0, 0.4], [20, 6, 5], (6000, 3))
+    strip = np.c_[rng.uniform(6.6, 13.4, 3000), rng.uniform(2, 3, 3000), rng.normal(0, 0.02, 3000)]
+    ground = np.c_[rng.uniform(-5, 25, (20000, 2)), rng.normal(0, 0.02, 20000)]
+    ground = ground[~(((ground[:, 0] < 6.2) | (ground[:, 0] > 13.8)) & (ground[:, 1] < 6.2) & (ground[:, 1] > -0.2))]
+    xyz = np.vstack([a, b, strip, ground])
+    codes = np.r_[np.full(len(a) + len(b) + len(strip), 6), np.full(len(ground), 2)].astype(np.uint8)
+    glued = segment(xyz, codes, SegmentParams(distance=0.5, ground_clearance=-1e9))
+    assert glued.labels[0] == glued.labels[len(a)]
+    s = segment(xyz, codes, SegmentParams(distance=0.5))
+    assert s.labels[0] != s.labels[len(a)]
+    assert len(np.unique(s.labels[:len(a)])) == 1 and len(np.unique(s.labels[len(a):2 * len(a)])) == 1
