@@ -454,22 +454,41 @@ def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p):
     return root if (root != np.arange(n)).any() else None
 
 
+@nb.njit(cache=True)
+def _column_floor(xyz, ground, lo, cell, nx, ny):
+    floor = np.full((nx, ny), np.inf)
+    for i in range(xyz.shape[0]):
+        if ground[i]:
+            a = int((xyz[i, 0] - lo[0]) / cell)
+            b = int((xyz[i, 1] - lo[1]) / cell)
+            floor[a, b] = min(floor[a, b], xyz[i, 2])
+    return floor
+
+
+@nb.njit(cache=True, parallel=True)
+def _above(xyz, floor, lo, cell, clearance, out):
+    for i in nb.prange(xyz.shape[0]):
+        a = int((xyz[i, 0] - lo[0]) / cell)
+        b = int((xyz[i, 1] - lo[1]) / cell)
+        out[i] = xyz[i, 2] > floor[a, b] + clearance
+
+
 def _lifted(xyz, codes, p):
     """Points more than ``ground_clearance`` above the lowest ground point of their
     ``ground_cell`` column (columns without ground take the nearest column's)."""
     ground = codes == AREA_CODES["ground"]
     if not ground.any():
         return np.ones(len(xyz), dtype=bool)
-    lo = xyz[:, :2].min(axis=0)
-    ij = ((xyz[:, :2] - lo) / p.ground_cell).astype(np.int64)
-    shape = tuple(ij.max(axis=0) + 1)
-    floor = np.full(shape, np.inf)
-    np.minimum.at(floor, (ij[ground, 0], ij[ground, 1]), xyz[ground, 2])
+    lo, hi = bounds(xyz)
+    nx, ny = (int((hi[k] - lo[k]) / p.ground_cell) + 1 for k in range(2))
+    floor = _column_floor(xyz, ground, lo, float(p.ground_cell), nx, ny)
     empty = ~np.isfinite(floor)
     if empty.any():
         _, (ni, nj) = ndimage.distance_transform_edt(empty, return_indices=True)
         floor = floor[ni, nj]
-    return xyz[:, 2] > floor[ij[:, 0], ij[:, 1]] + p.ground_clearance
+    out = np.empty(len(xyz), dtype=bool)
+    _above(xyz, floor, lo, float(p.ground_cell), float(p.ground_clearance), out)
+    return out
 
 
 def _collapse(raw, has, root, cls):
