@@ -407,10 +407,16 @@ def _blocks(cls, bmin, bmax, obb_h, p):
         (width * thickness < p.building_min_footprint) & (thickness >= p.slab_max_thickness)
 
 
+# A pole or a trunk seen from one side shows half its section: depth / width about 0.5.
+PILLAR_ROUNDNESS = 0.25
+
+
 def _pillars(cls, bmin, bmax, obb_h, p):
     """New classes for building segments narrower than ``pillar_max_width``: trunks under a crown, else poles."""
     out = cls.copy()
-    pillar = (cls == AREA_CODES["building"]) & (2 * obb_h[:, 0] < p.pillar_max_width)
+    # round in section: a wall piece seen through a gap is as narrow, but flat
+    pillar = ((cls == AREA_CODES["building"]) & (2 * obb_h[:, 0] < p.pillar_max_width)
+              & (obb_h[:, 1] >= PILLAR_ROUNDNESS * obb_h[:, 0]))
     out[pillar] = AREA_CODES["other"]
     veg = np.flatnonzero(cls == AREA_CODES["vegetation"])
     pil = np.flatnonzero(pillar)

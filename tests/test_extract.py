@@ -23,11 +23,11 @@ def test_synthetic_scene_per_class_accuracy(extracted_scan):
     scan, ex = extracted_scan
     truth = scan.cloud.classification[ex.keep]
     s = class_scores(truth, ex.codes)
-    # measured on this scan: OA 0.992, recall ground 0.999, building 0.988, vegetation 0.867
+    # measured on this scan: OA 0.994, recall ground 0.999, building 0.988, vegetation 0.931
     assert s["overall_accuracy"] >= 0.97
     assert s["ground"]["recall"] >= 0.97 and s["ground"]["precision"] >= 0.97
     assert s["building"]["recall"] >= 0.95 and s["building"]["precision"] >= 0.95
-    assert s["vegetation"]["recall"] >= 0.85
+    assert s["vegetation"]["recall"] >= 0.9 and s["vegetation"]["precision"] >= 0.95
 
 
 def test_synthetic_buildings_are_segmented(extracted_scan):

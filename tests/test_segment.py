@@ -147,3 +147,17 @@ def test_ground_taken_for_building_does_not_glue_two_buildings():
     s = segment(xyz, codes, SegmentParams(distance=0.5))
     assert s.labels[0] != s.labels[len(a)]
     assert len(np.unique(s.labels[:len(a)])) == 1 and len(np.unique(s.labels[len(a):2 * len(a)])) == 1
+
+
+def test_a_pole_is_other_but_a_narrow_piece_of_wall_stays_building():
+    rng = np.random.default_rng(10)
+    t = rng.uniform(0, 2 * np.pi, 3000)
+    # a pole of radius 0.12 m seen from one side (a half cylinder), 7 m tall
+    t = t[np.cos(t) > 0]
+    pole = np.c_[0.12 * np.cos(t), 0.12 * np.sin(t), rng.uniform(0, 7, len(t))]
+    # a 1.1 m wide piece of a far wall, seen through a gap, 6 m tall
+    wall = np.c_[rng.uniform(20, 21.1, 3000), rng.normal(5, 0.01, 3000), rng.uniform(0.5, 6.5, 3000)]
+    xyz = np.vstack([pole, wall])
+    s = segment(xyz, np.full(len(xyz), 6, np.uint8), SegmentParams(distance=0.3))
+    assert (s.codes[:len(pole)] == 1).all()
+    assert (s.codes[len(pole):] == 6).all()
