@@ -131,7 +131,7 @@ def extract(cloud: PointCloud, params: ExtractParams | None = None, progress=Non
     area = classify_area(xyz, prep.normals, p.area, curvature=prep.curvature, planarity=prep.planarity)
     timings["area"] = time.perf_counter() - t
     t = stage("segment")
-    seg = segment(xyz, area.codes, p.segment, heap=area.heap, rough=area.rough)
+    seg = segment(xyz, area.codes, p.segment, heap=area.heap, rough=area.rough, origins=cloud.scanner_origins)
     codes = seg.codes
     timings["segment"] = time.perf_counter() - t
     t = stage("model")

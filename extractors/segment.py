@@ -427,7 +427,47 @@ def _pillars(cls, bmin, bmax, obb_h, p):
     return out
 
 
-def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p):
+# Two wall pieces are on one line when their directions differ by less than this (degrees)
+# and the centre of each is within this distance (m) of the other's line.
+WALL_LINE_TURN_DEG = 5.0
+WALL_LINE_OFFSET = 0.3
+
+
+def _gap_hidden(a, b, cls, bmin, bmax, obb_c, obb_h, yaw, count, origins, p, samples=5, margin=0.5):
+    """Whether every point of the gap between wall pieces ``a`` and ``b`` (on one line) is hidden
+    from every scanner by the box of some other object: then the scanner could not have seen
+    a wall there, and the gap is no evidence of two buildings."""
+    c, sn = math.cos(yaw[a]), math.sin(yaw[a])
+    u = np.array([c, sn])
+    ta = float(u @ (obb_c[a, :2] - obb_c[a, :2]))
+    tb = float(u @ (obb_c[b, :2] - obb_c[a, :2]))
+    lo_end, hi_end = (ta + obb_h[a, 0], tb - obb_h[b, 0]) if tb > ta else (tb + obb_h[b, 0], ta - obb_h[a, 0])
+    z = 0.5 * (max(bmin[a, 2], bmin[b, 2]) + min(bmax[a, 2], bmax[b, 2]))
+    t = lo_end + (hi_end - lo_end) * (np.arange(samples) + 0.5) / samples
+    q = np.c_[obb_c[a, 0] + t * c, obb_c[a, 1] + t * sn, np.full(samples, z)]
+    occ = np.flatnonzero((cls != AREA_CODES["ground"]) & (count >= p.min_points))
+    occ = occ[(occ != a) & (occ != b)]
+    if len(occ) == 0:
+        return False
+    lo, hi = bmin[occ], bmax[occ]
+    for o in np.asarray(origins, dtype=float).reshape(-1, 3):
+        d = q - o                                   # (samples, 3)
+        length = np.linalg.norm(d, axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / d
+            t0 = (lo[None] - o) * inv[:, None]      # (samples, boxes, 3)
+            t1 = (hi[None] - o) * inv[:, None]
+        t0 = np.where(np.isnan(t0), -np.inf, t0)
+        t1 = np.where(np.isnan(t1), np.inf, t1)
+        enter = np.minimum(t0, t1).max(axis=2)
+        leave = np.maximum(t0, t1).min(axis=2)
+        hit = (enter <= leave) & (leave >= 0) & (enter <= (1 - margin / np.maximum(length, margin))[:, None])
+        if not hit.any(axis=1).all():
+            return False
+    return True
+
+
+def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p, count=None, origins=None):
     """Roots after joining building pieces along walls: a wall piece (a thin slab) reaches
     ``wall_gap`` further along its length (across a door or a window) and 0.5 m across it.
 
@@ -451,11 +491,28 @@ def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p):
     gz = max(p.merge_gap or 0.0, p.merge_gap_z)
     meet = ((lo[b][:, None, :2] <= bmax[b][None, :, :2]) & (bmin[b][None, :, :2] <= hi[b][:, None, :2])).all(axis=2)
     meet &= (bmin[b][None, :, 2] <= bmax[b][:, None, 2] + gz) & (bmin[b][:, None, 2] <= bmax[b][None, :, 2] + gz)
+    # two pieces of one straight wall, far from the scanner, are broken by whatever stands in
+    # front of it: on one line, both reach across the gap, if no scanner could have seen the gap
+    ys, cs_ = yaw[s], obb_c[s]
+    turn = np.abs(((ys[:, None] - ys[None]) + np.pi / 2) % np.pi - np.pi / 2)
+    d = cs_[None, :, :2] - cs_[:, None, :2]
+    off = np.abs(-np.sin(ys)[:, None] * d[..., 0] + np.cos(ys)[:, None] * d[..., 1])
+    gap = (np.abs(np.cos(ys)[:, None] * d[..., 0] + np.sin(ys)[:, None] * d[..., 1])
+           - obb_h[s, 0][:, None] - obb_h[s, 0][None])
+    zmeet = (bmin[s][None, :, 2] <= bmax[s][:, None, 2] + gz) & (bmin[s][:, None, 2] <= bmax[s][None, :, 2] + gz)
+    line = ((turn < np.radians(WALL_LINE_TURN_DEG)) & (off < WALL_LINE_OFFSET) & (gap > p.wall_gap)
+            & (gap <= 2 * p.wall_gap) & zmeet)
+    if origins is None or count is None:
+        line[:] = False
+    for i, j in zip(*np.nonzero(np.triu(line, 1))):
+        line[i, j] = _gap_hidden(s[i], s[j], cls, bmin, bmax, obb_c, obb_h, yaw, count, origins, p)
     n = len(cls)
     parent = np.arange(n, dtype=np.int64)
     for i, j in zip(*np.nonzero(meet | meet.T)):
         if i < j:
             _union(parent, b[i], b[j])
+    for i, j in zip(*np.nonzero(np.triu(line, 1))):
+        _union(parent, s[i], s[j])
     root = _roots(parent)
     return root if (root != np.arange(n)).any() else None
 
@@ -561,7 +618,8 @@ def _settle_heaps(cls, raw, has, heap, rough, bmin, bmax, p):
 
 
 def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = None,
-            heap: np.ndarray | None = None, rough: np.ndarray | None = None) -> Segments:
+            heap: np.ndarray | None = None, rough: np.ndarray | None = None,
+            origins: np.ndarray | None = None) -> Segments:
     """Seed-growth segmentation of a classified cloud (ASPRS ``codes`` per point).
 
     The paper's seed growth per class (exact, distance F), then steps of
@@ -572,7 +630,9 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
     area classification), and each building segment is checked by its
     shape: narrow pillars become trunks or poles (:func:`_pillars`), low
     small blocks become other (:func:`_blocks`). The refined per-point
-    classes are in ``Segments.codes``.
+    classes are in ``Segments.codes``. With the scanner ``origins`` (rows of
+    x, y, z in the cloud's frame), two pieces on one wall line also join
+    across a gap of up to twice ``wall_gap`` that no scanner could see.
 
     Examples
     --------
@@ -616,7 +676,7 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
         rmin = np.full((nxt, 3), np.inf)
         rmax = np.full((nxt, 3), -np.inf)
         _boxes(xyz, np.where(reach >= 0, raw, -1), rmin, rmax)
-        merged = _join_walls(cls, rmin, rmax, obb_c, obb_h, yaw, p)
+        merged = _join_walls(cls, rmin, rmax, obb_c, obb_h, yaw, p, cnt, origins)
         if merged is not None:
             raw, cls, nxt = _collapse(raw, has, merged, cls)
             bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)

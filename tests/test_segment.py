@@ -161,3 +161,31 @@ def test_a_pole_is_other_but_a_narrow_piece_of_wall_stays_building():
     s = segment(xyz, np.full(len(xyz), 6, np.uint8), SegmentParams(distance=0.3))
     assert (s.codes[:len(pole)] == 1).all()
     assert (s.codes[len(pole):] == 6).all()
+
+
+def test_a_wall_joins_across_a_gap_only_where_no_scanner_could_see_it():
+    rng = np.random.default_rng(11)
+
+    def box(lo, hi, n):
+        return rng.uniform(lo, hi, (n, 3))
+
+    # a wall along y = 0 broken by a 5 m gap (more than wall_gap, less than twice it),
+    # seen by a scanner 30 m in front of the gap
+    walls = np.vstack([box([0, 0, 0], [8, 0.02, 6], 3000), box([13, 0, 0], [21, 0.02, 6], 3000)])
+    car = box([9.5, -10, 0], [11.5, -8, 1.6], 2000) + [0, 0, 0]
+    van = box([8.5, -10, 0], [12.5, -8, 7.0], 4000)     # tall enough to hide the whole gap
+    origin = np.array([[10.5, -30.0, 1.5]])
+    codes = np.full(6000, 6, np.uint8)
+
+    def pieces(extra):
+        xyz = np.vstack([walls, extra])
+        c = np.r_[codes, np.full(len(extra), 1, np.uint8)]
+        s = segment(xyz, c, SegmentParams(distance=0.3), origins=origin)
+        return len(np.unique(s.labels[:6000]))
+
+    assert pieces(car) == 2          # the scanner sees over the car into the gap: two buildings
+    assert pieces(van) == 1          # the van hides the gap: one wall
+    # without scanner origins nothing is known about the gap
+    xyz = np.vstack([walls, van])
+    s = segment(xyz, np.r_[codes, np.full(len(van), 1, np.uint8)], SegmentParams(distance=0.3))
+    assert len(np.unique(s.labels[:6000])) == 2
