@@ -85,51 +85,16 @@ def bounds(xyz):
     return out_lo, out_hi
 
 
-@nb.njit(cache=True)
-def radix_argsort(keys):
-    """Stable argsort of non-negative int64 keys by LSD radix sort (11-bit digits).
-
-    Linear in the number of keys; the keys travel with the indices so every
-    pass reads sequentially. Faster than numpy's argsort on voxel keys, which
-    are short and mostly sorted already (scan order).
-    """
-    n = keys.shape[0]
-    order = np.arange(n, dtype=np.int64)
-    if n == 0:
-        return order
-    kmax = keys.max()
-    cur = keys.copy()
-    nxt = np.empty(n, dtype=np.int64)
-    tmp = np.empty(n, dtype=np.int64)
-    shift = 0
-    while True:
-        count = np.zeros(2049, dtype=np.int64)
-        for i in range(n):
-            count[((cur[i] >> shift) & 0x7FF) + 1] += 1
-        if count.max() != n:   # a digit that is the same for every key changes nothing
-            for d in range(2048):
-                count[d + 1] += count[d]
-            for i in range(n):
-                d = (cur[i] >> shift) & 0x7FF
-                t = count[d]
-                nxt[t] = cur[i]
-                tmp[t] = order[i]
-                count[d] = t + 1
-            cur, nxt = nxt, cur
-            order, tmp = tmp, order
-        shift += 11
-        if shift >= 63 or (kmax >> shift) == 0:
-            break
-    return order
-
-
 @nb.njit(cache=True, parallel=True)
-def _gather(xyz, order, out):
-    for i in nb.prange(order.shape[0]):
-        j = order[i]
-        out[i, 0] = xyz[j, 0]
-        out[i, 1] = xyz[j, 1]
-        out[i, 2] = xyz[j, 2]
+def gather_rows(src, idx):
+    """``src[idx]`` for an (n, 3) array, as float64, in parallel (numpy's fancy indexing is serial)."""
+    out = np.empty((idx.shape[0], 3), dtype=np.float64)
+    for t in nb.prange(idx.shape[0]):
+        j = idx[t]
+        out[t, 0] = src[j, 0]
+        out[t, 1] = src[j, 1]
+        out[t, 2] = src[j, 2]
+    return out
 
 
 @nb.njit(cache=True)
@@ -303,8 +268,7 @@ class MortonGrid:
         _keys(xyz, self.origin, self.fine, keys)
         self.order = np.argsort(keys)
         self.keys = keys[self.order]
-        self.points = np.empty_like(xyz)
-        _gather(xyz, self.order, self.points)
+        self.points = gather_rows(xyz, self.order)
         self._levels: dict[int, Level] = {}
 
     def level(self, level: int) -> Level:

@@ -17,6 +17,7 @@ import math
 import numba as nb
 import numpy as np
 
+from .grid import gather_rows
 from .segment import _link_voxels, _roots, point_components, voxelise
 
 
@@ -115,15 +116,6 @@ def _voxel_means(pts, nrm, begin, end, cv, nv):
             nv[v, 2] = az / norm
 
 
-@nb.njit(cache=True, parallel=True)
-def _gather_rows(src, idx):
-    out = np.empty((idx.shape[0], 3), dtype=np.float64)
-    for t in nb.prange(idx.shape[0]):
-        for a in range(3):
-            out[t, a] = src[idx[t], a]
-    return out
-
-
 @nb.njit(cache=True)
 def _grown(idx, begin, end, root, seed_mask, nrm, nv, cos_agree, out):
     nvox = begin.shape[0]
@@ -152,10 +144,10 @@ def grow_ground(xyz: np.ndarray, up_normals: np.ndarray, seed_mask: np.ndarray, 
     out = np.zeros(len(xyz), dtype=bool)
     if len(cand) == 0:
         return out
-    order, vkeys, begin, end, dims = voxelise(_gather_rows(xyz, cand), voxel)
+    order, vkeys, begin, end, dims = voxelise(gather_rows(xyz, cand), voxel)
     idx = cand[order]
-    pts = _gather_rows(xyz, idx)
-    nrm = _gather_rows(up_normals, idx)
+    pts = gather_rows(xyz, idx)
+    nrm = gather_rows(up_normals, idx)
     nvox = len(vkeys)
     cv = np.zeros((nvox, 3))
     nv = np.zeros((nvox, 3))

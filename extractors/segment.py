@@ -22,7 +22,7 @@ import numba as nb
 import numpy as np
 from scipy import ndimage
 
-from .grid import bounds, radix_argsort
+from .grid import bounds, gather_rows
 from .pointcloud import AREA_CODES
 
 
@@ -230,7 +230,7 @@ def voxelise(xyz: np.ndarray, voxel: float):
         raise ValueError(f"cloud extent too large for voxels of {voxel} m")
     keys = np.empty(len(xyz), dtype=np.int64)
     _voxel_keys(xyz, lo, float(voxel), dims, keys)
-    order = radix_argsort(keys)
+    order = np.argsort(keys)   # introsort: measured faster here than an LSD radix sort in numba
     vkeys, begin, end = _voxel_runs(keys, order)
     return order, vkeys, begin, end, dims
 
@@ -269,7 +269,7 @@ def point_components(xyz: np.ndarray, distance: float) -> np.ndarray:
         return np.zeros(0, dtype=np.int64)
     voxel = distance / math.sqrt(3.0) * (1.0 - 1e-9)
     order, vkeys, begin, end, dims = voxelise(xyz, voxel)
-    pts = xyz[order]
+    pts = gather_rows(xyz, order)
     parent = np.arange(len(vkeys), dtype=np.int64)
     cv = np.full((1, 3), voxel * voxel)   # mode 0 reads the squared voxel edge from cv[0, 0]
     # touching voxels first: they join most of an object, so the costlier pairs two voxels
@@ -284,30 +284,47 @@ def point_components(xyz: np.ndarray, distance: float) -> np.ndarray:
 
 
 @nb.njit(cache=True)
-def _object_stats(xyz, labels, m, out_min, out_max, out_sum, out_cov, out_count):
+def _piece_moments(xyz, labels, m):
+    """Per piece: box, coordinate sums (x, y, z), second moments (xx, xy, yy) and count, in one pass.
+
+    Raw moments in float64 lose nothing that matters here: coordinates are local
+    (hundreds of metres) and the smallest spread of interest is centimetres.
+    """
+    bmin = np.full((m, 3), np.inf)
+    bmax = np.full((m, 3), -np.inf)
+    s1 = np.zeros((m, 3))
+    s2 = np.zeros((m, 3))
+    cnt = np.zeros(m, dtype=np.int64)
     for i in range(xyz.shape[0]):
         s = labels[i]
         if s < 0:
             continue
-        out_count[s] += 1
+        cnt[s] += 1
         for a in range(3):
             v = xyz[i, a]
-            out_min[s, a] = min(out_min[s, a], v)
-            out_max[s, a] = max(out_max[s, a], v)
-            out_sum[s, a] += v
-    for s in range(m):
-        if out_count[s] > 0:
-            for a in range(3):
-                out_sum[s, a] /= out_count[s]
-    for i in range(xyz.shape[0]):
-        s = labels[i]
-        if s < 0:
-            continue
-        dx = xyz[i, 0] - out_sum[s, 0]
-        dy = xyz[i, 1] - out_sum[s, 1]
-        out_cov[s, 0] += dx * dx
-        out_cov[s, 1] += dx * dy
-        out_cov[s, 2] += dy * dy
+            bmin[s, a] = min(bmin[s, a], v)
+            bmax[s, a] = max(bmax[s, a], v)
+            s1[s, a] += v
+        s2[s, 0] += xyz[i, 0] * xyz[i, 0]
+        s2[s, 1] += xyz[i, 0] * xyz[i, 1]
+        s2[s, 2] += xyz[i, 1] * xyz[i, 1]
+    return bmin, bmax, s1, s2, cnt
+
+
+@nb.njit(cache=True)
+def _group(seg, m, bmin0, bmax0, sums0):
+    """Boxes and summed columns of the segments that pieces belong to (``seg``: piece -> segment)."""
+    bmin = np.full((m, 3), np.inf)
+    bmax = np.full((m, 3), -np.inf)
+    sums = np.zeros((m, sums0.shape[1]))
+    for i in range(seg.shape[0]):
+        g = seg[i]
+        for a in range(3):
+            bmin[g, a] = min(bmin[g, a], bmin0[i, a])
+            bmax[g, a] = max(bmax[g, a], bmax0[i, a])
+        for a in range(sums0.shape[1]):
+            sums[g, a] += sums0[i, a]
+    return bmin, bmax, sums
 
 
 @nb.njit(cache=True)
@@ -340,13 +357,13 @@ def _boxes(xyz, labels, bmin, bmax):
 
 
 @nb.njit(cache=True)
-def _obb_extents(xyz, labels, centroid, yaw, out_lo, out_hi):
+def _obb_extents(xyz, raw, seg, centroid, cos_yaw, sin_yaw, out_lo, out_hi):
     for i in range(xyz.shape[0]):
-        s = labels[i]
-        if s < 0:
+        if raw[i] < 0:
             continue
-        c = math.cos(yaw[s])
-        si = math.sin(yaw[s])
+        s = seg[raw[i]]
+        c = cos_yaw[s]
+        si = sin_yaw[s]
         dx = xyz[i, 0] - centroid[s, 0]
         dy = xyz[i, 1] - centroid[s, 1]
         u = c * dx + si * dy
@@ -376,24 +393,25 @@ class Segments:
         return len(self.count)
 
 
-def _measure(xyz, labels, m):
-    """Boxes, centroids, counts and oriented boxes of the labelled segments."""
-    bmin = np.full((m, 3), np.inf)
-    bmax = np.full((m, 3), -np.inf)
-    cen = np.zeros((m, 3))
-    cov = np.zeros((m, 3))
-    cnt = np.zeros(m, dtype=np.int64)
-    _object_stats(xyz, labels, m, bmin, bmax, cen, cov, cnt)
-    yaw = 0.5 * np.arctan2(2 * cov[:, 1], cov[:, 0] - cov[:, 2])
+def _measure(xyz, raw, seg, m, bmin, bmax, sums):
+    """Centroids, counts and oriented boxes of the segments from their pieces' summed moments
+    (``sums`` columns: x, y, z, xx, xy, yy, count) and one pass over the points."""
+    cnt = sums[:, 6].astype(np.int64)
+    w = np.maximum(cnt, 1)[:, None]
+    cen = sums[:, :3] / w
+    cxx = sums[:, 3] / w[:, 0] - cen[:, 0] ** 2
+    cxy = sums[:, 4] / w[:, 0] - cen[:, 0] * cen[:, 1]
+    cyy = sums[:, 5] / w[:, 0] - cen[:, 1] ** 2
+    yaw = 0.5 * np.arctan2(2 * cxy, cxx - cyy)
     lo = np.full((m, 2), np.inf)
     hi = np.full((m, 2), -np.inf)
-    _obb_extents(xyz, labels, cen, yaw, lo, hi)
-    mid = 0.5 * (lo + hi)
     c, s = np.cos(yaw), np.sin(yaw)
+    _obb_extents(xyz, raw, seg, cen, c, s, lo, hi)
+    mid = 0.5 * (lo + hi)
     obb_c = np.c_[cen[:, 0] + c * mid[:, 0] - s * mid[:, 1], cen[:, 1] + s * mid[:, 0] + c * mid[:, 1],
                   0.5 * (bmin[:, 2] + bmax[:, 2])]
     obb_h = np.c_[0.5 * (hi - lo), 0.5 * (bmax[:, 2] - bmin[:, 2])]
-    return bmin, bmax, cen, cnt, obb_c, obb_h, yaw
+    return cen, cnt, obb_c, obb_h, yaw
 
 
 def _blocks(cls, bmin, bmax, obb_h, p):
@@ -554,37 +572,39 @@ def _lifted(xyz, codes, p):
     return out
 
 
-def _collapse(raw, has, root, cls):
-    """Point labels, classes and count after merging segments into their roots (numbered 0..m-1)."""
+def _regroup(seg, root, cls):
+    """The piece map, classes and count after merging segments into their roots (numbered 0..m-1)."""
     _, dense = np.unique(root, return_inverse=True)
     merged_cls = np.zeros(int(dense.max()) + 1, dtype=np.uint8)
     merged_cls[dense] = cls
-    return np.where(has, dense[np.maximum(raw, 0)], -1), merged_cls, len(merged_cls)
+    return dense[seg], merged_cls, len(merged_cls)
 
 
-def _relabel_points(out_codes, labels, old_cls, new_cls):
-    changed = new_cls != old_cls
-    if changed.any():
-        hit = np.flatnonzero(labels >= 0)
-        hit = hit[changed[labels[hit]]]
-        out_codes[hit] = new_cls[labels[hit]]
+@nb.njit(cache=True, parallel=True)
+def _point_labels(raw, seg, seg_cls, new_id, codes, out_labels, out_codes):
+    for i in nb.prange(raw.shape[0]):
+        r = raw[i]
+        if r < 0:
+            out_labels[i] = -1
+            out_codes[i] = codes[i]
+        else:
+            out_labels[i] = new_id[seg[r]]
+            out_codes[i] = seg_cls[seg[r]]
 
 
-def _settle_heaps(cls, raw, has, heap, rough, bmin, bmax, p):
+def _settle_heaps(cls, count, heaped, rough_count, bmin, bmax, p):
     """New classes for heaps, and the segments they merge into: touching building and vegetation
     segments, each mostly made of points from cells with many direction groups, take the class
     that holds most of their points; a piece that changes class joins its largest neighbour.
 
     Such a heap is rubble with a few rough patches, or a crown with a few flat leaves; the
     cell rule alone splits either one between the two classes. A rough vegetation piece
-    (``rough``, per point) is a tree or a bush beside the rubble, not part of it: it stays.
+    is a tree or a bush beside the rubble, not part of it: it stays. ``count``, ``heaped`` and
+    ``rough_count`` are per segment: its points, those in heap cells, the rough ones (or None).
     """
     n = len(cls)
-    count = np.bincount(raw[has], minlength=n)
-    heaped = np.bincount(raw[has], weights=heap[has].astype(float), minlength=n)
     foliage = np.zeros(n, dtype=bool)
-    if rough is not None:
-        rough_count = np.bincount(raw[has], weights=rough[has].astype(float), minlength=n)
+    if rough_count is not None:
         foliage = (cls == AREA_CODES["vegetation"]) & (rough_count >= p.foliage_rough_fraction * np.maximum(count, 1))
     cand = np.flatnonzero(np.isin(cls, (AREA_CODES["building"], AREA_CODES["vegetation"]))
                           & (heaped > p.heap_fraction * np.maximum(count, 1)))
@@ -658,45 +678,57 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
     has = raw >= 0
     cls = np.zeros(nxt, dtype=np.uint8)
     cls[raw[has]] = codes[has]
-    out_codes = np.array(codes, dtype=np.uint8, copy=True)
-    # building points at ground level (a floor, or ground taken for building) do not reach out
-    # to other pieces: they glue neighbouring buildings together through the ground
+    # per piece, once: box, moments, the box of the points that reach out (building points at
+    # ground level, a floor or ground taken for building, would glue neighbours together through
+    # the ground), and the heap and rough counts; merging only regroups pieces (``seg``)
+    bmin0, bmax0, s1, s2, cnt0 = _piece_moments(xyz, raw, nxt)
     reach = np.where(_lifted(xyz, codes, p) | (codes != AREA_CODES["building"]), raw, -1)
-    if nxt:
-        if p.merge_gap is not None and nxt > 1:
-            bmin = np.full((nxt, 3), np.inf)
-            bmax = np.full((nxt, 3), -np.inf)
-            _boxes(xyz, reach, bmin, bmax)
-            parent = np.arange(nxt, dtype=np.int64)
-            _merge_boxes(np.argsort(bmin[:, 0], kind="stable"), bmin, bmax, cls.astype(np.int64),
-                         float(p.merge_gap), float(max(p.merge_gap, p.merge_gap_z)), parent)
-            raw, cls, nxt = _collapse(raw, has, _roots(parent), cls)
-    bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
-    if nxt > 1 and p.wall_gap:
-        rmin = np.full((nxt, 3), np.inf)
-        rmax = np.full((nxt, 3), -np.inf)
-        _boxes(xyz, np.where(reach >= 0, raw, -1), rmin, rmax)
+    rmin0 = np.full((nxt, 3), np.inf)
+    rmax0 = np.full((nxt, 3), -np.inf)
+    _boxes(xyz, reach, rmin0, rmax0)
+    cols = [s1, s2, cnt0[:, None]]
+    if heap is not None:
+        w = raw[has]
+        cols.append(np.bincount(w, weights=np.asarray(heap, bool)[has].astype(float), minlength=nxt)[:, None])
+        if rough is not None:
+            cols.append(np.bincount(w, weights=np.asarray(rough, bool)[has].astype(float), minlength=nxt)[:, None])
+    sums0 = np.hstack(cols)
+    seg = np.arange(nxt, dtype=np.int64)
+    m = nxt
+    if m > 1 and p.merge_gap is not None:
+        parent = np.arange(m, dtype=np.int64)
+        _merge_boxes(np.argsort(rmin0[:, 0], kind="stable"), rmin0, rmax0, cls.astype(np.int64),
+                     float(p.merge_gap), float(max(p.merge_gap, p.merge_gap_z)), parent)
+        seg, cls, m = _regroup(seg, _roots(parent), cls)
+    bmin, bmax, sums = _group(seg, m, bmin0, bmax0, sums0)
+    cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, seg, m, bmin, bmax, sums)
+    fresh = True   # the oriented boxes are those of the current segments
+    if m > 1 and p.wall_gap:
+        rmin, rmax, _ = _group(seg, m, rmin0, rmax0, sums0[:, :0])
         merged = _join_walls(cls, rmin, rmax, obb_c, obb_h, yaw, p, cnt, origins)
         if merged is not None:
-            raw, cls, nxt = _collapse(raw, has, merged, cls)
-            bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
-    if nxt and heap is not None:
-        new_cls, root = _settle_heaps(cls, raw, has, np.asarray(heap, bool), None if rough is None else np.asarray(rough, bool),
-                                      bmin, bmax, p)
-        _relabel_points(out_codes, raw, cls, new_cls)
-        cls = new_cls
+            seg, cls, m = _regroup(seg, merged, cls)
+            bmin, bmax, sums = _group(seg, m, bmin0, bmax0, sums0)
+            cnt = sums[:, 6].astype(np.int64)
+            fresh = False
+    if m and heap is not None:
+        cls, root = _settle_heaps(cls, cnt, sums[:, 7], sums[:, 8] if rough is not None else None, bmin, bmax, p)
         if root is not None:
-            raw, cls, nxt = _collapse(raw, has, root, cls)
-            bmin, bmax, cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, nxt)
-    if nxt:
+            seg, cls, m = _regroup(seg, root, cls)
+            bmin, bmax, sums = _group(seg, m, bmin0, bmax0, sums0)
+            fresh = False
+    if not fresh:
+        cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, seg, m, bmin, bmax, sums)
+    if m:
         new_cls = _pillars(cls, bmin, bmax, obb_h, p)
         new_cls[_blocks(cls, bmin, bmax, obb_h, p) & (new_cls == cls)] = AREA_CODES["other"]
-        _relabel_points(out_codes, raw, cls, new_cls)
         cls = new_cls
     # dropping the small segments renumbers the rest; their measures stay the same
     keep = cnt >= p.min_points
-    new_id = np.full(nxt, -1, dtype=np.int64)
+    new_id = np.full(m, -1, dtype=np.int64)
     new_id[keep] = np.arange(int(keep.sum()))
-    labels = np.where(has, new_id[np.maximum(raw, 0)], -1)
+    labels = np.empty(n, dtype=np.int64)
+    out_codes = np.empty(n, dtype=np.uint8)
+    _point_labels(raw, seg, cls, new_id, np.asarray(codes, dtype=np.uint8), labels, out_codes)
     return Segments(labels, cls[keep], cnt[keep], bmin[keep], bmax[keep], cen[keep], obb_c[keep], obb_h[keep],
                     yaw[keep], out_codes)
