@@ -425,6 +425,12 @@ def _blocks(cls, bmin, bmax, obb_h, p):
         (width * thickness < p.building_min_footprint) & (thickness >= p.slab_max_thickness)
 
 
+def _lines(cls, obb_h, p):
+    """Building segments that are cables or wires: thin across and low for their length."""
+    return ((cls == AREA_CODES["building"]) & (2 * obb_h[:, 1] < p.slab_max_thickness) & (2 * obb_h[:, 0] >= 2.0)
+            & (obb_h[:, 2] < WALL_MIN_ASPECT * obb_h[:, 0]))
+
+
 # A pole or a trunk seen from one side shows half its section: depth / width about 0.5.
 PILLAR_ROUNDNESS = 0.25
 
@@ -449,6 +455,9 @@ def _pillars(cls, bmin, bmax, obb_h, p):
 # and the centre of each is within this distance (m) of the other's line.
 WALL_LINE_TURN_DEG = 5.0
 WALL_LINE_OFFSET = 0.3
+# A wall piece is at least this tall for its length (a far piece between windows is about 0.2;
+# a cable 8 m long sags 0.25 m, 0.03).
+WALL_MIN_ASPECT = 0.1
 
 
 def _gap_hidden(a, b, cls, bmin, bmax, obb_c, obb_h, yaw, count, origins, p, samples=5, margin=0.5):
@@ -491,7 +500,10 @@ def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p, count=None, origins=None)
 
     Returns None when nothing joins.
     """
-    slab = (cls == AREA_CODES["building"]) & (2 * obb_h[:, 1] < p.slab_max_thickness) & (2 * obb_h[:, 0] >= 1.0)
+    # a wall piece is a thin slab, not a line: a cable hung between two buildings is as thin, but
+    # low for its length, and must not join them
+    slab = ((cls == AREA_CODES["building"]) & (2 * obb_h[:, 1] < p.slab_max_thickness) & (2 * obb_h[:, 0] >= 1.0)
+            & (obb_h[:, 2] >= WALL_MIN_ASPECT * obb_h[:, 0]))
     if not slab.any():
         return None
     lo, hi = bmin.copy(), bmax.copy()
@@ -721,7 +733,7 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
         cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, seg, m, bmin, bmax, sums)
     if m:
         new_cls = _pillars(cls, bmin, bmax, obb_h, p)
-        new_cls[_blocks(cls, bmin, bmax, obb_h, p) & (new_cls == cls)] = AREA_CODES["other"]
+        new_cls[(_blocks(cls, bmin, bmax, obb_h, p) | _lines(cls, obb_h, p)) & (new_cls == cls)] = AREA_CODES["other"]
         cls = new_cls
     # dropping the small segments renumbers the rest; their measures stay the same
     keep = cnt >= p.min_points

@@ -189,3 +189,16 @@ def test_a_wall_joins_across_a_gap_only_where_no_scanner_could_see_it():
     xyz = np.vstack([walls, van])
     s = segment(xyz, np.r_[codes, np.full(len(van), 1, np.uint8)], SegmentParams(distance=0.3))
     assert len(np.unique(s.labels[:6000])) == 2
+
+
+def test_a_cable_between_two_buildings_is_other_and_joins_neither():
+    rng = np.random.default_rng(12)
+    a = np.c_[rng.uniform(0, 0.05, 4000), rng.uniform(0, 8, 4000), rng.uniform(0, 6, 4000)]
+    b = a + [10.05, 0, 0]
+    # the scan loses the cable's last metre at each end (beyond the merge gap)
+    t = rng.uniform(0, 1, 300)
+    cable = np.c_[1.25 + 7.6 * t, np.full(300, 4.0), 5.0 - 1.0 * t * (1 - t) + rng.normal(0, 0.005, 300)]
+    xyz = np.vstack([a, b, cable])
+    s = segment(xyz, np.full(len(xyz), 6, np.uint8), SegmentParams(distance=0.3))
+    assert s.labels[0] != s.labels[4000]
+    assert (s.codes[8000:] == 1).mean() > 0.9 and (s.codes[:8000] == 6).all()
