@@ -9,7 +9,7 @@
    against SSS's extraction, which does more (space cells, area classes).
 3. Accuracy against ground truth: per-class precision, recall and IoU on the
    synthetic scan, the 2D grid next to the 3D grid, ground growth next to the
-   paper's single plane, building instances, four other synthetic scenes,
+   paper's single plane, building instances, five other synthetic scenes,
    sample_c.las (building against ground) and ISPRS sample 11 (type I,
    type II and total error).
 
@@ -146,7 +146,7 @@ def accuracy(points: int) -> None:
 
 def other_scenes(points: int) -> None:
     rows = []
-    for seed in (1, 2, 3, 4):
+    for seed in (1, 2, 3, 4, 5):
         scan = synthetic_scan(points, seed=seed, scanners=3)
         ex = extract(scan.cloud)
         s = class_scores(scan.cloud.classification[ex.keep], ex.codes)
@@ -155,7 +155,7 @@ def other_scenes(points: int) -> None:
         rows.append([seed, f"{s['overall_accuracy']:.4f}"] + [f"{s[c]['recall']:.3f}" for c in
                                                               ("ground", "building", "vegetation", "other")]
                     + [f"{sum(v >= 0.8 for v in iou.values())} of {len(iou)}"])
-    print(f"\n## 3b. Other scenes (seeds 1 to 4, {points:,}-point scans from 3 scanners), recall per class")
+    print(f"\n## 3b. Other scenes (seeds 1 to 5, {points:,}-point scans from 3 scanners), recall per class")
     table(rows, ["seed", "OA", "ground", "building", "vegetation", "other", "buildings matched"])
 
 
