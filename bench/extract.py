@@ -3,8 +3,9 @@
 1. Speed: the whole extraction (read, filter, normals, space, area,
    segments) of a 10M-point synthetic scan, in a child process, with its
    peak memory (targets: 15 s, 4 GB).
-2. Against Open3D on the same cloud (a smaller scan, because Open3D's radius
-   search takes minutes on dense terrestrial scans): remove_radius_outlier,
+2. Against Open3D on the same cloud (a smaller scan: on the 10M one a point has
+   about 8,000 others within DBSCAN's 0.2 m, and cluster_dbscan would keep every
+   neighbour list, some 330 GB; its radius filter alone takes minutes): remove_radius_outlier,
    estimate_normals and cluster_dbscan (min_points 1, i.e. seed growth)
    against SSS's extraction, which does more (space cells, area classes).
 3. Accuracy against ground truth: per-class precision, recall and IoU on the
