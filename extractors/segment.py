@@ -494,6 +494,52 @@ def _gap_hidden(a, b, cls, bmin, bmax, obb_c, obb_h, yaw, count, origins, p, sam
     return True
 
 
+# A pole or a trunk standing in rubble: 0.5 m columns of a heap segment that rise at least
+# 2 m above its usual top (the 90th percentile of the column tops), in a group of at most four
+# columns; their points (and those of the columns around) above that top + 0.3 m are split off.
+SPIKE_CELL = 0.5
+SPIKE_RISE = 2.0
+SPIKE_MAX_COLUMNS = 4
+
+
+def _standing_in_rubble(xyz, raw, seg, cls, heaped, count, p):
+    """Points of poles and trunks that seed growth joined to the rubble they stand in, as a list of
+    index arrays (one per pole); a heap segment is mostly made of points in heap cells."""
+    from scipy import ndimage
+
+    cand = np.flatnonzero((cls == AREA_CODES["building"]) & (heaped > p.heap_fraction * np.maximum(count, 1))
+                          & (count >= 10 * p.min_points))
+    if len(cand) == 0:
+        return []
+    point_seg = np.where(raw >= 0, seg[np.maximum(raw, 0)], -1)
+    idx = np.flatnonzero(np.isin(point_seg, cand))
+    idx = idx[np.argsort(point_seg[idx], kind="stable")]
+    bounds_ = np.searchsorted(point_seg[idx], cand)
+    out = []
+    for g, (a, b) in enumerate(zip(bounds_, np.r_[bounds_[1:], len(idx)])):
+        m = idx[a:b]
+        q = xyz[m]
+        ij = np.floor((q[:, :2] - q[:, :2].min(axis=0)) / SPIKE_CELL).astype(np.int64)
+        top = np.full(tuple(ij.max(axis=0) + 1), -np.inf)
+        np.maximum.at(top, (ij[:, 0], ij[:, 1]), q[:, 2])
+        occupied = np.isfinite(top)
+        usual = np.percentile(top[occupied], 90)
+        spike = occupied & (top > usual + SPIKE_RISE)
+        if not spike.any():
+            continue
+        region, k = ndimage.label(spike, np.ones((3, 3)))
+        for r in range(1, k + 1):
+            cells = region == r
+            if cells.sum() > SPIKE_MAX_COLUMNS:
+                continue
+            # with the columns around: a pole on a cell edge spreads over both
+            cells = ndimage.binary_dilation(cells, np.ones((3, 3)))
+            sel = cells[ij[:, 0], ij[:, 1]] & (q[:, 2] > usual + 0.3)
+            if sel.sum() >= p.min_points:
+                out.append(m[sel])
+    return out
+
+
 def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p, count=None, origins=None):
     """Roots after joining building pieces along walls: a wall piece (a thin slab) reaches
     ``wall_gap`` further along its length (across a door or a window) and 0.5 m across it.
@@ -728,6 +774,20 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
         if root is not None:
             seg, cls, m = _regroup(seg, root, cls)
             bmin, bmax, sums = _group(seg, m, bmin0, bmax0, sums0)
+            fresh = False
+    if m and heap is not None:
+        poles = _standing_in_rubble(xyz, raw, seg, cls, sums[:, 7], sums[:, 6], p)
+        if poles:
+            # each pole becomes a piece and a segment of its own; the pieces are measured again
+            raw = raw.copy()
+            for k, pts in enumerate(poles):
+                raw[pts] = nxt + k
+            seg = np.r_[seg, m + np.arange(len(poles))]
+            cls = np.r_[cls, np.full(len(poles), AREA_CODES["building"], np.uint8)]
+            nxt += len(poles)
+            m += len(poles)
+            bmin0, bmax0, s1, s2, cnt0 = _piece_moments(xyz, raw, nxt)
+            bmin, bmax, sums = _group(seg, m, bmin0, bmax0, np.hstack([s1, s2, cnt0[:, None]]))
             fresh = False
     if not fresh:
         cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, seg, m, bmin, bmax, sums)

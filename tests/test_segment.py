@@ -202,3 +202,21 @@ def test_a_cable_between_two_buildings_is_other_and_joins_neither():
     s = segment(xyz, np.full(len(xyz), 6, np.uint8), SegmentParams(distance=0.3))
     assert s.labels[0] != s.labels[4000]
     assert (s.codes[8000:] == 1).mean() > 0.9 and (s.codes[:8000] == 6).all()
+
+
+def test_a_pole_standing_in_rubble_is_split_off():
+    rng = np.random.default_rng(13)
+    rubble = rng.uniform([0, 0, 0], [12, 10, 2], (30000, 3))
+    t = rng.uniform(0, 2 * np.pi, 2000)
+    pole = np.c_[6 + 0.12 * np.cos(t), 5 + 0.12 * np.sin(t), rng.uniform(0, 8, 2000)]
+    xyz = np.vstack([rubble, pole])
+    codes = np.full(len(xyz), 6, np.uint8)
+    heap = np.ones(len(xyz), bool)
+    s = segment(xyz, codes, SegmentParams(distance=0.3), heap=heap)
+    above = np.flatnonzero(pole[:, 2] > 2.5) + len(rubble)
+    assert (s.codes[above] == 1).all()
+    assert (s.codes[:len(rubble)] == 6).all()
+    assert s.labels[above[0]] != s.labels[0]
+    # without the heap mask nothing says it is rubble: one segment
+    s0 = segment(xyz, codes, SegmentParams(distance=0.3))
+    assert len(np.unique(s0.labels)) == 1
