@@ -127,8 +127,11 @@ def _read_las(path: Path):
     # integer coordinates are X * scale + offset: keep the file's offset, work in local units
     offset = np.asarray(header.offsets, dtype=np.float64)
     scale = np.asarray(header.scales, dtype=np.float64)
-    xyz = np.c_[np.asarray(las.X, np.float64) * scale[0], np.asarray(las.Y, np.float64) * scale[1],
-                np.asarray(las.Z, np.float64) * scale[2]]
+    # straight from the record array into one (n, 3) array: no per-axis temporaries
+    records = las.points.array
+    xyz = np.empty((len(records), 3), dtype=np.float64)
+    for k, name in enumerate("XYZ"):
+        np.multiply(records[name], scale[k], out=xyz[:, k])
     dims = set(las.point_format.dimension_names)
     rgb = np.c_[las.red, las.green, las.blue].astype(np.uint16) if {"red", "green", "blue"} <= dims else None
     extra_names = set(las.point_format.extra_dimension_names)
