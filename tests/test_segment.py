@@ -220,3 +220,29 @@ def test_a_pole_standing_in_rubble_is_split_off():
     # without the heap mask nothing says it is rubble: one segment
     s0 = segment(xyz, codes, SegmentParams(distance=0.3))
     assert len(np.unique(s0.labels)) == 1
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2 ** 31), st.integers(200, 3000))
+def test_segment_measures_match_their_points(seed, n):
+    # pieces are measured once and merged by their moments: every reported measure must equal
+    # the one computed from the segment's points, whatever merged
+    rng = np.random.default_rng(seed)
+    centres = rng.uniform(0, 30, (8, 3)) * [1, 1, 0.3]
+    xyz = centres[rng.integers(0, 8, n)] + rng.normal(0, rng.uniform(0.2, 2.0), (n, 3))
+    codes = rng.choice(np.array([1, 2, 5, 6], np.uint8), n)
+    heap = rng.random(n) < 0.6
+    s = segment(xyz, codes, SegmentParams(distance=0.6, min_points=5), heap=heap, rough=rng.random(n) < 0.4,
+                origins=np.array([[0.0, 0.0, 1.5]]))
+    assert len(s.labels) == n and s.labels.max() < len(s)
+    for g in range(len(s)):
+        pts = xyz[s.labels == g]
+        assert len(pts) == s.count[g]
+        assert np.allclose(pts.min(axis=0), s.bbox_min[g]) and np.allclose(pts.max(axis=0), s.bbox_max[g])
+        assert np.allclose(pts.mean(axis=0), s.centroid[g], atol=1e-9)
+        assert (s.codes[s.labels == g] == s.area_class[g]).all()
+        # the oriented box holds every point
+        c, sn = np.cos(s.obb_yaw[g]), np.sin(s.obb_yaw[g])
+        d = pts[:, :2] - s.obb_centre[g][:2]
+        u, v = c * d[:, 0] + sn * d[:, 1], -sn * d[:, 0] + c * d[:, 1]
+        assert (np.abs(u) <= s.obb_half[g][0] + 1e-9).all() and (np.abs(v) <= s.obb_half[g][1] + 1e-9).all()
