@@ -15,6 +15,7 @@ from .area import AreaParams, AreaResult, classify_area
 from .model import SemanticModel, SemanticObject, SpaceCell
 from .pointcloud import AREA_CODES, PointCloud
 from .preprocess import PreprocessParams, PreprocessResult, preprocess
+from .grid import gather_rows
 from .segment import SegmentParams, Segments, segment
 from .space import STATUS_NAMES, SpaceGrid, SpaceParams, classify_space
 
@@ -118,7 +119,7 @@ def extract(cloud: PointCloud, params: ExtractParams | None = None, progress=Non
 
     t = stage("preprocess")
     prep = preprocess(cloud.xyz, p.preprocess, origins=cloud.scanner_origins, scanner_index=cloud.scanner_index)
-    xyz = np.ascontiguousarray(cloud.xyz[prep.keep])
+    xyz = gather_rows(np.ascontiguousarray(cloud.xyz, dtype=np.float64), np.flatnonzero(prep.keep))
     if len(xyz) == 0:
         raise ValueError("no point survived preprocessing: the cloud is too sparse for the radius filter and "
                          "normal radius (try --radius / --normal-radius for an airborne scan)")

@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, field
 import numba as nb
 import numpy as np
 
-from .grid import MortonGrid, bounds, demorton, lookup, morton, neighbour_cells
+from .grid import MortonGrid, bounds, demorton, gather_rows, lookup, morton, neighbour_cells
 
 
 @dataclass(frozen=True)
@@ -618,7 +618,7 @@ def preprocess(xyz: np.ndarray, params: PreprocessParams | None = None, *, origi
     t1 = time.perf_counter()
     idx = np.flatnonzero(keep1)
     sub_scanner = None if scanner_index is None else np.asarray(scanner_index)[idx]
-    nrm = estimate_normals(xyz[idx], radius=params.normal_radius, max_neighbours=params.normal_neighbours,
+    nrm = estimate_normals(gather_rows(xyz, idx), radius=params.normal_radius, max_neighbours=params.normal_neighbours,
                            min_neighbours=params.min_normal_neighbours, degenerate_ratio=params.degenerate_ratio,
                            origins=origins, scanner_index=sub_scanner)
     t2 = time.perf_counter()
