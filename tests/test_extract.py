@@ -150,6 +150,30 @@ def test_isprs_sample_11_total_error():
     assert e["type_i"] <= 0.12 and e["type_ii"] <= 0.13
 
 
+@needs_data
+def test_autzen_in_feet_keeps_its_labelled_ground():
+    # only part of Autzen's ground is labelled (most "unclassified" points lie on the ground too),
+    # so only the recall of the labelled ground means something here
+    c = read_cloud(SHARED_DATA / "autzen_trim.laz")
+    ex = extract(c, ExtractParams.profile("airborne"))
+    truth = c.classification == 2
+    pred = np.zeros(len(c), bool)
+    pred[np.flatnonzero(ex.keep)[ex.codes == 2]] = True
+    # measured: 0.995 of the labelled ground found
+    assert ground_errors(truth, pred)["type_i"] <= 0.03
+
+
+@needs_data
+def test_unlabelled_dense_tile_gets_a_sane_model():
+    c = read_cloud(SHARED_DATA / "lone-star.copc.laz")
+    ex = extract(c, ExtractParams.profile("airborne"))
+    assert len(ex.codes) == ex.keep.sum() >= 0.95 * len(c)
+    assert set(np.unique(ex.codes)) <= {1, 2, 5, 6}
+    ground, veg = ex.xyz[ex.codes == 2, 2], ex.xyz[ex.codes == 5, 2]
+    assert len(ground) and len(veg) and np.median(ground) < np.median(veg)
+    assert ex.model.objects and sum(o.points for o in ex.model.objects) <= len(ex.codes)
+
+
 def _png_size(path):
     head = path.read_bytes()[:24]
     assert head[:8] == b"\x89PNG\r\n\x1a\n"
