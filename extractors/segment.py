@@ -540,6 +540,37 @@ def _standing_in_rubble(xyz, raw, seg, cls, heaped, count, p):
     return out
 
 
+def _piece_stats(xyz, raw, codes, nxt, heap, rough, p):
+    """Per piece: box; the box of the points that reach out to other pieces (building points at
+    ground level, a floor or ground taken for building, would glue neighbours together through
+    the ground); and summed columns x, y, z, xx, xy, yy, count, then heap and rough counts when
+    given."""
+    has = raw >= 0
+    bmin0, bmax0, s1, s2, cnt0 = _piece_moments(xyz, raw, nxt)
+    reach = np.where(_lifted(xyz, codes, p) | (codes != AREA_CODES["building"]), raw, -1)
+    rmin0 = np.full((nxt, 3), np.inf)
+    rmax0 = np.full((nxt, 3), -np.inf)
+    _boxes(xyz, reach, rmin0, rmax0)
+    cols = [s1, s2, cnt0[:, None]]
+    for mask in (heap, rough if heap is not None else None):
+        if mask is not None:
+            cols.append(np.bincount(raw[has], weights=np.asarray(mask, bool)[has].astype(float), minlength=nxt)[:, None])
+    return bmin0, bmax0, rmin0, rmax0, np.hstack(cols)
+
+
+def _split_off(xyz, raw, seg, cls, nxt, m, parts):
+    """Each index array of ``parts`` becomes a piece and a building segment of its own; returns the
+    new piece labels, piece map, classes, segment count and the segments' boxes and sums."""
+    raw = raw.copy()
+    for k, pts in enumerate(parts):
+        raw[pts] = nxt + k
+    seg = np.r_[seg, m + np.arange(len(parts))]
+    cls = np.r_[cls, np.full(len(parts), AREA_CODES["building"], np.uint8)]
+    bmin0, bmax0, s1, s2, cnt0 = _piece_moments(xyz, raw, nxt + len(parts))
+    bmin, bmax, sums = _group(seg, m + len(parts), bmin0, bmax0, np.hstack([s1, s2, cnt0[:, None]]))
+    return raw, seg, cls, m + len(parts), bmin, bmax, sums
+
+
 def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p, count=None, origins=None):
     """Roots after joining building pieces along walls: a wall piece (a thin slab) reaches
     ``wall_gap`` further along its length (across a door or a window) and 0.5 m across it.
@@ -736,21 +767,8 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
     has = raw >= 0
     cls = np.zeros(nxt, dtype=np.uint8)
     cls[raw[has]] = codes[has]
-    # per piece, once: box, moments, the box of the points that reach out (building points at
-    # ground level, a floor or ground taken for building, would glue neighbours together through
-    # the ground), and the heap and rough counts; merging only regroups pieces (``seg``)
-    bmin0, bmax0, s1, s2, cnt0 = _piece_moments(xyz, raw, nxt)
-    reach = np.where(_lifted(xyz, codes, p) | (codes != AREA_CODES["building"]), raw, -1)
-    rmin0 = np.full((nxt, 3), np.inf)
-    rmax0 = np.full((nxt, 3), -np.inf)
-    _boxes(xyz, reach, rmin0, rmax0)
-    cols = [s1, s2, cnt0[:, None]]
-    if heap is not None:
-        w = raw[has]
-        cols.append(np.bincount(w, weights=np.asarray(heap, bool)[has].astype(float), minlength=nxt)[:, None])
-        if rough is not None:
-            cols.append(np.bincount(w, weights=np.asarray(rough, bool)[has].astype(float), minlength=nxt)[:, None])
-    sums0 = np.hstack(cols)
+    # pieces are measured once; merging only regroups them (``seg``: piece -> segment)
+    bmin0, bmax0, rmin0, rmax0, sums0 = _piece_stats(xyz, raw, codes, nxt, heap, rough, p)
     seg = np.arange(nxt, dtype=np.int64)
     m = nxt
     if m > 1 and p.merge_gap is not None:
@@ -778,16 +796,7 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
     if m and heap is not None:
         poles = _standing_in_rubble(xyz, raw, seg, cls, sums[:, 7], sums[:, 6], p)
         if poles:
-            # each pole becomes a piece and a segment of its own; the pieces are measured again
-            raw = raw.copy()
-            for k, pts in enumerate(poles):
-                raw[pts] = nxt + k
-            seg = np.r_[seg, m + np.arange(len(poles))]
-            cls = np.r_[cls, np.full(len(poles), AREA_CODES["building"], np.uint8)]
-            nxt += len(poles)
-            m += len(poles)
-            bmin0, bmax0, s1, s2, cnt0 = _piece_moments(xyz, raw, nxt)
-            bmin, bmax, sums = _group(seg, m, bmin0, bmax0, np.hstack([s1, s2, cnt0[:, None]]))
+            raw, seg, cls, m, bmin, bmax, sums = _split_off(xyz, raw, seg, cls, nxt, m, poles)
             fresh = False
     if not fresh:
         cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, seg, m, bmin, bmax, sums)
