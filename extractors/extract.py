@@ -121,8 +121,12 @@ def extract(cloud: PointCloud, params: ExtractParams | None = None, progress=Non
     prep = preprocess(cloud.xyz, p.preprocess, origins=cloud.scanner_origins, scanner_index=cloud.scanner_index)
     xyz = gather_rows(np.ascontiguousarray(cloud.xyz, dtype=np.float64), np.flatnonzero(prep.keep))
     if len(xyz) == 0:
-        raise ValueError("no point survived preprocessing: the cloud is too sparse for the radius filter and "
-                         "normal radius (try --radius / --normal-radius for an airborne scan)")
+        span = cloud.xyz.max(axis=0) - cloud.xyz.min(axis=0)
+        raise ValueError(
+            f"no point survived preprocessing: {len(cloud):,} points over {span[0]:.1f} x {span[1]:.1f} x "
+            f"{span[2]:.1f} m are too sparse for a {p.preprocess.filter_radius} m radius filter. If the coordinates "
+            f"are not metres, give the unit (--units); for an airborne scan use --profile airborne, or set "
+            f"--preprocess-filter-radius and --preprocess-normal-radius")
     timings["preprocess"] = time.perf_counter() - t
     origins = cloud.scanner_origins
     t = stage("space")

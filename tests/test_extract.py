@@ -121,6 +121,12 @@ def test_bad_clouds_are_refused():
     lone = PointCloud(np.array([[0.0, 0, 0], [50, 50, 50], [100, 0, 0]]))
     with pytest.raises(ValueError, match="no point survived"):
         extract(lone)
+    # a 20 m patch of ground written in millimetres: the error names the extent and the unit option
+    rng = np.random.default_rng(0)
+    mm = np.c_[rng.uniform(0, 20000, (40000, 2)), rng.normal(0, 5, 40000)]
+    with pytest.raises(ValueError, match=r"40,000 points over 1999\d\.\d x 1999\d\.\d x .*--units"):
+        extract(PointCloud(mm))
+    assert (extract(PointCloud(mm / 1000)).codes == 2).mean() > 0.9
 
 
 @needs_data
