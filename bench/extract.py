@@ -111,6 +111,21 @@ def against_open3d(points: int) -> None:
     print(f"ratio {t_o3d / t_sss:.1f}x")
 
 
+def open3d_load(points: int, sample: int = 20_000) -> None:
+    """Why the Open3D pipeline does not run on the big scan: its neighbour lists."""
+    from scipy.spatial import cKDTree
+
+    xyz = synthetic_scan(points, seed=0, scanners=3).cloud.xyz
+    tree = cKDTree(xyz)
+    q = xyz[np.random.default_rng(0).integers(0, len(xyz), sample)]
+    dbscan = tree.query_ball_point(q, 0.2, return_length=True)
+    radius = tree.query_ball_point(q, 0.3, return_length=True)
+    print(f"on the {len(xyz):,}-point scan ({sample:,} sampled points): {dbscan.mean():,.0f} neighbours within "
+          f"DBSCAN's 0.2 m on average (median {np.median(dbscan):,.0f}), so cluster_dbscan's neighbour lists "
+          f"would take about {dbscan.mean() * len(xyz) * 4 / 1e9:,.0f} GB; {radius.mean():,.0f} within the "
+          f"filter's 0.3 m")
+
+
 def accuracy(points: int) -> None:
     scan = synthetic_scan(points, seed=0, scanners=3)
     ex = extract(scan.cloud)
@@ -203,6 +218,8 @@ def main(argv=None) -> None:
             speed(args.points, Path(tmp))
     if "open3d" not in args.skip:
         against_open3d(args.open3d_points)
+        if args.open3d_points < args.points:
+            open3d_load(args.points)
     if "accuracy" not in args.skip:
         accuracy(args.points)
     if "seeds" not in args.skip:

@@ -466,9 +466,9 @@ def _gap_hidden(a, b, cls, bmin, bmax, obb_c, obb_h, yaw, count, origins, p, sam
     a wall there, and the gap is no evidence of two buildings."""
     c, sn = math.cos(yaw[a]), math.sin(yaw[a])
     u = np.array([c, sn])
-    ta = float(u @ (obb_c[a, :2] - obb_c[a, :2]))
+    # along the line, from the centre of a
     tb = float(u @ (obb_c[b, :2] - obb_c[a, :2]))
-    lo_end, hi_end = (ta + obb_h[a, 0], tb - obb_h[b, 0]) if tb > ta else (tb + obb_h[b, 0], ta - obb_h[a, 0])
+    lo_end, hi_end = (obb_h[a, 0], tb - obb_h[b, 0]) if tb > 0 else (tb + obb_h[b, 0], -obb_h[a, 0])
     z = 0.5 * (max(bmin[a, 2], bmin[b, 2]) + min(bmax[a, 2], bmax[b, 2]))
     t = lo_end + (hi_end - lo_end) * (np.arange(samples) + 0.5) / samples
     q = np.c_[obb_c[a, 0] + t * c, obb_c[a, 1] + t * sn, np.full(samples, z)]
@@ -511,12 +511,14 @@ def _standing_in_rubble(xyz, raw, seg, cls, heaped, count, p):
                           & (count >= 10 * p.min_points))
     if len(cand) == 0:
         return []
-    point_seg = np.where(raw >= 0, seg[np.maximum(raw, 0)], -1)
-    idx = np.flatnonzero(np.isin(point_seg, cand))
-    idx = idx[np.argsort(point_seg[idx], kind="stable")]
-    bounds_ = np.searchsorted(point_seg[idx], cand)
+    # the points of the candidate pieces only (a mask per piece; the extra last entry takes raw = -1)
+    idx = np.flatnonzero(np.r_[np.isin(seg, cand), False][raw])
+    point_seg = seg[raw[idx]]
+    order = np.argsort(point_seg, kind="stable")
+    idx, point_seg = idx[order], point_seg[order]
+    bounds_ = np.searchsorted(point_seg, cand)
     out = []
-    for g, (a, b) in enumerate(zip(bounds_, np.r_[bounds_[1:], len(idx)])):
+    for a, b in zip(bounds_, np.r_[bounds_[1:], len(idx)]):
         m = idx[a:b]
         q = xyz[m]
         ij = np.floor((q[:, :2] - q[:, :2].min(axis=0)) / SPIKE_CELL).astype(np.int64)

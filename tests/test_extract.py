@@ -160,9 +160,15 @@ def test_isprs_sample_11_total_error():
 def test_autzen_in_feet_keeps_its_labelled_ground():
     # only part of Autzen's ground is labelled (most "unclassified" points lie on the ground too),
     # so only the recall of the labelled ground means something here
+    from scipy.spatial import cKDTree
+
     c = read_cloud(SHARED_DATA / "autzen_trim.laz")
-    ex = extract(c, ExtractParams.profile("airborne"))
     truth = c.classification == 2
+    # measured: 70 % of the unclassified points lie within 0.5 m of the labelled ground next to them
+    _, near = cKDTree(c.xyz[truth, :2]).query(c.xyz[~truth, :2], k=8)
+    above = c.xyz[~truth, 2] - np.median(c.xyz[truth, 2][near], axis=1)
+    assert (np.abs(above) < 0.5).mean() > 0.6
+    ex = extract(c, ExtractParams.profile("airborne"))
     pred = np.zeros(len(c), bool)
     pred[np.flatnonzero(ex.keep)[ex.codes == 2]] = True
     # measured: 0.995 of the labelled ground found
