@@ -181,4 +181,12 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
                 "findings": [{"check": f.check, "message": f.message, "subjects": f.subjects} for f in report.findings],
                 "individuals": report.named_individuals()}
 
+    @app.get("/consistency")
+    def consistency(hermit: bool = True, implied_dc: bool = False, max_conflicts: int = 10):
+        from .consistency import check_consistency
+
+        if not 0 < max_conflicts <= 1000:
+            raise HTTPException(400, f"max_conflicts must be between 1 and 1000, got {max_conflicts}")
+        return check_consistency(kb, hermit=hermit, implied_dc=implied_dc, max_conflicts=max_conflicts).to_dict()
+
     return app

@@ -274,6 +274,45 @@ def cmd_extract(args) -> int:
     return 0
 
 
+def cmd_rcc8_check(args) -> int:
+    import time
+
+    from .qstrr.network import read_csp
+
+    networks = read_csp(args.file)
+    for net in networks:
+        t0 = time.perf_counter()
+        if args.closure_only:
+            ok, result = net.closure()
+        else:
+            ok, result = net.solve(scenario=args.scenario)
+        took = time.perf_counter() - t0
+        print(f"{net.name}: {int(ok)}")
+        if args.stats:
+            print(f"  {net.n} nodes, {len(net.constraints())} constraints, {took * 1e3:.2f} ms", file=sys.stderr)
+        if ok and (args.scenario or args.print_closure) and result is not None:
+            sys.stdout.write(result.to_csp())
+    return 0
+
+
+def cmd_consistency(args) -> int:
+    import json
+
+    import pyoxigraph as ox
+
+    from .consistency import check_consistency
+    from .results import shorten
+
+    def short(iri):
+        return shorten(ox.NamedNode(iri))
+
+    with _kb(args) as kb:
+        report = check_consistency(kb, hermit=not args.no_hermit, implied_dc=args.implied_dc,
+                                   max_conflicts=args.max_conflicts, short=short)
+    print(json.dumps(report.to_dict(), indent=1) if args.json else report.text(short))
+    return 0 if report.ok else 1
+
+
 def cmd_serve(args) -> int:
     import uvicorn
 
@@ -396,6 +435,29 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--quiet", action="store_true", help="no progress bar")
     _override_flags(ex, ExtractParams())
     ex.set_defaults(func=cmd_extract)
+
+    rc = sub.add_parser("rcc8", help="the RCC8 reasoner on networks in the CSP format qualitative reasoners exchange")
+    rcsub = rc.add_subparsers(dest="rcc8_command", required=True, metavar="ACTION")
+    rk = rcsub.add_parser("check", help="print '#name: 1' (consistent) or '#name: 0' for each network in FILE")
+    rk.add_argument("file", metavar="FILE", help="networks as '<max node index> #name', lines 'i j ( DC EC )', '.'")
+    rk.add_argument("--closure-only", action="store_true",
+                    help="algebraic closure only: 1 means closed without an empty relation, not consistent")
+    rk.add_argument("--scenario", action="store_true",
+                    help="after each consistent network, print a solution (one base relation per pair) in CSP form")
+    rk.add_argument("--print-closure", action="store_true",
+                    help="after each network that closes, print the refined network in CSP form")
+    rk.add_argument("--stats", action="store_true", help="print size and time per network on standard error")
+    rk.set_defaults(func=cmd_rcc8_check)
+
+    cs = sub.add_parser("consistency", help="RCC8 network check over every asserted relation, and HermiT; "
+                        "names each conflict's individuals and relations; exits 1 on a conflict")
+    cs.add_argument("--no-hermit", action="store_true", help="skip HermiT (the RCC8 check alone)")
+    cs.add_argument("--implied-dc", action="store_true",
+                    help="read a pair of boxed individuals with no stored relation as DC (the computed relations' "
+                    "convention) instead of as unconstrained")
+    cs.add_argument("--max-conflicts", type=int, default=10, help="report at most this many conflicts (default 10)")
+    cs.add_argument("--json", action="store_true", help="print the report as JSON")
+    cs.set_defaults(func=cmd_consistency)
 
     s = sub.add_parser("serve", help="serve the SPARQL 1.1 Protocol and REST API over HTTP")
     s.add_argument("--host", default="127.0.0.1")

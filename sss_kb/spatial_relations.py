@@ -1,4 +1,11 @@
-"""Assert RCC8 relations between the spatial individuals of a graph, from their bounding boxes.
+"""RCC8 relations between the regions of a scene, computed from their bounding boxes and asserted in RDF.
+
+Two entry points: :func:`model_relations` takes a :class:`~extractors.model.SemanticModel`
+(objects and space cells) plus the robots on the site; :func:`rcc8_triples_from_boxes`
+takes an RDF graph whose individuals carry ``sss:hasBoundingBox``.
+
+All boxes of one call are related in one network (one snapping of bounds,
+see :mod:`sss_kb.qstrr.geometry`), so the relations are consistent with each other.
 
 Only relations other than DC are stored: DC is implied wherever no RCC8
 relation is stored, since storing every DC pair grows with the square of the
@@ -8,11 +15,90 @@ and b TPPi a), so that a SPARQL query may start from either region.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from rdflib import Graph, URIRef
 
 from .qstrr.geometry import box_relations
-from .vocab import RCC8_CONVERSE, RCC8_NAMES, SSS
+from .vocab import DATA, RCC8_CONVERSE, RCC8_NAMES, SSS
+
+# Which kinds of region are related to which by default: cells tile space, so relating
+# cells to cells would only restate the grid.
+DEFAULT_PAIRS = frozenset({("object", "object"), ("object", "cell"), ("robot", "cell"), ("robot", "object"),
+                           ("robot", "robot")})
+EPS = 0.01  # metres: bounds this close count as equal (touching is EC, equal is EQ)
+
+
+@dataclass(frozen=True)
+class Region:
+    """A named box: an extracted object, a space cell or a robot."""
+
+    iri: str
+    kind: str                       # "object", "cell" or "robot"
+    bbox_min: tuple[float, float, float]
+    bbox_max: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A robot on the site, as the box it occupies (its footprint at its pose, up to its height)."""
+
+    iri: str
+    bbox_min: tuple[float, float, float]
+    bbox_max: tuple[float, float, float]
+
+
+def object_iri(base: str, obj) -> str:
+    return f"{base}object-{obj.id}"
+
+
+def cell_iri(base: str, cell) -> str:
+    return f"{base}cell-{'-'.join(str(int(k)) for k in cell.index)}"
+
+
+def model_regions(model, *, base: str = str(DATA), robots=()) -> list[Region]:
+    """The model's objects and space cells, and the robots, as regions with IRIs under ``base``."""
+    regions = [Region(object_iri(base, o), "object", tuple(o.bbox_min), tuple(o.bbox_max)) for o in model.objects]
+    regions += [Region(cell_iri(base, c), "cell", tuple(c.bbox_min), tuple(c.bbox_max)) for c in model.space_cells]
+    regions += [Region(r.iri, "robot", tuple(r.bbox_min), tuple(r.bbox_max)) for r in robots]
+    return regions
+
+
+def region_relations(regions: list[Region], *, eps: float = EPS, pairs=DEFAULT_PAIRS) -> list[tuple[str, str, str]]:
+    """``(subject IRI, relation name, object IRI)`` for each related pair that is not DC, one direction each.
+
+    ``pairs`` lists the kinds of region to relate, e.g. ``("robot", "cell")``
+    (order does not matter).
+    """
+    if not regions:
+        return []
+    wanted = {frozenset(p) for p in pairs}
+    kinds = [r.kind for r in regions]
+    lo = np.array([r.bbox_min for r in regions], dtype=float)
+    hi = np.array([r.bbox_max for r in regions], dtype=float)
+    i, j, rel = box_relations(lo, hi, eps=eps)
+    out = []
+    for a, b, r in zip(i.tolist(), j.tolist(), rel.tolist()):
+        if frozenset((kinds[a], kinds[b])) in wanted:
+            out.append((regions[a].iri, RCC8_NAMES[r], regions[b].iri))
+    return out
+
+
+def model_relations(model, *, base: str = str(DATA), robots=(), eps: float = EPS,
+                    pairs=DEFAULT_PAIRS) -> list[tuple[str, str, str]]:
+    """RCC8 relations between a semantic model's objects, its space cells and the robots (see module notes)."""
+    return region_relations(model_regions(model, base=base, robots=robots), eps=eps, pairs=pairs)
+
+
+def relation_triples(relations) -> list[tuple[URIRef, URIRef, URIRef]]:
+    """Both directions of each relation, with the ontology's RCC8 properties."""
+    triples = []
+    for s, name, o in relations:
+        triples.append((URIRef(s), SSS[name], URIRef(o)))
+        triples.append((URIRef(o), SSS[RCC8_CONVERSE[name]], URIRef(s)))
+    return triples
+
 
 _BOXES = """
 PREFIX sss: <https://w3id.org/sss/ontology#>
@@ -33,13 +119,8 @@ def bounding_boxes(graph: Graph) -> tuple[list[URIRef], np.ndarray, np.ndarray]:
     return names, np.array(lo, dtype=float).reshape(-1, 3), np.array(hi, dtype=float).reshape(-1, 3)
 
 
-def rcc8_triples_from_boxes(graph: Graph, *, eps: float = 0.01) -> list[tuple[URIRef, URIRef, URIRef]]:
-    """RCC8 triples, both directions, for each pair of boxed individuals that are not DC (eps in metres)."""
+def rcc8_triples_from_boxes(graph: Graph, *, eps: float = EPS) -> list[tuple[URIRef, URIRef, URIRef]]:
+    """RCC8 triples, both directions, for each pair of boxed individuals of ``graph`` that are not DC."""
     names, lo, hi = bounding_boxes(graph)
     i, j, rel = box_relations(lo, hi, eps=eps)
-    triples = []
-    for a, b, r in zip(i, j, rel):
-        name = RCC8_NAMES[r]
-        triples.append((names[a], SSS[name], names[b]))
-        triples.append((names[b], SSS[RCC8_CONVERSE[name]], names[a]))
-    return triples
+    return relation_triples((str(names[a]), RCC8_NAMES[r], str(names[b])) for a, b, r in zip(i, j, rel))

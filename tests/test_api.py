@@ -130,3 +130,17 @@ def test_consistency_endpoint_names_individuals(server):
     assert {"https://w3id.org/sss/data/b9", "https://w3id.org/sss/data/building-1"} <= set(report["individuals"])
     httpx.post(server + "/update", data={"update": "DROP GRAPH <https://example.org/manual>"})
     assert httpx.post(server + "/ontology/check", timeout=300).json()["consistent"] is True
+
+
+def test_rcc8_consistency_endpoint_names_the_conflicting_facts(server):
+    conflict = (SPARQL_PREFIXES + "INSERT DATA { GRAPH <https://example.org/manual> { data:area-a a sss:SpatialConcept . "
+                "data:building-2 sss:DC data:area-a . data:victim-1 sss:TPP data:area-a } }")
+    assert httpx.post(server + "/update", data={"update": conflict}).status_code == 204
+    doc = httpx.get(server + "/consistency", params={"hermit": "false"}, timeout=120).json()
+    assert doc["ok"] is False and doc["hermit"]["consistent"] is None
+    (c,) = doc["rcc8"]["conflicts"]
+    assert set(c["individuals"]) == {"https://w3id.org/sss/data/" + x for x in ("victim-1", "building-2", "area-a")}
+    assert {g["graph"] for f in c["facts"] for g in f["sources"]} >= {"https://example.org/manual"}
+    assert httpx.get(server + "/consistency", params={"max_conflicts": 0}).status_code == 400
+    httpx.post(server + "/update", data={"update": "DROP GRAPH <https://example.org/manual>"})
+    assert httpx.get(server + "/consistency", params={"hermit": "false"}, timeout=120).json()["ok"] is True

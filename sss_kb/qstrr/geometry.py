@@ -1,14 +1,24 @@
-"""RCC8 relations between axis-aligned boxes (2D or 3D).
+"""RCC8 relations from geometry: axis-aligned boxes (2D or 3D) and sets of occupied voxels.
 
 Relations are numbered as in :data:`sss_kb.vocab.RCC8_NAMES`:
 DC=0, EC=1, PO=2, EQ=3, TPP=4, TPPi=5, NTPP=6, NTPPi=7.
 
-Boxes are closed regions. Two bounds closer than ``eps`` count as equal, so
-boxes that touch within ``eps`` are EC and boxes equal within ``eps`` are EQ.
-A box thinner than ``min_extent`` along an axis (a wall of zero thickness,
-a cable) is widened symmetrically to ``min_extent`` first: RCC8 regions are
-regular, so a flat box is read as the thin slab it stands for rather than
-as a region with an empty interior.
+Boxes are closed regions. The relation of two boxes depends only on how
+their bounds are ordered along each axis, so :func:`box_relations` first
+snaps the bounds along each axis into groups: values chained by gaps of at
+most ``eps`` become one value. Bounds within ``eps`` of each other are then
+equal, so boxes that touch within ``eps`` are EC and boxes equal within
+``eps`` are EQ, and the relations are those of exact boxes: a network
+computed from geometry is always consistent. (Comparing every pair with a
+tolerance instead would not be: A EQ B and B EQ C within eps, A PO C at 2 eps.)
+
+Degenerate boxes. A box with no extent along an axis (a wall of zero
+thickness, a cable, or a box whose two bounds fall in one group) is read as a
+thin slab straddling its plane, a quarter of the gap to the neighbouring
+bound values on either side: RCC8 regions are regular, so a flat box is
+taken for the slab it stands for, not for a region with an empty interior.
+So a zero-thickness wall inside a room is its proper part, and a wall on a
+room's face partially overlaps the room.
 """
 
 from __future__ import annotations
@@ -18,10 +28,12 @@ import numpy as np
 DC, EC, PO, EQ, TPP, TPPI, NTPP, NTPPI = range(8)
 
 
-def regularise_boxes(mins: np.ndarray, maxs: np.ndarray, min_extent: float) -> tuple[np.ndarray, np.ndarray]:
-    """Widen every box to at least ``min_extent`` along each axis (see module notes)."""
+def _check_boxes(mins, maxs) -> tuple[np.ndarray, np.ndarray]:
     mins = np.asarray(mins, dtype=float)
     maxs = np.asarray(maxs, dtype=float)
+    if mins.ndim == 2 and mins.shape[0] == 0:
+        mins = mins.reshape(0, mins.shape[1] or 3)
+        maxs = maxs.reshape(mins.shape)
     if mins.shape != maxs.shape or mins.ndim != 2 or mins.shape[1] not in (2, 3):
         raise ValueError(f"boxes must be (n, 2) or (n, 3) arrays of minima and maxima, got {mins.shape} and {maxs.shape}")
     if not (np.isfinite(mins).all() and np.isfinite(maxs).all()):
@@ -29,13 +41,39 @@ def regularise_boxes(mins: np.ndarray, maxs: np.ndarray, min_extent: float) -> t
     if (maxs < mins).any():
         bad = int(np.argmax((maxs < mins).any(axis=1)))
         raise ValueError(f"box {bad} has a maximum below its minimum: {mins[bad]} .. {maxs[bad]}")
-    centre = (mins + maxs) / 2
-    half = np.maximum((maxs - mins) / 2, min_extent / 2)
-    return centre - half, centre + half
+    return mins, maxs
+
+
+def snap_bounds(mins, maxs, eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds as exact integer ranks per axis (order kept, values within eps merged, flat boxes widened).
+
+    Ranks are multiples of 4; a flat box spans its rank +- 1.
+    """
+    if not eps >= 0:
+        raise ValueError(f"eps must be a non-negative length, got {eps}")
+    mins, maxs = _check_boxes(mins, maxs)
+    n, d = mins.shape
+    lo = np.empty((n, d), dtype=np.int64)
+    hi = np.empty((n, d), dtype=np.int64)
+    for axis in range(d):
+        values = np.concatenate([mins[:, axis], maxs[:, axis]])
+        order = np.argsort(values, kind="stable")
+        gaps = np.diff(values[order]) > eps
+        group = np.concatenate([[0], np.cumsum(gaps)]) if len(values) else np.zeros(0, dtype=np.int64)
+        rank = np.empty(len(values), dtype=np.int64)
+        rank[order] = group * 4
+        lo[:, axis], hi[:, axis] = rank[:n], rank[n:]
+    flat = lo == hi
+    lo[flat] -= 1
+    hi[flat] += 1
+    return lo, hi
 
 
 def box_pair_relations(a_min, a_max, b_min, b_max, eps: float = 1e-6) -> np.ndarray:
-    """RCC8 relation of each box A[k] to box B[k], for equally long arrays of boxes."""
+    """RCC8 relation of each box A[k] to box B[k], comparing bounds pair by pair within eps.
+
+    Use :func:`box_relations` for a set of boxes: its relations are consistent with each other.
+    """
     a_min, a_max, b_min, b_max = (np.asarray(v, dtype=float) for v in (a_min, a_max, b_min, b_max))
     separated = ((a_max < b_min - eps) | (b_max < a_min - eps)).any(axis=1)
     overlap = np.minimum(a_max, b_max) - np.maximum(a_min, b_min)
@@ -46,7 +84,6 @@ def box_pair_relations(a_min, a_max, b_min, b_max, eps: float = 1e-6) -> np.ndar
     a_in_b = ((a_min >= b_min - eps) & (a_max <= b_max + eps)).all(axis=1)
     b_in_a = ((b_min >= a_min - eps) & (b_max <= a_max + eps)).all(axis=1)
     tangent = (same_min | same_max).any(axis=1)
-
     rel = np.full(len(a_min), PO, dtype=np.uint8)
     rel[b_in_a] = np.where(tangent[b_in_a], TPPI, NTPPI)
     rel[a_in_b] = np.where(tangent[a_in_b], TPP, NTPP)
@@ -56,7 +93,36 @@ def box_pair_relations(a_min, a_max, b_min, b_max, eps: float = 1e-6) -> np.ndar
     return rel
 
 
-def box_relations(mins, maxs, *, eps: float = 1e-6, min_extent: float | None = None):
+def _candidate_pairs(lo: np.ndarray, hi: np.ndarray, max_pairs: int = 4_000_000):
+    """Pairs i < j whose closed boxes meet (a sweep along x, chunked to bound memory)."""
+    n = len(lo)
+    order = np.argsort(lo[:, 0], kind="stable")
+    slo, shi = lo[order], hi[order]
+    # For each box, the boxes starting at or before its end along x come after it in the sweep.
+    last = np.searchsorted(slo[:, 0], shi[:, 0], side="right")
+    counts = last - np.arange(n) - 1
+    out_i, out_j = [], []
+    start = 0
+    while start < n:
+        stop, total = start, 0
+        while stop < n and (total == 0 or total + counts[stop] <= max_pairs):
+            total += counts[stop]
+            stop += 1
+        rows = np.repeat(np.arange(start, stop), counts[start:stop])
+        offs = np.arange(len(rows)) - np.repeat(np.cumsum(counts[start:stop]) - counts[start:stop], counts[start:stop])
+        cols = rows + 1 + offs
+        meet = ((slo[rows] <= shi[cols]) & (slo[cols] <= shi[rows])).all(axis=1)
+        out_i.append(order[rows[meet]])
+        out_j.append(order[cols[meet]])
+        start = stop
+    i = np.concatenate(out_i) if out_i else np.zeros(0, dtype=np.int64)
+    j = np.concatenate(out_j) if out_j else np.zeros(0, dtype=np.int64)
+    swap = i > j
+    i[swap], j[swap] = j[swap], i[swap]
+    return i, j
+
+
+def box_relations(mins, maxs, *, eps: float = 1e-6):
     """RCC8 relations between every pair of boxes that are not DC.
 
     Parameters
@@ -64,29 +130,105 @@ def box_relations(mins, maxs, *, eps: float = 1e-6, min_extent: float | None = N
     mins, maxs : (n, d) arrays, d = 2 or 3
         Box minima and maxima.
     eps : float
-        Tolerance in the boxes' unit (metres): touching within eps is EC,
-        equal within eps is EQ.
-    min_extent : float, optional
-        Boxes thinner than this are widened to it (default ``4 * eps``).
+        Tolerance in the boxes' unit (metres): bounds within eps (or chained by
+        gaps of at most eps) are equal, so touching within eps is EC and equal
+        within eps is EQ.
 
     Returns
     -------
     i, j, rel : arrays
-        For each pair i < j that is not DC, the relation of box i to box j.
-        DC is implied for every pair not returned.
+        For each pair i < j that is not DC, the relation of box i to box j,
+        sorted by (i, j). DC is implied for every pair not returned.
 
     Examples
     --------
     >>> i, j, r = box_relations([[0, 0], [1, 0]], [[1, 1], [2, 1]])
-    >>> list(zip(i, j, r))
+    >>> [(int(a), int(b), int(c)) for a, b, c in zip(i, j, r)]
     [(0, 1, 1)]
     """
-    min_extent = 4 * eps if min_extent is None else min_extent
-    mins, maxs = regularise_boxes(mins, maxs, min_extent)
-    n = len(mins)
-    ii, jj = np.triu_indices(n, k=1)
-    if len(ii) == 0:
-        return ii, jj, np.zeros(0, dtype=np.uint8)
-    rel = box_pair_relations(mins[ii], maxs[ii], mins[jj], maxs[jj], eps)
+    lo, hi = snap_bounds(mins, maxs, eps)
+    i, j = _candidate_pairs(lo, hi)
+    rel = box_pair_relations(lo[i], hi[i], lo[j], hi[j], eps=0.0)
     keep = rel != DC
-    return ii[keep], jj[keep], rel[keep]
+    i, j, rel = i[keep], j[keep], rel[keep]
+    order = np.lexsort((j, i))
+    return i[order], j[order], rel[order]
+
+
+def voxelise(points, resolution: float, origin=None) -> np.ndarray:
+    """The occupied voxels of a point set: unique (k, 3) integer cells of edge ``resolution``.
+
+    ``origin`` fixes the grid (default the world origin), so that the voxels of
+    different objects line up.
+    """
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"points must be an (n, 3) array, got {p.shape}")
+    if not np.isfinite(p).all():
+        raise ValueError("point coordinates must be finite (found NaN or infinity)")
+    if not resolution > 0:
+        raise ValueError(f"voxel resolution must be a positive length, got {resolution}")
+    o = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
+    return np.unique(np.floor((p - o) / resolution).astype(np.int64), axis=0)
+
+
+_OFFSETS = np.stack(np.meshgrid(*[np.arange(-1, 2)] * 3, indexing="ij"), -1).reshape(-1, 3)
+
+
+def _keys(v: np.ndarray) -> np.ndarray:
+    v = np.asarray(v, dtype=np.int64) + (1 << 20)
+    if (v < 0).any() or (v >= 1 << 21).any():
+        raise ValueError("voxel indices must lie within +-2^20 of the grid origin")
+    return np.unique((v[:, 0] << 42) | (v[:, 1] << 21) | v[:, 2])
+
+
+def _dilate(v: np.ndarray) -> np.ndarray:
+    """The voxels sharing a point (face, edge or corner) with ``v``, ``v`` included."""
+    return np.unique((v[:, None, :] + _OFFSETS[None]).reshape(-1, 3), axis=0)
+
+
+def voxel_relation(a, b) -> int:
+    """RCC8 relation of the region made of voxels ``a`` to that of voxels ``b`` (closed unit cubes).
+
+    Interiors meet exactly when the sets share a voxel; the regions connect when
+    a voxel of one shares a point with a voxel of the other; a part is
+    tangential when one of its voxels shares a point with a voxel outside the whole.
+    """
+    a = np.asarray(a, dtype=np.int64).reshape(-1, 3)
+    b = np.asarray(b, dtype=np.int64).reshape(-1, 3)
+    if len(a) == 0 or len(b) == 0:
+        raise ValueError("an RCC8 region needs at least one voxel")
+    ka, kb = _keys(a), _keys(b)
+    shared = np.intersect1d(ka, kb, assume_unique=True)
+    if len(shared) == 0:
+        return EC if np.isin(_keys(_dilate(a)), kb, assume_unique=True).any() else DC
+    a_in_b = len(shared) == len(ka)
+    b_in_a = len(shared) == len(kb)
+    if a_in_b and b_in_a:
+        return EQ
+    if a_in_b:
+        return TPP if not np.isin(_keys(_dilate(a)), kb, assume_unique=True).all() else NTPP
+    if b_in_a:
+        return TPPI if not np.isin(_keys(_dilate(b)), ka, assume_unique=True).all() else NTPPI
+    return PO
+
+
+def voxel_relations(voxel_sets):
+    """RCC8 relations between every pair of voxel regions that are not DC, as ``(i, j, rel)`` arrays.
+
+    Only pairs whose voxel boxes meet are compared voxel by voxel.
+    """
+    sets = [np.asarray(v, dtype=np.int64).reshape(-1, 3) for v in voxel_sets]
+    if any(len(v) == 0 for v in sets):
+        raise ValueError("an RCC8 region needs at least one voxel")
+    if not sets:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.uint8)
+    lo = np.array([v.min(0) for v in sets], dtype=float)
+    hi = np.array([v.max(0) + 1 for v in sets], dtype=float)
+    ci, cj = _candidate_pairs(lo, hi)
+    out = [(int(i), int(j), voxel_relation(sets[i], sets[j])) for i, j in zip(ci, cj)]
+    out = sorted(t for t in out if t[2] != DC)
+    if not out:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.uint8)
+    i, j, r = map(np.array, zip(*out))
+    return i.astype(np.int64), j.astype(np.int64), r.astype(np.uint8)

@@ -1,0 +1,141 @@
+"""RCC8 relations of a semantic model in the knowledge base, and `sss consistency` over them."""
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import run_sss
+from extractors.model import SemanticModel, SemanticObject, SpaceCell
+from sss_kb.consistency import check_consistency, check_rcc8
+from sss_kb.demo import load_demo_scene
+from sss_kb.qstrr import calculus as cal
+from sss_kb.qstrr.network import Network
+from sss_kb.spatial_relations import Robot, model_regions, model_relations, region_relations, relation_triples
+from sss_kb.store import KnowledgeBase
+from sss_kb.vocab import DATA, RCC8_CONVERSE, RCC8_NAMES, SPARQL_PREFIXES
+
+KINDS = ("object", "cell", "robot")
+
+D = str(DATA)
+
+
+def small_model() -> SemanticModel:
+    obj = lambda i, cls, lo, hi: SemanticObject(i, cls, lo, hi, 100, [(a + b) / 2 for a, b in zip(lo, hi)])  # noqa
+    cell = lambda ijk, status: SpaceCell(list(ijk), [10.0 * k for k in ijk], [10.0 * k + 10 for k in ijk],
+                                         status, 0 if status == "free" else 500, 0.1)
+    return SemanticModel(
+        source="test",
+        objects=[obj(0, "ground", [0, 0, -1], [20, 10, 0]),
+                 obj(1, "building", [2, 2, 0], [8, 8, 6]),        # inside cell (0,0,0), standing on the ground
+                 obj(2, "vegetation", [12, 3, 0], [14, 5, 12]),   # a tree reaching into cell (1,0,1)
+                 obj(3, "other", [3, 3, 0], [4, 4, 1])],           # a car-sized block inside the building's box
+        space_cells=[cell((0, 0, 0), "dangerous"), cell((1, 0, 0), "dangerous"), cell((1, 0, 1), "attention_needed"),
+                     cell((0, 0, 1), "free")])
+
+
+def test_model_relations_between_objects_cells_and_robots():
+    ugv = Robot(D + "ugv-1", (9, 4, 0), (10, 5, 0.6))        # against the face between cells (0,0,0) and (1,0,0)
+    rel = {(s, o): r for s, r, o in model_relations(small_model(), robots=[ugv])}
+    assert rel[(D + "object-1", D + "cell-0-0-0")] == "TPP"      # its floor is the cell's floor
+    assert rel[(D + "object-0", D + "object-1")] == "EC"       # the building stands on the ground
+    assert rel[(D + "object-1", D + "object-3")] == "TPPi"
+    assert rel[(D + "object-2", D + "cell-1-0-1")] == "PO"
+
+    def of(x, y):
+        return rel.get((x, y)) or RCC8_CONVERSE.get(rel.get((y, x)), "DC")
+
+    assert of(D + "ugv-1", D + "cell-0-0-0") == "TPP"
+    assert of(D + "ugv-1", D + "cell-1-0-0") == "EC"
+    assert of(D + "ugv-1", D + "object-1") == "DC" and (D + "ugv-1", D + "object-1") not in rel
+    assert not any("cell" in s and "cell" in o for s, o in rel), "cells are not related to cells by default"
+
+
+def test_model_relations_are_consistent_in_the_knowledge_base(extracted_scan):
+    """On a real extraction: the whole network (DC where nothing is stored) is closed as computed,
+    and the relations asserted both ways in a knowledge base pass the check."""
+    _, ex = extracted_scan
+    model = ex.model
+    robots = [Robot(f"{D}scanner-{k}", tuple(o), tuple(x + 0.5 for x in o)) for k, o in enumerate(model.scanner_origins)]
+    regions = model_regions(model, robots=robots)
+    rels = model_relations(model, robots=robots)
+    assert len(rels) > len(model.objects)
+    index = {r.iri: k for k, r in enumerate(regions)}
+    net = Network.universal(len(regions))
+    net.matrix[:] = cal.BASE[cal.DC]
+    np.fill_diagonal(net.matrix, cal.BASE[cal.EQ])
+    for s, r, o in region_relations(regions, pairs=[(a, b) for a in KINDS for b in KINDS]):
+        net.matrix[index[s], index[o]] = cal.BASE[RCC8_NAMES.index(r)]
+        net.matrix[index[o], index[s]] = cal.BASE[RCC8_NAMES.index(RCC8_CONVERSE[r])]
+    closed, again = net.closure()
+    assert closed and (again.matrix == net.matrix).all()
+    kb = KnowledgeBase()
+    kb.update("INSERT DATA { " + " ".join(f"<{s}> <{p}> <{o}> ." for s, p, o in relation_triples(rels)) + " }")
+    report = check_rcc8(kb)
+    assert report.consistent and report.facts == len(rels)
+
+
+@pytest.fixture
+def demo_kb_fresh():
+    kb = KnowledgeBase()
+    load_demo_scene(kb)
+    return kb
+
+
+def test_demo_scene_is_consistent_both_ways(demo_kb_fresh):
+    report = check_consistency(demo_kb_fresh, hermit=False)
+    assert report.ok and report.rcc8.facts > 30 and report.rcc8.by_hand == 0
+    assert check_rcc8(demo_kb_fresh, implied_dc=True).consistent
+
+
+CONFLICT = SPARQL_PREFIXES + """INSERT DATA {
+  data:area-a a sss:SpatialConcept .
+  data:building-2 sss:DC data:area-a .
+  data:victim-1 sss:TPP data:area-a .
+}"""
+
+
+def test_a_conflict_added_by_hand_is_named_with_its_facts(demo_kb_fresh):
+    """The issue's example: V NTPP B (computed), B DC A and V TPP A (by hand); HermiT sees nothing wrong."""
+    demo_kb_fresh.update(CONFLICT)
+    report = check_consistency(demo_kb_fresh)
+    assert not report.ok and report.hermit_consistent is True
+    (conflict,) = report.rcc8.conflicts
+    assert set(conflict.individuals) == {D + "victim-1", D + "building-2", D + "area-a"}
+    stated = {(f.subject, tuple(cal.relation_names(f.relation)), f.object) for f in conflict.facts}
+    assert stated == {(D + "victim-1", ("NTPP",), D + "building-2"), (D + "building-2", ("DC",), D + "area-a"),
+                      (D + "victim-1", ("TPP",), D + "area-a")}
+    assert "leave only" in conflict.reason and report.rcc8.by_hand == 2
+    text = report.text()
+    assert "INCONSISTENT: 1 conflict" in text and "default graph" in text and "result: CONFLICTS" in text
+
+
+def test_implied_dc_turns_a_missing_relation_into_a_conflict(demo_kb_fresh):
+    # The UAV flies 10 m up, above the worksite's 5 m box: they are DC, so no relation is stored.
+    # Saying the UAV is inside the worksite contradicts nothing stated, but with implied DC it does.
+    demo_kb_fresh.update(SPARQL_PREFIXES + "INSERT DATA { data:uav-1 sss:NTPP data:worksite-c1 . }")
+    assert check_rcc8(demo_kb_fresh).consistent
+    report = check_rcc8(demo_kb_fresh, implied_dc=True)
+    assert not report.consistent
+    assert any(f.implied for c in report.conflicts for f in c.facts)
+
+
+def test_owl_clash_goes_to_hermit_and_to_the_rcc8_check(demo_kb_fresh):
+    demo_kb_fresh.update(SPARQL_PREFIXES + "INSERT DATA { data:car-1 sss:PO data:tree-1 . data:car-1 sss:EC data:tree-1 . }")
+    report = check_consistency(demo_kb_fresh)
+    assert report.hermit_consistent is False and not report.rcc8.consistent
+    (conflict,) = report.rcc8.conflicts
+    assert set(conflict.individuals) == {D + "car-1", D + "tree-1"}
+
+
+def test_consistency_command(tmp_path):
+    data = tmp_path / "kb"
+    assert run_sss("demo", "--no-check", data=data).returncode == 0
+    p = run_sss("consistency", "--no-hermit", data=data)
+    assert p.returncode == 0 and "consistent" in p.stdout and "result: OK" in p.stdout
+    assert run_sss("update", "--prefixes", CONFLICT[len(SPARQL_PREFIXES):], data=data).returncode == 0
+    p = run_sss("consistency", data=data)
+    assert p.returncode == 1
+    assert "data:victim-1 TPP data:area-a" in p.stdout and "HermiT (owlready2) on ontology + data: consistent" in p.stdout
+    doc = json.loads(run_sss("consistency", "--no-hermit", "--json", data=data).stdout)
+    assert doc["ok"] is False and len(doc["rcc8"]["conflicts"]) == 1
