@@ -67,7 +67,7 @@ def main(argv=None) -> int:
     solve(warm.matrix, split="base")
 
     print(f"random A(n, d={DEGREE}, l={LABEL}) networks, {args.networks} per size, mean time per network")
-    print(f"{'n':>4} {'closed':>7} {'consistent':>10} {'closure ms':>11} {'(closed) ms':>11} {'consistency ms':>15} "
+    print(f"{'n':>4} {'closed':>7} {'consistent':>10} {'closure ms':>11} {'closed ms':>11} {'consistency ms':>15} "
           f"{'max ms':>8} {'base-split ms':>14} {'H8 vs base':>10}")
     rows = {}
     for n in (50, 100, 200, 500):
@@ -89,12 +89,12 @@ def main(argv=None) -> int:
                 if cons_b != cons:
                     raise SystemExit(f"H8 and base-relation search disagree on a {n}-node network")
                 tb.append(t)
-        rows[n] = (np.mean(tc), np.mean(ts))
+        rows[n] = (np.mean(tcc) if tcc else np.mean(tc), np.mean(ts))
         base = f"{1e3 * np.mean(tb):14.2f} {np.mean(tb) / np.mean(ts):9.1f}x" if tb else f"{'-':>14} {'-':>10}"
         closed_ms = f"{1e3 * np.mean(tcc):11.2f}" if tcc else f"{'-':>11}"
         print(f"{n:4d} {closed:7d} {consistent:10d} {1e3 * np.mean(tc):11.2f} {closed_ms} {1e3 * np.mean(ts):15.2f} "
               f"{1e3 * max(ts):8.1f} {base}")
-    print("closure ms: all networks (an inconsistent one stops early); (closed): those that closed")
+    print("closure ms: over all networks (closure stops early on an inconsistent one); closed ms: over those that closed")
 
     print()
     print("labels outside H8 only (the hard region), 10 networks each")
@@ -118,9 +118,9 @@ def main(argv=None) -> int:
 
     c500, s200 = rows[500][0], rows[200][1]
     print()
-    print(f"closure, n = 500:     SSS {1e3 * c500:.2f} ms, GQR {1e3 * GQR_CLOSURE_500_S:.0f} ms (recorded): "
+    print(f"closure, n = 500 (networks that closed): SSS {1e3 * c500:.2f} ms, GQR {1e3 * GQR_CLOSURE_500_S:.0f} ms (recorded): "
           f"SSS takes {c500 / GQR_CLOSURE_500_S:.2f}x GQR's time (target: at most 5x)")
-    print(f"consistency, n = 200: SSS {1e3 * s200:.1f} ms, GQR {1e3 * GQR_CONSISTENCY_200_S:.0f} ms (recorded): "
+    print(f"consistency, n = 200 (all networks):     SSS {1e3 * s200:.1f} ms, GQR {1e3 * GQR_CONSISTENCY_200_S:.0f} ms (recorded): "
           f"SSS takes {s200 / GQR_CONSISTENCY_200_S:.2f}x GQR's time (target: at most 5x)")
     return 0
 

@@ -112,6 +112,13 @@ def run_demo(kb: KnowledgeBase, *, check: bool = True, out: Callable[[str], None
         out("")
         out(f"Q{k}. {question}")
         out(table(variables, rows) if rows else "  (no answer)")
+    from .consistency import check_rcc8
+
+    rcc8 = check_rcc8(kb, implied_dc=True)
+    out("")
+    out(f"RCC8 network over {rcc8.facts} stored relations, DC implied elsewhere: "
+        + ("consistent" if rcc8.consistent else f"INCONSISTENT ({len(rcc8.conflicts)} conflicts; run sss consistency)"))
+    answers["rcc8_consistent"] = rcc8.consistent
     if check:
         from .ontology_check import check_ontology
 
