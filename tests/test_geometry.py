@@ -115,11 +115,12 @@ jittered = st.lists(st.tuples(*[st.integers(0, 5)] * 3, *[st.integers(0, 3)] * 3
 
 
 @settings(max_examples=200, deadline=None)
-@given(jittered)
-def test_every_network_from_boxes_is_closed_and_consistent(bs):
+@given(jittered, st.sampled_from([2, 3]))
+def test_every_network_from_boxes_is_closed_and_consistent(bs, dims):
     b = np.array(bs, float)
     lo = b[:, :3] + b[:, 6:9]
     hi = np.maximum(b[:, :3] + b[:, 3:6] + b[:, 9:12], lo)
+    lo, hi = lo[:, :dims], hi[:, :dims]
     i, j, r = box_relations(lo, hi, eps=0.01)
     net = full_network(len(b), i, j, r)
     closed, again = net.closure()
