@@ -94,7 +94,8 @@ def main(argv=None) -> int:
         closed_ms = f"{1e3 * np.mean(tcc):11.2f}" if tcc else f"{'-':>11}"
         print(f"{n:4d} {closed:7d} {consistent:10d} {1e3 * np.mean(tc):11.2f} {closed_ms} {1e3 * np.mean(ts):15.2f} "
               f"{1e3 * max(ts):8.1f} {base}")
-    print("closure ms: over all networks (closure stops early on an inconsistent one); closed ms: over those that closed")
+    print("closure ms: over all networks (closure stops early on an inconsistent one); "
+          "closed ms: over those that closed")
 
     print()
     print("labels outside H8 only (the hard region), 10 networks each")
@@ -118,9 +119,11 @@ def main(argv=None) -> int:
 
     c500, s200 = rows[500][0], rows[200][1]
     print()
-    print(f"closure, n = 500 (networks that closed): SSS {1e3 * c500:.2f} ms, GQR {1e3 * GQR_CLOSURE_500_S:.0f} ms (recorded): "
+    print(f"closure, n = 500 (networks that closed): SSS {1e3 * c500:.2f} ms, "
+          f"GQR {1e3 * GQR_CLOSURE_500_S:.0f} ms (recorded): "
           f"SSS takes {c500 / GQR_CLOSURE_500_S:.2f}x GQR's time (target: at most 5x)")
-    print(f"consistency, n = 200 (all networks):     SSS {1e3 * s200:.1f} ms, GQR {1e3 * GQR_CONSISTENCY_200_S:.0f} ms (recorded): "
+    print(f"consistency, n = 200 (all networks):     SSS {1e3 * s200:.1f} ms, "
+          f"GQR {1e3 * GQR_CONSISTENCY_200_S:.0f} ms (recorded): "
           f"SSS takes {s200 / GQR_CONSISTENCY_200_S:.2f}x GQR's time (target: at most 5x)")
     return 0
 

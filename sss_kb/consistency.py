@@ -260,8 +260,9 @@ class ConsistencyReport:
 
     def text(self, short=lambda iri: f"<{iri}>") -> str:
         r = self.rcc8
+        implied = "on" if r.implied_dc else "off"
         lines = [f"RCC8 network: {r.individuals} individuals, {r.facts} asserted relations "
-                 f"({r.by_hand} in the default graph, e.g. added by hand); implied DC: {'on' if r.implied_dc else 'off'}"]
+                 f"({r.by_hand} in the default graph, e.g. added by hand); implied DC: {implied}"]
         lines.append("  " + ("consistent" if r.consistent else f"INCONSISTENT: {len(r.conflicts)} conflict(s)"
                              + (" reported, more may exist" if r.truncated else "")))
         for k, c in enumerate(r.conflicts, 1):

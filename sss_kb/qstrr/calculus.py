@@ -10,9 +10,10 @@ the 256 relations, so the reasoners look a composition up instead of
 computing it.
 
 :data:`IN_H8` marks Renz and Nebel's maximal tractable subclass H8 (147
-relations, 148 when the empty one is counted as they do): a network whose labels all lie in H8 is consistent exactly when
-algebraic closure does not derive the empty relation, so a search only has to
-split the other labels (:data:`SPLITS`) into H8 pieces.
+relations, 148 when the empty one is counted as they do): a network whose
+labels all lie in H8 is consistent exactly when algebraic closure does not
+derive the empty relation, so a search only has to split the other labels
+(:data:`SPLITS`) into H8 pieces.
 """
 
 from __future__ import annotations
