@@ -295,6 +295,63 @@ def cmd_rcc8_check(args) -> int:
     return 0
 
 
+def cmd_rcc8_relate(args) -> int:
+    from collections import Counter
+
+    from extractors.model import SemanticModel
+
+    from .qstrr.network import write_csp
+    from .spatial_relations import (DEFAULT_PAIRS, Robot, model_regions, region_relations, relation_triples,
+                                    relations_network)
+    from .vocab import DATA
+
+    model = SemanticModel.from_json(Path(args.model))
+    robots = []
+    for spec in args.robot or []:
+        iri, *coords = spec
+        try:
+            box = [float(c) for c in coords]
+        except ValueError:
+            raise ValueError(f"--robot {iri}: the box must be six numbers, got {' '.join(coords)}") from None
+        robots.append(Robot(iri, tuple(box[:3]), tuple(box[3:])))
+    pairs = DEFAULT_PAIRS | ({("cell", "cell")} if args.cells else set())
+    regions = model_regions(model, base=args.base or str(DATA), robots=robots)
+    relations = region_relations(regions, eps=args.eps, pairs=pairs)
+    from .vocab import RCC8_CONVERSE
+
+    kinds = {r.iri: r.kind for r in regions}
+    rank = {"robot": 0, "object": 1, "cell": 2}
+    counts = Counter((kinds[s], r, kinds[o]) if rank[kinds[s]] <= rank[kinds[o]]
+                     else (kinds[o], RCC8_CONVERSE[r], kinds[s]) for s, r, o in relations)
+    print(f"{len(regions)} regions ({len(model.objects)} objects, {len(model.space_cells)} space cells, "
+          f"{len(robots)} robots), {len(relations)} relations other than DC (eps {args.eps} m):")
+    for (a, r, b), k in sorted(counts.items()):
+        print(f"  {a} {r} {b}: {k}")
+    if args.out:
+        out = Path(args.out)
+        if out.suffix == ".csp":
+            net = relations_network(regions, relations, implied_dc=not args.no_implied_dc)
+            net.name = f"#{Path(args.model).stem}"
+            write_csp([net], out)
+            out.with_suffix(".nodes.txt").write_text("".join(f"{k} {r.iri}\n" for k, r in enumerate(regions)))
+            print(f"wrote the network to {out} and its node IRIs to {out.with_suffix('.nodes.txt')}")
+        else:
+            import rdflib
+
+            formats = {".ttl": "turtle", ".nt": "nt", ".owl": "xml", ".rdf": "xml", ".jsonld": "json-ld"}
+            fmt = formats.get(out.suffix.lower())
+            if fmt is None:
+                raise ValueError(f"{out}: cannot tell what to write from the extension {out.suffix!r}; "
+                                 f"use .csp or one of {', '.join(formats)}")
+            g = rdflib.Graph()
+            g.bind("sss", "https://w3id.org/sss/ontology#")
+            for t in relation_triples(relations):
+                g.add(t)
+            g.serialize(out, format=fmt)
+            print(f"wrote {len(g)} triples (each relation both ways) to {out}")
+    return 0
+
+
 def cmd_consistency(args) -> int:
     import json
 
@@ -448,6 +505,19 @@ def build_parser() -> argparse.ArgumentParser:
                     help="after each network that closes, print the refined network in CSP form")
     rk.add_argument("--stats", action="store_true", help="print size and time per network on standard error")
     rk.set_defaults(func=cmd_rcc8_check)
+    rl = rcsub.add_parser("relate", help="RCC8 relations between a semantic model's objects, space cells and "
+                          "robots, from their boxes; writes RDF (both directions) or a CSP network")
+    rl.add_argument("model", metavar="MODEL.json", help="a semantic model written by sss extract --out")
+    rl.add_argument("--out", metavar="FILE", help=".ttl/.nt/.owl/.jsonld: the relations as sss: RCC8 triples; "
+                    ".csp: the network (pairs without a relation written as DC) and FILE.nodes.txt with node IRIs")
+    rl.add_argument("--robot", nargs=7, action="append", metavar=("IRI", "MINX", "MINY", "MINZ", "MAXX", "MAXY",
+                    "MAXZ"), help="a robot and the box it occupies (repeatable)")
+    rl.add_argument("--base", metavar="IRI", help="namespace for object and cell IRIs (default https://w3id.org/sss/data/)")
+    rl.add_argument("--eps", type=float, default=0.01, help="bounds this close are equal, in m (default 0.01)")
+    rl.add_argument("--cells", action="store_true", help="also relate space cells to each other")
+    rl.add_argument("--no-implied-dc", action="store_true", help="in a .csp network, leave unrelated pairs "
+                    "unconstrained instead of DC")
+    rl.set_defaults(func=cmd_rcc8_relate)
 
     cs = sub.add_parser("consistency", help="RCC8 network check over every asserted relation, and HermiT; "
                         "names each conflict's individuals and relations; exits 1 on a conflict")

@@ -91,6 +91,27 @@ def model_relations(model, *, base: str = str(DATA), robots=(), eps: float = EPS
     return region_relations(model_regions(model, base=base, robots=robots), eps=eps, pairs=pairs)
 
 
+def relations_network(regions: list[Region], relations, *, implied_dc: bool = True):
+    """The relations as an RCC8 :class:`~sss_kb.qstrr.network.Network` over the regions (node k = regions[k]).
+
+    With ``implied_dc`` every pair without a relation is DC (the geometry's reading),
+    otherwise unconstrained.
+    """
+    from .qstrr import calculus as cal
+    from .qstrr.network import Network
+
+    index = {r.iri: k for k, r in enumerate(regions)}
+    net = Network.universal(len(regions), nodes=[r.iri for r in regions])
+    if implied_dc:
+        net.matrix[:] = cal.BASE[cal.DC]
+        np.fill_diagonal(net.matrix, cal.BASE[cal.EQ])
+    for s, name, o in relations:
+        i, j = index[s], index[o]
+        net.matrix[i, j] = cal.BASE[RCC8_NAMES.index(name)]
+        net.matrix[j, i] = cal.CONVERSE[net.matrix[i, j]]
+    return net
+
+
 def relation_triples(relations) -> list[tuple[URIRef, URIRef, URIRef]]:
     """Both directions of each relation, with the ontology's RCC8 properties."""
     triples = []

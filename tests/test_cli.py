@@ -15,7 +15,7 @@ data:b1 a sss:ResidentialBuilding ; sss:hasDamageLevel sss:HeavyDamage .
 
 @pytest.mark.parametrize("args", [[], ["ontology"], ["ontology", "build"], ["ontology", "check"], ["kb"],
                                   ["kb", "load"], ["kb", "graphs"], ["kb", "validate"], ["query"], ["update"], ["export"],
-                                  ["demo"], ["serve"], ["rcc8"], ["rcc8", "check"],
+                                  ["demo"], ["serve"], ["rcc8"], ["rcc8", "check"], ["rcc8", "relate"],
                                   ["consistency"]])
 def test_every_command_has_help(args):
     p = run_sss(*args, "--help")

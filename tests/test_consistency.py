@@ -139,3 +139,29 @@ def test_consistency_command(tmp_path):
     assert "data:victim-1 TPP data:area-a" in p.stdout and "HermiT (owlready2) on ontology + data: consistent" in p.stdout
     doc = json.loads(run_sss("consistency", "--no-hermit", "--json", data=data).stdout)
     assert doc["ok"] is False and len(doc["rcc8"]["conflicts"]) == 1
+
+
+def test_rcc8_relate_command_writes_rdf_and_a_csp_network(tmp_path):
+    model = tmp_path / "model.json"
+    small_model().to_json(model)
+    ttl, csp = tmp_path / "rel.ttl", tmp_path / "rel.csp"
+    p = run_sss("rcc8", "relate", str(model), "--out", str(ttl),
+                "--robot", D + "ugv-1", "9", "4", "0", "10", "5", "0.6")
+    assert p.returncode == 0, p.stderr
+    assert "robot TPP cell: 1" in p.stdout and "object TPP cell" in p.stdout
+    n_rel = int(p.stdout.split("), ")[1].split(" relations")[0])
+    import rdflib
+
+    g = rdflib.Graph().parse(ttl)
+    assert len(g) == 2 * n_rel
+    p = run_sss("rcc8", "relate", str(model), "--out", str(csp))
+    assert p.returncode == 0, p.stderr
+    from sss_kb.qstrr.network import read_csp
+
+    (net,) = read_csp(csp)
+    nodes = (tmp_path / "rel.nodes.txt").read_text().split("\n")
+    assert net.n == 8 and nodes[1] == "1 " + D + "object-1"
+    assert (net.matrix != cal.UNIVERSAL).all() and net.solve()[0]     # DC written for unrelated pairs
+    assert run_sss("rcc8", "check", str(csp)).stdout.strip() == "#model: 1"
+    bad = run_sss("rcc8", "relate", str(model), "--out", str(tmp_path / "rel.xyz"))
+    assert bad.returncode == 1 and "use .csp or one of" in bad.stderr
