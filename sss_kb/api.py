@@ -187,6 +187,10 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
 
         if not 0 < max_conflicts <= 1000:
             raise HTTPException(400, f"max_conflicts must be between 1 and 1000, got {max_conflicts}")
-        return check_consistency(kb, hermit=hermit, implied_dc=implied_dc, max_conflicts=max_conflicts).to_dict()
+        try:
+            report = check_consistency(kb, hermit=hermit, implied_dc=implied_dc, max_conflicts=max_conflicts)
+        except ValueError as exc:   # implied DC over too many boxed individuals
+            raise HTTPException(413, str(exc)) from None
+        return report.to_dict()
 
     return app

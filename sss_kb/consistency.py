@@ -18,6 +18,7 @@ stored); those implied facts then take part in conflicts like any other.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -122,36 +123,59 @@ def asserted_facts(kb) -> list[Fact]:
     return facts
 
 
-def _network(facts: list[Fact], index: dict[str, int]) -> np.ndarray:
-    n = len(index)
-    m = np.full((n, n), cal.UNIVERSAL, dtype=np.uint8)
-    np.fill_diagonal(m, cal.BASE[cal.EQ])
-    for f in facts:
-        i, j = index[f.subject], index[f.object]
-        if i == j:
-            m[i, i] &= f.relation & cal.BASE[cal.EQ]
-            continue
-        m[i, j] &= f.relation
-        m[j, i] = cal.CONVERSE[m[i, j]]
-    return m
+class _Oracle:
+    """Decides sets of stated facts, with DC implied (optionally) between the boxed individuals they mention.
+
+    A boxed individual that no fact of the set mentions is left out: a region DC
+    from all others can always be added far away, so it never matters.
+    """
+
+    def __init__(self, stated: list[Fact], boxed: set[str], implied_dc: bool):
+        self.implied_dc = implied_dc
+        self.boxed = boxed
+        self.stated = stated
+
+    def matrix(self, facts: list[Fact], implied: bool) -> np.ndarray:
+        names = sorted({x for f in facts for x in (f.subject, f.object)})
+        index = {x: k for k, x in enumerate(names)}
+        n = len(names)
+        m = np.full((n, n), cal.UNIVERSAL, dtype=np.uint8)
+        if implied:
+            b = np.array([x in self.boxed for x in names], dtype=bool)
+            m[np.ix_(b, b)] = cal.BASE[cal.DC]
+            for f in self.stated:   # a pair with a stored relation is never implied DC
+                i, j = index.get(f.subject), index.get(f.object)
+                if i is not None and j is not None:
+                    m[i, j] = m[j, i] = cal.UNIVERSAL
+        np.fill_diagonal(m, cal.BASE[cal.EQ])
+        for f in facts:
+            i, j = index[f.subject], index[f.object]
+            if i == j:
+                m[i, i] &= f.relation & cal.BASE[cal.EQ]
+                continue
+            m[i, j] &= f.relation
+            m[j, i] = cal.CONVERSE[m[i, j]]
+        return m
+
+    def consistent(self, facts: list[Fact], implied: bool | None = None) -> bool:
+        if not facts:
+            return True
+        m = self.matrix(facts, self.implied_dc if implied is None else implied)
+        return not (m == 0).any() and bool(solve(m)[0])
+
+    def implied_facts(self, facts: list[Fact]) -> list[Fact]:
+        """The implied DC facts between the boxed individuals that ``facts`` mention."""
+        names = sorted({x for f in facts for x in (f.subject, f.object)} & self.boxed)
+        stated = {(f.subject, f.object) for f in self.stated} | {(f.object, f.subject) for f in self.stated}
+        return [Fact(a, cal.BASE[cal.DC], b, ()) for k, a in enumerate(names) for b in names[k + 1:]
+                if (a, b) not in stated]
 
 
-def _consistent(facts: list[Fact]) -> bool:
-    if not facts:
-        return True
-    names = sorted({x for f in facts for x in (f.subject, f.object)})
-    index = {x: k for k, x in enumerate(names)}
-    m = _network(facts, index)
-    if (m == 0).any():
-        return False
-    return solve(m)[0]
-
-
-def _quickxplain(background: list[Fact], candidates: list[Fact]) -> list[Fact]:
+def _quickxplain(consistent, background: list[Fact], candidates: list[Fact]) -> list[Fact]:
     """A minimal subset X of ``candidates`` with background + X inconsistent (background + candidates is)."""
 
     def qx(base: list[Fact], added: bool, cs: list[Fact]) -> list[Fact]:
-        if added and not _consistent(base):
+        if added and not consistent(base):
             return []
         if len(cs) == 1:
             return cs
@@ -161,9 +185,9 @@ def _quickxplain(background: list[Fact], candidates: list[Fact]) -> list[Fact]:
         d1 = qx(base + d2, bool(d2), c1)
         return d1 + d2
 
-    if _consistent(background):
-        return qx(background, False, candidates) if candidates else []
-    return []
+    if not candidates or not consistent(background):
+        return []
+    return qx(background, False, candidates)
 
 
 def _components(facts: list[Fact]) -> list[list[Fact]]:
@@ -189,8 +213,7 @@ def _reason(facts: list[Fact], short) -> str:
     if len(facts) != 3:
         return ""
     best = None
-    for k in range(3):
-        a, b, c = (facts[(k + t) % 3] for t in range(3))
+    for a, b, c in itertools.permutations(facts):
         for fa, a_ in ((0, a), (1, _flip(a))):
             for fb, b_ in ((0, b), (1, _flip(b))):
                 if a_.object != b_.subject or a_.subject == b_.object:
@@ -205,7 +228,8 @@ def _reason(facts: list[Fact], short) -> str:
     _, a_, b_, c_, comp = best
     x, y, z = short(a_.subject), short(a_.object), short(b_.object)
     return (f"{x} {_relation_text(a_.relation)} {y} and {y} {_relation_text(b_.relation)} {z} leave only "
-            f"{x} {_relation_text(comp)} {z}, but {x} {_relation_text(c_.relation)} {z} is stated")
+            f"{x} {_relation_text(comp)} {z}, but {x} {_relation_text(c_.relation)} {z} is "
+            + ("implied (no relation stored)" if c_.implied else "stated"))
 
 
 def _relation_text(mask: int) -> str:
@@ -217,33 +241,46 @@ def _flip(f: Fact) -> Fact:
     return Fact(f.object, int(cal.CONVERSE[f.relation]), f.subject, f.sources)
 
 
+MAX_IMPLIED_DC = 5000   # boxed individuals: --implied-dc checks every pair of them
+
+
 def check_rcc8(kb, *, implied_dc: bool = False, max_conflicts: int = 10, short=lambda iri: f"<{iri}>") -> RCC8Report:
-    """Decide the network of every RCC8 fact in ``kb``; name a minimal set of facts for each conflict found."""
+    """Decide the network of every RCC8 fact in ``kb``; name a minimal set of facts for each conflict found.
+
+    Networks are decided per connected group of stated facts: groups share no
+    stated fact, and with implied DC between them one group's regions can be
+    placed far from another's, so the whole is consistent when every group is.
+    """
     facts = asserted_facts(kb)
     individuals = {x for f in facts for x in (f.subject, f.object)}
+    boxed: set[str] = set()
     if implied_dc:
-        boxed = sorted({row["s"].value for row in kb.query(_BOXED_QUERY)})
-        stated = {(f.subject, f.object) for f in facts} | {(f.object, f.subject) for f in facts}
-        for a_i, a in enumerate(boxed):
-            for b in boxed[a_i + 1:]:
-                if (a, b) not in stated:
-                    facts.append(Fact(a, cal.BASE[cal.DC], b, ()))
-        individuals |= set(boxed)
-    report = RCC8Report(individuals=len(individuals), facts=sum(not f.implied for f in facts),
+        boxed = {row["s"].value for row in kb.query(_BOXED_QUERY)}
+        if len(boxed) > MAX_IMPLIED_DC:
+            raise ValueError(f"implied DC over {len(boxed)} individuals with bounding boxes is too large a check "
+                             f"(at most {MAX_IMPLIED_DC}: it reads every pair); run it without implied DC")
+        individuals |= boxed
+    oracle = _Oracle(facts, boxed, implied_dc)
+    report = RCC8Report(individuals=len(individuals), facts=len(facts),
                         by_hand=sum(any(g == DEFAULT_GRAPH for _, g in f.sources) for f in facts),
                         implied_dc=implied_dc, consistent=True)
     for component in _components(facts):
         remaining = list(component)
-        while not _consistent(remaining):
+        while not oracle.consistent(remaining):
             report.consistent = False
             if len(report.conflicts) >= max_conflicts:
                 report.truncated = True
                 break
-            core = _quickxplain([], remaining)
+            core = _quickxplain(oracle.consistent, [], remaining)
             if not core:
                 break
+            stated_core = core
+            if implied_dc and oracle.consistent(core, implied=False):
+                # the stated facts clash only with implied DCs: name the fewest of those too
+                core = core + _quickxplain(lambda fs: oracle.consistent(fs, implied=False), core,
+                                           oracle.implied_facts(core))
             report.conflicts.append(Conflict(core, _reason(core, short)))
-            drop = core[-1]
+            drop = stated_core[-1]
             remaining = [f for f in remaining if f is not drop]
     return report
 

@@ -165,3 +165,40 @@ def test_rcc8_relate_command_writes_rdf_and_a_csp_network(tmp_path):
     assert run_sss("rcc8", "check", str(csp)).stdout.strip() == "#model: 1"
     bad = run_sss("rcc8", "relate", str(model), "--out", str(tmp_path / "rel.xyz"))
     assert bad.returncode == 1 and "use .csp or one of" in bad.stderr
+
+
+def test_implied_dc_check_by_groups_agrees_with_the_whole_network(monkeypatch):
+    """Deciding each group of stated facts alone (regions DC to the rest placed far away) gives the
+    same verdict as the whole network with every implied DC, on random small knowledge bases."""
+    import sss_kb.consistency as consistency
+
+    rng = np.random.default_rng(5)
+    names = [f"{D}r{k}" for k in range(9)]
+    verdicts = set()
+    for trial in range(40):
+        kb = KnowledgeBase()
+        boxed = [x for x in names if rng.random() < 0.7]
+        stated = {}
+        for _ in range(int(rng.integers(2, 9))):
+            a, b = rng.choice(len(names), 2, replace=False)
+            stated[(names[a], names[b])] = RCC8_NAMES[int(rng.integers(0, 8))]
+        triples = [f"<{x}> sss:hasBoundingBox <{x}-box> ." for x in boxed]
+        triples += [f"<{a}> sss:{r} <{b}> ." for (a, b), r in stated.items()]
+        kb.update(SPARQL_PREFIXES + "INSERT DATA { " + " ".join(triples) + " }")
+        got = check_rcc8(kb, implied_dc=True).consistent
+        # the whole network: every node, DC between boxed pairs with nothing stored
+        idx = {x: k for k, x in enumerate(names)}
+        net = Network.universal(len(names))
+        pairs = {frozenset(p) for p in stated}
+        for i, a in enumerate(boxed):
+            for b in boxed[i + 1:]:
+                if frozenset((a, b)) not in pairs:
+                    net.constrain(idx[a], idx[b], cal.BASE[cal.DC])
+        for (a, b), r in stated.items():
+            net.constrain(idx[a], idx[b], cal.BASE[RCC8_NAMES.index(r)])
+        assert got == net.solve()[0], f"trial {trial}"
+        verdicts.add(got)
+    assert verdicts == {True, False}
+    monkeypatch.setattr(consistency, "MAX_IMPLIED_DC", 3)
+    with pytest.raises(ValueError, match="implied DC over .* individuals with bounding boxes is too large"):
+        check_rcc8(kb, implied_dc=True)
