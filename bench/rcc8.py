@@ -9,6 +9,10 @@ not on PyPI and cannot be built here), and next to a baseline measured in the
 same run: the same search splitting labels into base relations instead of H8
 pieces (the textbook method, which needs no tractable subclass).
 
+A third part times `sss consistency`'s RCC8 check on a knowledge base of
+600 boxed objects with their computed relations, DC implied between them,
+before and after one contradicting fact is added by hand.
+
 A second table runs the search where it has to work: labels drawn only from
 the 108 relations outside H8, at degrees around the phase transition, where
 some networks are algebraically closed and still inconsistent.
@@ -20,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +32,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from sss_kb.qstrr.closure import algebraic_closure  # noqa: E402
 from sss_kb.qstrr.consistency import solve  # noqa: E402
 from sss_kb.qstrr import calculus as cal  # noqa: E402
-from sss_kb.qstrr.network import Network, random_network  # noqa: E402
+from sss_kb.qstrr.network import random_network  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from timing import best_of  # noqa: E402
 
 GQR_CLOSURE_500_S = 0.016
 GQR_CONSISTENCY_200_S = 0.5
@@ -37,22 +43,32 @@ DEGREE, LABEL = 9.5, 4.0
 BASE_SPLIT_UP_TO = 200      # the base-relation search is run on networks up to this size
 
 
-def _time(fn):
-    t = time.perf_counter()
-    out = fn()
-    return time.perf_counter() - t, out
+def knowledge_base_check(objects: int = 600, seed: int = 0) -> None:
+    from sss_kb.consistency import check_rcc8
+    from sss_kb.spatial_relations import Region, region_relations, relation_triples
+    from sss_kb.store import KnowledgeBase
+    from sss_kb.vocab import DATA, SSS
 
-
-def hard_network(n: int, degree: float, rng) -> Network:
-    """Each pair constrained with probability d / (n - 1) by a relation drawn from those outside H8."""
-    outside = np.array([r for r in range(1, 256) if not cal.IN_H8[r]], dtype=np.uint8)
-    net = Network.universal(n)
-    ii, jj = np.triu_indices(n, 1)
-    chosen = rng.random(len(ii)) < degree / (n - 1)
-    labels = rng.choice(outside, int(chosen.sum()))
-    net.matrix[ii[chosen], jj[chosen]] = labels
-    net.matrix[jj[chosen], ii[chosen]] = cal.CONVERSE[labels]
-    return net
+    rng = np.random.default_rng(seed)
+    lo = rng.uniform(0, 150, (objects, 3))
+    lo[:, 2] = 0
+    hi = lo + rng.uniform(1, 12, (objects, 3))
+    regions = [Region(f"{DATA}o{k}", "object", tuple(lo[k]), tuple(hi[k])) for k in range(objects)]
+    relations = region_relations(regions)
+    body = [f"<{s}> <{p}> <{o}> ." for s, p, o in relation_triples(relations)]
+    body += [f"<{DATA}o{k}> <{SSS}hasBoundingBox> <{DATA}o{k}-box> ." for k in range(objects)]
+    kb = KnowledgeBase()
+    kb.update("INSERT DATA { " + " ".join(body) + " }")
+    t_ok, ok = best_of(lambda: check_rcc8(kb, implied_dc=True), 3)
+    # a hand-added fact about a pair the boxes say is DC
+    a, b = next((x, y) for x in range(objects) for y in range(x + 1, objects)
+                if not any({s, o} == {f"{DATA}o{x}", f"{DATA}o{y}"} for s, _, o in relations))
+    kb.update(f"INSERT DATA {{ <{DATA}o{a}> <{SSS}NTPP> <{DATA}o{b}> . }}")
+    t_bad, bad = best_of(lambda: check_rcc8(kb, implied_dc=True), 3)
+    print(f"\nsss consistency's RCC8 check, {objects} boxed objects, {len(relations)} relations, DC implied: "
+          f"{1e3 * t_ok:.0f} ms ({'consistent' if ok.consistent else 'INCONSISTENT'}); with one contradicting "
+          f"fact: {1e3 * t_bad:.0f} ms, {len(bad.conflicts)} conflict(s) named, the first of "
+          f"{len(bad.conflicts[0].facts)} facts")
 
 
 def main(argv=None) -> int:
@@ -76,16 +92,16 @@ def main(argv=None) -> int:
         for _ in range(args.networks):
             net = random_network(n, DEGREE, LABEL, rng)
             m = net.matrix.copy()
-            t, ok = _time(lambda: algebraic_closure(m))
+            t, ok = best_of(lambda: algebraic_closure(m))
             tc.append(t)
             closed += ok
             if ok:
                 tcc.append(t)
-            t, (cons, _, _) = _time(lambda: solve(net.matrix))
+            t, (cons, _, _) = best_of(lambda: solve(net.matrix))
             ts.append(t)
             consistent += cons
             if n <= BASE_SPLIT_UP_TO:
-                t, (cons_b, _, _) = _time(lambda: solve(net.matrix, split="base"))
+                t, (cons_b, _, _) = best_of(lambda: solve(net.matrix, split="base"))
                 if cons_b != cons:
                     raise SystemExit(f"H8 and base-relation search disagree on a {n}-node network")
                 tb.append(t)
@@ -106,9 +122,9 @@ def main(argv=None) -> int:
         closed = consistent = trap = 0
         ts, nodes = [], []
         for _ in range(10):
-            net = hard_network(n, d, rng)
+            net = random_network(n, d, None, rng, labels=cal.OUTSIDE_H8)
             ok = algebraic_closure(net.matrix.copy())
-            t, (cons, _, visited) = _time(lambda: solve(net.matrix))
+            t, (cons, _, visited) = best_of(lambda: solve(net.matrix))
             closed += ok
             consistent += cons
             trap += ok and not cons
@@ -116,6 +132,8 @@ def main(argv=None) -> int:
             nodes.append(visited)
         print(f"{n:4d} {d:5.1f} {closed:7d} {consistent:10d} {trap:21d} {1e3 * np.mean(ts):8.1f} {1e3 * max(ts):8.1f} "
               f"{max(nodes):19d}")
+
+    knowledge_base_check()
 
     c500, s200 = rows[500][0], rows[200][1]
     print()

@@ -505,8 +505,6 @@ SPIKE_MAX_COLUMNS = 4
 def _standing_in_rubble(xyz, raw, seg, cls, heaped, count, p):
     """Points of poles and trunks that seed growth joined to the rubble they stand in, as a list of
     index arrays (one per pole); a heap segment is mostly made of points in heap cells."""
-    from scipy import ndimage
-
     cand = np.flatnonzero((cls == AREA_CODES["building"]) & (heaped > p.heap_fraction * np.maximum(count, 1))
                           & (count >= 10 * p.min_points))
     if len(cand) == 0:

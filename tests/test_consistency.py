@@ -11,7 +11,8 @@ from sss_kb.consistency import check_consistency, check_rcc8
 from sss_kb.demo import load_demo_scene
 from sss_kb.qstrr import calculus as cal
 from sss_kb.qstrr.network import Network
-from sss_kb.spatial_relations import Robot, model_regions, model_relations, region_relations, relation_triples
+from sss_kb.spatial_relations import (Robot, model_regions, model_relations, region_relations, relation_triples,
+                                      relations_network)
 from sss_kb.store import KnowledgeBase
 from sss_kb.vocab import DATA, RCC8_CONVERSE, RCC8_NAMES, SPARQL_PREFIXES
 
@@ -60,13 +61,8 @@ def test_model_relations_are_consistent_in_the_knowledge_base(extracted_scan):
     regions = model_regions(model, robots=robots)
     rels = model_relations(model, robots=robots)
     assert len(rels) > len(model.objects)
-    index = {r.iri: k for k, r in enumerate(regions)}
-    net = Network.universal(len(regions))
-    net.matrix[:] = cal.BASE[cal.DC]
-    np.fill_diagonal(net.matrix, cal.BASE[cal.EQ])
-    for s, r, o in region_relations(regions, pairs=[(a, b) for a in KINDS for b in KINDS]):
-        net.matrix[index[s], index[o]] = cal.BASE[RCC8_NAMES.index(r)]
-        net.matrix[index[o], index[s]] = cal.BASE[RCC8_NAMES.index(RCC8_CONVERSE[r])]
+    every_pair = [(a, b) for a in KINDS for b in KINDS]
+    net = relations_network(regions, region_relations(regions, pairs=every_pair), implied_dc=True)
     closed, again = net.closure()
     assert closed and (again.matrix == net.matrix).all()
     kb = KnowledgeBase()

@@ -158,17 +158,6 @@ def test_search_agrees_with_brute_force_and_its_scenario_is_a_solution(spec):
         assert closed and (again.matrix == s).all(), "a scenario of base relations is algebraically closed"
 
 
-def outside_h8_network(n, degree, rng):
-    outside = np.array([r for r in range(1, 256) if not cal.IN_H8[r]], dtype=np.uint8)
-    net = Network.universal(n)
-    ii, jj = np.triu_indices(n, 1)
-    chosen = rng.random(len(ii)) < degree / (n - 1)
-    labels = rng.choice(outside, int(chosen.sum()))
-    net.matrix[ii[chosen], jj[chosen]] = labels
-    net.matrix[jj[chosen], ii[chosen]] = cal.CONVERSE[labels]
-    return net
-
-
 def test_closed_but_inconsistent_random_networks_are_decided_correctly():
     """Closure passes these, the search refutes them, and the search over base relations agrees.
 
@@ -179,7 +168,7 @@ def test_closed_but_inconsistent_random_networks_are_decided_correctly():
     rng = np.random.default_rng(7)
     traps = checked = 0
     for _ in range(150):
-        net = outside_h8_network(20, 12, rng)
+        net = random_network(20, 12, None, rng, labels=cal.OUTSIDE_H8)
         closed = net.closure()[0]
         ok, _, _ = solve(net.matrix)
         ok_base, _, _ = solve(net.matrix, split="base", max_nodes=20_000)
@@ -193,6 +182,7 @@ def test_closed_but_inconsistent_random_networks_are_decided_correctly():
 
 
 def test_random_networks_follow_a_n_d_l():
+    assert len(cal.OUTSIDE_H8) == 108 and not cal.IN_H8[cal.OUTSIDE_H8].any()
     rng = np.random.default_rng(0)
     net = random_network(200, 9.5, 4.0, rng)
     cons = net.constraints()

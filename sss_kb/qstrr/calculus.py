@@ -136,6 +136,7 @@ def _in_h8(r: int) -> bool:
 
 
 IN_H8 = np.array([_in_h8(r) for r in range(256)], dtype=np.bool_)
+OUTSIDE_H8 = (np.flatnonzero(~IN_H8[1:]) + 1).astype(np.uint8)   # the 108 relations a search has to split
 
 
 def _splits() -> tuple[np.ndarray, np.ndarray]:

@@ -57,26 +57,30 @@ def propagate(m, queue, inq, head, tail, comp, conv):
                 continue
             rjk = m[j, k]
             rik = m[i, k]
-            if rjk != UNIVERSAL:
+            if rjk != UNIVERSAL:          # i -> k through j
                 t = rik & comp[rij, rjk]
                 if t != rik:
                     if t == 0:
                         _clear(queue, inq, head, tail, n)
                         return False
-                    m[i, k] = t
-                    m[k, i] = conv[t]
+                    tail = _store(m, i, k, t, conv, queue, inq, tail, cap)
                     rik = t
-                    tail = _push(queue, inq, tail, cap, i, k, n)
-            if rik != UNIVERSAL:
+            if rik != UNIVERSAL:          # j -> k through i
                 t = rjk & comp[rji, rik]
                 if t != rjk:
                     if t == 0:
                         _clear(queue, inq, head, tail, n)
                         return False
-                    m[j, k] = t
-                    m[k, j] = conv[t]
-                    tail = _push(queue, inq, tail, cap, j, k, n)
+                    tail = _store(m, j, k, t, conv, queue, inq, tail, cap)
     return True
+
+
+@nb.njit(cache=True, inline="always")
+def _store(m, a, k, t, conv, queue, inq, tail, cap):
+    """Write the refined relation ``t`` of ``a`` to ``k`` (and its converse), and queue the pair."""
+    m[a, k] = t
+    m[k, a] = conv[t]
+    return _push(queue, inq, tail, cap, a, k, m.shape[0])
 
 
 @nb.njit(cache=True)

@@ -179,10 +179,3 @@ def solve(matrix: np.ndarray, *, scenario: bool = False, split: str = "h8",
         if i >= 0:
             raise AssertionError(f"no base relation of pair ({i}, {j}) closes an H8 network: calculus tables are wrong")
     return True, refined, int(nodes)
-
-
-def is_consistent(matrix: np.ndarray) -> bool:
-    return bool(solve(matrix)[0])
-
-
-__all__ = ["solve", "is_consistent", "UNIVERSAL"]

@@ -92,21 +92,26 @@ class Network:
         return "\n".join(lines) + "\n"
 
 
-def random_network(n: int, degree: float, label_size: float, rng: np.random.Generator, name: str = "") -> Network:
+def random_network(n: int, degree: float, label_size: float | None, rng: np.random.Generator, name: str = "",
+                   labels=None) -> Network:
     """Renz and Nebel's A(n, d, l): each pair constrained with probability d / (n - 1), each base relation
-    in its label with probability l / 8 (an empty draw is drawn again)."""
+    in its label with probability l / 8 (an empty draw is drawn again); or, with ``labels`` (relation
+    masks, e.g. :data:`~sss_kb.qstrr.calculus.OUTSIDE_H8`), each label drawn from those."""
     if n < 2:
         raise ValueError("a random network needs at least two nodes")
     net = Network.universal(n, name)
     ii, jj = np.triu_indices(n, 1)
     chosen = rng.random(len(ii)) < degree / (n - 1)
     ii, jj = ii[chosen], jj[chosen]
-    masks = np.zeros(len(ii), dtype=np.int64)
-    todo = np.arange(len(ii))
-    while len(todo):
-        bits = rng.random((len(todo), 8)) < label_size / 8
-        masks[todo] = (bits * (1 << np.arange(8))).sum(1)
-        todo = todo[masks[todo] == 0]
+    if labels is not None:
+        masks = rng.choice(np.asarray(labels, dtype=np.uint8), len(ii))
+    else:
+        masks = np.zeros(len(ii), dtype=np.int64)
+        todo = np.arange(len(ii))
+        while len(todo):
+            bits = rng.random((len(todo), 8)) < label_size / 8
+            masks[todo] = (bits * (1 << np.arange(8))).sum(1)
+            todo = todo[masks[todo] == 0]
     net.matrix[ii, jj] = masks
     net.matrix[jj, ii] = cal.CONVERSE[masks]
     return net
