@@ -137,3 +137,36 @@ def test_eigen_solver_matches_numpy(seed, flat, thin):
     assert np.allclose([l0, l1, l2], w, rtol=1e-6, atol=1e-8 * w[2])   # absolute error ~ 1e-9 of the largest
     if w[1] - w[0] > 1e-3 * w[2]:   # a well separated smallest eigenvalue has a definite eigenvector
         assert abs(abs(np.dot([nx, ny, nz], v[:, 0])) - 1) < 1e-6
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(0, 2 ** 31))
+def test_batched_eigen_solver_matches_the_single_one(seed):
+    """The vectorised solver the normals use agrees with _eig3, or flags the matrix for it."""
+    from extractors.preprocess import _eig3, _eig3_batch
+
+    rng = np.random.default_rng(seed)
+    n = 64
+    cov = np.empty((6, n))
+    for t in range(n):
+        # a surface patch: a smallest eigenvalue well below the other two
+        m = rng.normal(size=(20, 3)) * np.array([1.0, rng.uniform(0.3, 1.0), 10.0 ** rng.uniform(-6, -1)])
+        if t % 16 == 0:
+            m = rng.normal(size=(20, 3))      # nearly isotropic: may need the closed form
+        if t % 16 == 1:
+            m[:] = m[0]                       # one point repeated: all zero
+        rot, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        c = np.cov((m @ rot).T)
+        cov[:, t] = c[0, 0], c[0, 1], c[0, 2], c[1, 1], c[1, 2], c[2, 2]
+    out = np.empty((6, n))
+    bad = np.empty(n, dtype=bool)
+    _eig3_batch(cov, n, out, bad)
+    assert bad[1::16].all()                   # a zero matrix has no eigenvector to give
+    surfaces = np.arange(n) % 16 > 1
+    assert not bad[surfaces].any()            # surfaces are solved in the batch
+    for t in np.flatnonzero(~bad):
+        single = np.array(_eig3(*cov[:, t]))
+        assert np.allclose(out[:3, t], single[:3], rtol=1e-6, atol=1e-9 * single[2])
+        gap = single[1] - single[0]
+        if gap > 1e-3 * single[2]:
+            assert abs(abs(np.dot(out[3:, t], single[3:])) - 1) < 1e-6
