@@ -337,7 +337,7 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
       pz_ = np.int64(-1000)
       npts = 0
       for w in range(ch * CHUNK, min((ch + 1) * CHUNK, todo_cells.shape[0])):
-          npts += end[todo_cells[w]] - begin[todo_cells[w]]
+        npts += end[todo_cells[w]] - begin[todo_cells[w]]
       cov = np.empty((6, npts))
       res = np.empty((6, npts))
       bad = np.empty(npts, dtype=np.bool_)

@@ -153,11 +153,11 @@ def test_batched_eigen_solver_matches_the_single_one(seed):
         m = rng.normal(size=(20, 3)) * np.array([1.0, rng.uniform(0.3, 1.0), 10.0 ** rng.uniform(-6, -1)])
         if t % 16 == 0:
             m = rng.normal(size=(20, 3))      # nearly isotropic: may need the closed form
-        if t % 16 == 1:
-            m[:] = m[0]                       # one point repeated: all zero
         rot, _ = np.linalg.qr(rng.normal(size=(3, 3)))
         c = np.cov((m @ rot).T)
         cov[:, t] = c[0, 0], c[0, 1], c[0, 2], c[1, 1], c[1, 2], c[2, 2]
+        if t % 16 == 1:
+            cov[:, t] = 0.0                   # one point repeated: all zero
     out = np.empty((6, n))
     bad = np.empty(n, dtype=bool)
     _eig3_batch(cov, n, out, bad)
