@@ -215,7 +215,7 @@ def _eig3_batch(cov, n, out, bad):
     ``cov`` rows are a00, a01, a02, a11, a12, a22; ``out`` rows receive the three
     eigenvalues and the unit eigenvector of the smallest. A fixed number of
     Newton steps and selects instead of branches let one SIMD lane handle each
-    matrix (14 ns against 68 ns per matrix, measured); ``bad`` flags
+    matrix (14 ns against 68 ns per matrix in a one-off micro-benchmark); ``bad`` flags
     the few whose smallest root did not converge, for :func:`_eig3`.
     """
     c00 = cov[0]
