@@ -64,6 +64,11 @@ class SegmentParams:
     pillar_max_width : float
         A building segment narrower than this (m) is a trunk (touching
         vegetation: vegetation) or a pole (other).
+    fragment_reach : float
+        A segment of fewer than ``min_points`` points (a far surface breaks into
+        fragments wider apart than F) joins the nearest segment of its class whose
+        box comes within this distance (m); otherwise its points stay without an
+        object. 0: off.
     """
 
     distance: float = 0.2
@@ -79,6 +84,7 @@ class SegmentParams:
     building_min_footprint: float = 15.0
     slab_max_thickness: float = 0.6
     pillar_max_width: float = 1.5
+    fragment_reach: float = 2.0
 
     def __post_init__(self):
         if not self.distance > 0:
@@ -343,6 +349,31 @@ def _merge_boxes(order, bmin, bmax, cls, gap, gap_z, parent):
 
 
 @nb.njit(cache=True)
+def _attach_fragments(big, small, bmin, bmax, cls, reach, root):
+    """Each segment flagged ``small`` joins the nearest segment of ``big`` (sorted by box start
+    along x) of its class whose box comes within ``reach`` on every axis."""
+    for a in range(small.shape[0]):
+        if not small[a]:
+            continue
+        best = reach
+        pick = -1
+        for u in range(big.shape[0]):
+            b = big[u]
+            if bmin[b, 0] > bmax[a, 0] + reach:
+                break
+            if cls[b] != cls[a]:
+                continue
+            g = 0.0
+            for k in range(3):
+                g = max(g, bmin[b, k] - bmax[a, k], bmin[a, k] - bmax[b, k])
+            if g <= best:
+                best = g
+                pick = b
+        if pick >= 0:
+            root[a] = pick
+
+
+@nb.njit(cache=True)
 def _boxes(xyz, labels, bmin, bmax):
     for i in range(xyz.shape[0]):
         s = labels[i]
@@ -458,17 +489,18 @@ WALL_LINE_OFFSET = 0.3
 # A wall piece is at least this tall for its length (a far piece between windows is about 0.2;
 # a cable 8 m long sags 0.25 m, 0.03).
 WALL_MIN_ASPECT = 0.1
+# A wall piece is at least this long (m).
+WALL_MIN_LENGTH = 1.0
+# Two pieces of one wall line join across a hidden gap of up to this many times wall_gap.
+WALL_HIDDEN_GAP = 3.0
 
 
-def _gap_hidden(a, b, cls, bmin, bmax, obb_c, obb_h, yaw, count, origins, p, samples=5, margin=0.5):
-    """Whether every point of the gap between wall pieces ``a`` and ``b`` (on one line) is hidden
-    from every scanner by the box of some other object: then the scanner could not have seen
-    a wall there, and the gap is no evidence of two buildings."""
+def _gap_hidden(a, b, lo_end, hi_end, cls, bmin, bmax, obb_c, yaw, count, origins, p, samples=5, margin=0.5):
+    """Whether every point of the gap [lo_end, hi_end] (along wall piece ``a``'s line, from its
+    centre) between ``a`` and piece ``b`` is hidden from every scanner by the box of some other
+    object: then the scanner could not have seen a wall there, and the gap is no evidence of
+    two buildings."""
     c, sn = math.cos(yaw[a]), math.sin(yaw[a])
-    u = np.array([c, sn])
-    # along the line, from the centre of a
-    tb = float(u @ (obb_c[b, :2] - obb_c[a, :2]))
-    lo_end, hi_end = (obb_h[a, 0], tb - obb_h[b, 0]) if tb > 0 else (tb + obb_h[b, 0], -obb_h[a, 0])
     z = 0.5 * (max(bmin[a, 2], bmin[b, 2]) + min(bmax[a, 2], bmax[b, 2]))
     t = lo_end + (hi_end - lo_end) * (np.arange(samples) + 0.5) / samples
     q = np.c_[obb_c[a, 0] + t * c, obb_c[a, 1] + t * sn, np.full(samples, z)]
@@ -571,7 +603,58 @@ def _split_off(xyz, raw, seg, cls, nxt, m, parts):
     return raw, seg, cls, m + len(parts), bmin, bmax, sums
 
 
-def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p, count=None, origins=None):
+def _hidden_on_line(s, o, cls, bmin, bmax, obb_c, obb_h, yaw, count, origins, p, gz, points_of):
+    """Pairs (wall piece in ``s``, other building piece in ``o``) where the wall's line is an
+    outer face of the other (at least ``min_points`` of its points on the line beyond the wall's
+    end, over at least a wall's length, and nearly all the rest on one side), across a gap that
+    no scanner could see: the far part of a building seen through two openings is often one wall
+    piece and an L of two walls. ``points_of(k)`` gives the points of piece ``k``."""
+    pairs = []
+    s = s[count[s] >= p.min_points]
+    # pieces whose points all lie near the ground have no raised box
+    o = o[(count[o] >= p.min_points) & np.isfinite(bmin[o]).all(axis=1) & np.isfinite(bmax[o]).all(axis=1)]
+    if len(s) == 0 or len(o) == 0:
+        return pairs
+    # cheap test first: the corners of the others' boxes, in each wall's frame
+    cx = np.stack([bmin[o, 0], bmin[o, 0], bmax[o, 0], bmax[o, 0]], axis=1)   # (others, 4)
+    cy = np.stack([bmin[o, 1], bmax[o, 1], bmin[o, 1], bmax[o, 1]], axis=1)
+    c, sn = np.cos(yaw[s])[:, None, None], np.sin(yaw[s])[:, None, None]
+    dx = cx[None] - obb_c[s, 0][:, None, None]
+    dy = cy[None] - obb_c[s, 1][:, None, None]
+    t = c * dx + sn * dy                                                     # (walls, others, 4)
+    off = -sn * dx + c * dy
+    h = obb_h[s, 0][:, None]
+    tmin, tmax = t.min(axis=2), t.max(axis=2)
+    gap = np.where(tmin > h, tmin - h, np.where(tmax < -h, -h - tmax, 0.0))
+    zmeet = (bmin[o][None, :, 2] <= bmax[s][:, None, 2] + gz) & (bmin[s][:, None, 2] <= bmax[o][None, :, 2] + gz)
+    cand = ((off.min(axis=2) <= WALL_LINE_OFFSET) & (off.max(axis=2) >= -WALL_LINE_OFFSET) & zmeet
+            & (gap <= WALL_HIDDEN_GAP * p.wall_gap) & (np.maximum(tmin - h, -h - tmax) > p.wall_gap))
+    for i, j in zip(*np.nonzero(cand)):
+        a, k = s[i], o[j]
+        q = points_of(k)
+        ca, sa = math.cos(yaw[a]), math.sin(yaw[a])
+        qt = (q[:, 0] - obb_c[a, 0]) * ca + (q[:, 1] - obb_c[a, 1]) * sa
+        qo = -(q[:, 0] - obb_c[a, 0]) * sa + (q[:, 1] - obb_c[a, 1]) * ca
+        on = (np.abs(qo) < WALL_LINE_OFFSET) & (np.abs(qt) > h[i, 0])
+        ahead = on & (qt > 0)
+        side = ahead if ahead.sum() >= (on & (qt < 0)).sum() else on & (qt < 0)
+        # a stretch of wall along the line, not a wall across it, and an outer face: the line
+        # does not cross the other piece (its roof, its inner walls)
+        if side.sum() < p.min_points or np.ptp(qt[side]) < WALL_MIN_LENGTH:
+            continue
+        if min((qo > WALL_LINE_OFFSET).mean(), (qo < -WALL_LINE_OFFSET).mean()) > 0.05:
+            continue
+        near = qt[side].min() if side is ahead else qt[side].max()
+        g = abs(near) - h[i, 0]
+        if not p.wall_gap < g <= WALL_HIDDEN_GAP * p.wall_gap:
+            continue
+        ends = (h[i, 0], near) if near > 0 else (near, -h[i, 0])
+        if _gap_hidden(a, k, *ends, cls, bmin, bmax, obb_c, yaw, count, origins, p):
+            pairs.append((a, k))
+    return pairs
+
+
+def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p, count=None, origins=None, points_of=None):
     """Roots after joining building pieces along walls: a wall piece (a thin slab) reaches
     ``wall_gap`` further along its length (across a door or a window) and 0.5 m across it.
 
@@ -579,7 +662,7 @@ def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p, count=None, origins=None)
     """
     # a wall piece is a thin slab, not a line: a cable hung between two buildings is as thin, but
     # low for its length, and must not join them
-    slab = ((cls == AREA_CODES["building"]) & (2 * obb_h[:, 1] < p.slab_max_thickness) & (2 * obb_h[:, 0] >= 1.0)
+    slab = ((cls == AREA_CODES["building"]) & (2 * obb_h[:, 1] < p.slab_max_thickness) & (2 * obb_h[:, 0] >= WALL_MIN_LENGTH)
             & (obb_h[:, 2] >= WALL_MIN_ASPECT * obb_h[:, 0]))
     if not slab.any():
         return None
@@ -608,18 +691,25 @@ def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p, count=None, origins=None)
            - obb_h[s, 0][:, None] - obb_h[s, 0][None])
     zmeet = (bmin[s][None, :, 2] <= bmax[s][:, None, 2] + gz) & (bmin[s][:, None, 2] <= bmax[s][None, :, 2] + gz)
     line = ((turn < np.radians(WALL_LINE_TURN_DEG)) & (off < WALL_LINE_OFFSET) & (gap > p.wall_gap)
-            & (gap <= 2 * p.wall_gap) & zmeet)
-    if origins is None or count is None:
-        line[:] = False
-    for i, j in zip(*np.nonzero(np.triu(line, 1))):
-        line[i, j] = _gap_hidden(s[i], s[j], cls, bmin, bmax, obb_c, obb_h, yaw, count, origins, p)
+            & (gap <= WALL_HIDDEN_GAP * p.wall_gap) & zmeet)
+    hidden = []
+    if origins is not None and count is not None:
+        along = np.cos(ys)[:, None] * d[..., 0] + np.sin(ys)[:, None] * d[..., 1]
+        for i, j in zip(*np.nonzero(np.triu(line, 1))):
+            h = obb_h[s[i], 0]
+            ends = (h, along[i, j] - obb_h[s[j], 0]) if along[i, j] > 0 else (along[i, j] + obb_h[s[j], 0], -h)
+            if _gap_hidden(s[i], s[j], *ends, cls, bmin, bmax, obb_c, yaw, count, origins, p):
+                hidden.append((s[i], s[j]))
+        if points_of is not None:
+            hidden += _hidden_on_line(s, b[~slab[b]], cls, bmin, bmax, obb_c, obb_h, yaw, count, origins, p, gz,
+                                      points_of)
     n = len(cls)
     parent = np.arange(n, dtype=np.int64)
     for i, j in zip(*np.nonzero(meet | meet.T)):
         if i < j:
             _union(parent, b[i], b[j])
-    for i, j in zip(*np.nonzero(np.triu(line, 1))):
-        _union(parent, s[i], s[j])
+    for i, j in hidden:
+        _union(parent, i, j)
     root = _roots(parent)
     return root if (root != np.arange(n)).any() else None
 
@@ -740,8 +830,11 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
     shape: narrow pillars become trunks or poles (:func:`_pillars`), low
     small blocks become other (:func:`_blocks`). The refined per-point
     classes are in ``Segments.codes``. With the scanner ``origins`` (rows of
-    x, y, z in the cloud's frame), two pieces on one wall line also join
-    across a gap of up to twice ``wall_gap`` that no scanner could see.
+    x, y, z in the cloud's frame), a wall piece also joins a piece on its line
+    (another wall piece, or the outer face of an L of walls) across a gap of
+    up to three times ``wall_gap`` that no scanner could see. Last, fragments
+    below ``min_points`` join the nearest segment of their class within
+    ``fragment_reach``.
 
     Examples
     --------
@@ -781,7 +874,10 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
     fresh = True   # the oriented boxes are those of the current segments
     if m > 1 and p.wall_gap:
         rmin, rmax, _ = _group(seg, m, rmin0, rmax0, sums0[:, :0])
-        merged = _join_walls(cls, rmin, rmax, obb_c, obb_h, yaw, p, cnt, origins)
+        def points_of(k, seg=seg):
+            return xyz[np.isin(raw, np.flatnonzero(seg == k))]
+
+        merged = _join_walls(cls, rmin, rmax, obb_c, obb_h, yaw, p, cnt, origins, points_of)
         if merged is not None:
             seg, cls, m = _regroup(seg, merged, cls)
             bmin, bmax, sums = _group(seg, m, bmin0, bmax0, sums0)
@@ -804,6 +900,18 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
         new_cls = _pillars(cls, bmin, bmax, obb_h, p)
         new_cls[(_blocks(cls, bmin, bmax, obb_h, p) | _lines(cls, obb_h, p)) & (new_cls == cls)] = AREA_CODES["other"]
         cls = new_cls
+    if m > 1 and p.fragment_reach > 0:
+        small = cnt < p.min_points
+        big = np.flatnonzero(~small)
+        if small.any() and len(big):
+            root = np.arange(m, dtype=np.int64)
+            _attach_fragments(big[np.argsort(bmin[big, 0], kind="stable")], small, bmin, bmax,
+                              cls.astype(np.int64), float(p.fragment_reach), root)
+            if (root != np.arange(m)).any():
+                _, dense = np.unique(root, return_inverse=True)
+                seg, cls, m = _regroup(seg, root, cls)
+                bmin, bmax, sums = _group(dense, m, bmin, bmax, sums)
+                cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, seg, m, bmin, bmax, sums)
     # dropping the small segments renumbers the rest; their measures stay the same
     keep = cnt >= p.min_points
     new_id = np.full(m, -1, dtype=np.int64)

@@ -169,7 +169,7 @@ def test_a_wall_joins_across_a_gap_only_where_no_scanner_could_see_it():
     def box(lo, hi, n):
         return rng.uniform(lo, hi, (n, 3))
 
-    # a wall along y = 0 broken by a 5 m gap (more than wall_gap, less than twice it),
+    # a wall along y = 0 broken by a 5 m gap (more than wall_gap, less than three times it),
     # seen by a scanner 30 m in front of the gap
     walls = np.vstack([box([0, 0, 0], [8, 0.02, 6], 3000), box([13, 0, 0], [21, 0.02, 6], 3000)])
     car = box([9.5, -10, 0], [11.5, -8, 1.6], 2000) + [0, 0, 0]
@@ -189,6 +189,52 @@ def test_a_wall_joins_across_a_gap_only_where_no_scanner_could_see_it():
     xyz = np.vstack([walls, van])
     s = segment(xyz, np.r_[codes, np.full(len(van), 1, np.uint8)], SegmentParams(distance=0.3))
     assert len(np.unique(s.labels[:6000])) == 2
+
+
+def test_a_wall_joins_an_l_of_walls_on_its_line_only_across_a_hidden_gap():
+    rng = np.random.default_rng(13)
+
+    def box(lo, hi, n):
+        return rng.uniform(lo, hi, (n, 3))
+
+    # the far building seen through two openings: a piece of its front wall (y = 0, x 0..8) and,
+    # 8 m along the same line, an L of the front wall's end and a side wall (x = 22)
+    wall = box([0, 0, 0], [8, 0.02, 6], 3000)
+    ell = np.vstack([box([16, 0, 0], [22, 0.02, 6], 2000), box([21.98, 0, 0], [22, 8, 6], 2500)])
+    origin = np.array([[12.0, -30.0, 1.5]])
+    car = box([10, -10, 0], [14, -8, 1.6], 2000)       # the scanner sees over it into the gap
+    van = box([8.5, -10, 0], [15.5, -8, 7.0], 4000)    # hides the whole gap
+
+    def pieces(far, extra):
+        xyz = np.vstack([wall, far, extra])
+        c = np.r_[np.full(len(wall) + len(far), 6, np.uint8), np.full(len(extra), 1, np.uint8)]
+        s = segment(xyz, c, SegmentParams(distance=0.3), origins=origin)
+        return len(np.unique(s.labels[:len(wall) + len(far)]))
+
+    assert pieces(ell, van) == 1
+    assert pieces(ell, car) == 2
+    # a building whose roof the line crosses (points on both sides of it) is not that wall's face
+    block = np.vstack([box([16, -4, 0], [16.02, 4, 6], 2500), box([16, -4, 5.98], [26, 4, 6], 6000)])
+    assert pieces(block, van) == 2
+
+
+def test_fragments_join_the_nearest_segment_of_their_class():
+    rng = np.random.default_rng(14)
+    hedge = np.c_[rng.uniform(0, 8, 3000), rng.uniform(0, 1, 3000), rng.uniform(0, 2, 3000)]
+
+    def patch(x, n=10):   # a few points of a far surface, too few for an object of their own
+        return np.c_[np.full(n, x), np.full(n, 0.5), np.linspace(0.5, 1.5, n)]
+
+    xyz = np.vstack([hedge, patch(9.5), patch(11.5), patch(9.6)])
+    codes = np.r_[np.full(3000, 5), np.full(20, 5), np.full(10, 1)].astype(np.uint8)
+    s = segment(xyz, codes, SegmentParams(distance=0.3, merge_gap=1.0))
+    assert len(s) == 1
+    assert (s.labels[3000:3010] == s.labels[0]).all()        # 1.5 m from the hedge: joins it
+    assert (s.labels[3010:3020] == -1).all()                 # 3.5 m: beyond fragment_reach
+    assert (s.labels[3020:] == -1).all()                     # another class
+    assert s.count[0] == 3010
+    off = segment(xyz, codes, SegmentParams(distance=0.3, merge_gap=1.0, fragment_reach=0))
+    assert off.count[0] == 3000 and (off.labels[3000:] == -1).all()
 
 
 def test_a_cable_between_two_buildings_is_other_and_joins_neither():
