@@ -218,6 +218,42 @@ def neighbour_cells(key, table_keys, table_vals, out):
     return m
 
 
+@nb.njit(cache=True, parallel=True)
+def _pack(keys, bits, out):
+    for i in nb.prange(keys.shape[0]):
+        out[i] = (keys[i] << bits) | i
+
+
+@nb.njit(cache=True, parallel=True)
+def _unpack(packed, bits, order, keys):
+    mask = (np.int64(1) << bits) - 1
+    for t in nb.prange(packed.shape[0]):
+        order[t] = packed[t] & mask
+        keys[t] = packed[t] >> bits
+
+
+def sort_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``order = argsort(keys)`` and ``keys[order]``, faster than numpy's argsort when they fit.
+
+    numpy sorts int64 values with SIMD several times faster than it argsorts
+    them (5M keys: 0.05 s against 0.16 s), so when a key and the point index
+    fit in 63 bits together the index goes into the low bits of the values
+    sorted. Coarse grids (the radius filter's) fit; otherwise ``np.argsort``.
+    """
+    n = keys.shape[0]
+    bits = max(1, int(n - 1).bit_length())
+    if n < 2 or int(keys.max()).bit_length() + bits > 63:
+        order = np.argsort(keys)
+        return order, keys[order]
+    packed = np.empty(n, dtype=np.int64)
+    _pack(keys, bits, packed)
+    packed.sort()
+    order = np.empty(n, dtype=np.int64)
+    out = np.empty(n, dtype=np.int64)
+    _unpack(packed, bits, order, out)
+    return order, out
+
+
 @dataclass
 class Level:
     """The cells of one grid level: Morton keys, their point ranges [begin, end) in the sorted
@@ -266,8 +302,7 @@ class MortonGrid:
         self.fine = self.cell_size / 2 ** depth
         keys = np.empty(self.n, dtype=np.int64)
         _keys(xyz, self.origin, self.fine, keys)
-        self.order = np.argsort(keys)
-        self.keys = keys[self.order]
+        self.order, self.keys = sort_keys(keys)
         self.points = gather_rows(xyz, self.order)
         self._levels: dict[int, Level] = {}
 

@@ -307,7 +307,8 @@ NEWTON_STEPS = 8
 
 @nb.njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
 def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cells, want, radius, kmax,
-                      normals, eig, nn, resolved):
+                      final, resolved, order, min_nn, degenerate_ratio, origins, scanner, use_origins,
+                      out_n, out_curv, out_plan, out_nn, out_valid):
     """Normals for the points flagged in ``want`` of the given level cells.
 
     For each cell the points of the 3x3x3 block around it are the candidates
@@ -317,8 +318,10 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
     interpolation step from the previous point's radius (on a surface the count
     grows with the squared radius), capped at ``radius``. A point is resolved
     when that neighbourhood cannot reach past the block; the rest wait for a
-    coarser level. The covariances of a chunk of cells are solved together by
-    :func:`_eig3_batch`.
+    coarser level (``final``: there is none, and the block holds the radius). The
+    covariances of a chunk of cells are solved together by
+    :func:`_eig3_batch`, and each result goes straight to the point's place in
+    the input order (``order[i]``) through :func:`_emit`.
     """
     r2 = np.float32(radius * radius)
     nchunk = (todo_cells.shape[0] + CHUNK - 1) // CHUNK
@@ -342,6 +345,7 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
       res = np.empty((6, npts))
       bad = np.empty(npts, dtype=np.bool_)
       owner = np.empty(npts, dtype=np.int64)
+      nuse = np.empty(npts, dtype=np.int64)
       ne = 0
       for w in range(ch * CHUNK, min((ch + 1) * CHUNK, todo_cells.shape[0])):
         c = todo_cells[w]
@@ -409,7 +413,9 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
             pz = np.float32(points[i, 2] - oz)
             # every point outside the block is farther than g
             g = min(half - abs(px), half - abs(py), half - abs(pz))
-            complete = g >= radius
+            # the last level's cells are at least the radius: its blocks hold every neighbour
+            # (g may round a hair below the radius in float32)
+            complete = final or g >= radius
             lim2 = r2 if complete else np.float32(g) * np.float32(g)
             # the radius holding ~kmax points: one interpolation step (count ~ d^2 on a
             # surface) from the previous point's radius, then sums over the points inside it;
@@ -458,8 +464,9 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
             rho2 = t2
             use = int(sw + 0.5)
             resolved[i] = True
-            nn[i] = use
             if use < 3:
+                _emit(i, order[i], 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, use, points, min_nn, degenerate_ratio, origins,
+                      scanner, use_origins, out_n, out_curv, out_plan, out_nn, out_valid)
                 continue
             fw = float(sw)
             mx = float(sx) / fw
@@ -473,6 +480,7 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
             cov[4, ne] = (float(syz) - my * float(sz)) * iw
             cov[5, ne] = (float(szz) - mz * float(sz)) * iw
             owner[ne] = i
+            nuse[ne] = use
             ne += 1
       # the chunk's covariances, solved together
       _eig3_batch(cov, ne, res, bad)
@@ -481,12 +489,8 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
             res[0, t], res[1, t], res[2, t], res[3, t], res[4, t], res[5, t] = _eig3(
                 cov[0, t], cov[1, t], cov[2, t], cov[3, t], cov[4, t], cov[5, t])
         i = owner[t]
-        normals[i, 0] = res[3, t]
-        normals[i, 1] = res[4, t]
-        normals[i, 2] = res[5, t]
-        eig[i, 0] = res[0, t]
-        eig[i, 1] = res[1, t]
-        eig[i, 2] = res[2, t]
+        _emit(i, order[i], res[0, t], res[1, t], res[2, t], res[3, t], res[4, t], res[5, t], nuse[t], points,
+              min_nn, degenerate_ratio, origins, scanner, use_origins, out_n, out_curv, out_plan, out_nn, out_valid)
 
 
 # Cells per parallel work item.
@@ -571,48 +575,29 @@ def _tuned_cell_size(xyz: np.ndarray, radius: float, kmax: int, sample: int = 16
     return float(ideal * 2 ** level)
 
 
-@nb.njit(cache=True, parallel=True)
-def _inverse(order):
-    inv = np.empty_like(order)
-    for i in nb.prange(order.shape[0]):
-        inv[order[i]] = i
-    return inv
-
-
-@nb.njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-def _finish(inv, points, normals, eig, nn, min_nn, degenerate_ratio, origins, scanner, use_origins,
-            out_n, out_curv, out_plan, out_nn, out_valid):
-    """Validity, curvature, planarity and orientation, in input order.
-
-    Written as a gather (sequential writes, reads through the inverse order),
-    which costs less than scattering five arrays.
-    """
-    for j in nb.prange(inv.shape[0]):
-        i = inv[j]
-        l0 = max(float(eig[i, 0]), 0.0)  # rounding can leave the smallest eigenvalue a hair below zero
-        l1 = float(eig[i, 1])
-        l2 = float(eig[i, 2])
-        total = l0 + l1 + l2
-        ok = nn[i] >= min_nn and l2 > 0 and l1 > degenerate_ratio * l2
-        nx = normals[i, 0]
-        ny = normals[i, 1]
-        nz = normals[i, 2]
-        if use_origins:
-            k = scanner[j]
-            flip = (nx * (origins[k, 0] - points[i, 0]) + ny * (origins[k, 1] - points[i, 1])
-                    + nz * (origins[k, 2] - points[i, 2])) < 0
-        else:
-            flip = nz < 0
-        sgn = -1.0 if flip else 1.0
-        if not ok:
-            sgn = 0.0
-        out_n[j, 0] = sgn * nx
-        out_n[j, 1] = sgn * ny
-        out_n[j, 2] = sgn * nz
-        out_curv[j] = l0 / total if total > 0 else 0.0
-        out_plan[j] = (l1 - l0) / l2 if l2 > 0 else 0.0
-        out_nn[j] = nn[i]
-        out_valid[j] = ok
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath=True)
+def _emit(i, j, l0, l1, l2, nx, ny, nz, use, points, min_nn, degenerate_ratio, origins, scanner, use_origins,
+          out_n, out_curv, out_plan, out_nn, out_valid):
+    """Validity, curvature, planarity and orientation of sorted point ``i``, written at input index ``j``."""
+    l0 = max(l0, 0.0)  # rounding can leave the smallest eigenvalue a hair below zero
+    total = l0 + l1 + l2
+    ok = use >= min_nn and l2 > 0 and l1 > degenerate_ratio * l2
+    if use_origins:
+        k = scanner[j]
+        flip = (nx * (origins[k, 0] - points[i, 0]) + ny * (origins[k, 1] - points[i, 1])
+                + nz * (origins[k, 2] - points[i, 2])) < 0
+    else:
+        flip = nz < 0
+    sgn = -1.0 if flip else 1.0
+    if not ok:
+        sgn = 0.0
+    out_n[j, 0] = sgn * nx
+    out_n[j, 1] = sgn * ny
+    out_n[j, 2] = sgn * nz
+    out_curv[j] = l0 / total if total > 0 else 0.0
+    out_plan[j] = (l1 - l0) / l2 if l2 > 0 else 0.0
+    out_nn[j] = use
+    out_valid[j] = ok
 
 
 @nb.njit(cache=True, parallel=True)
@@ -681,29 +666,27 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
     # each point starts at the level chosen for its level-0 cell
     point_level = np.empty(n, dtype=np.int64)
     _point_levels(lvl0.begin, lvl0.end, level_of_cell0, point_level)
-    # float32 halves the memory traffic of these per-point intermediates
-    normals = np.zeros((n, 3), dtype=np.float32)
-    eig = np.zeros((n, 3), dtype=np.float32)
-    nn = np.zeros(n, dtype=np.int32)
+    use_origins = origins is not None
+    o = np.zeros((1, 3)) if origins is None else np.asarray(origins, dtype=np.float64).reshape(-1, 3)
+    sc = np.zeros(1, dtype=np.int64) if scanner_index is None else np.asarray(scanner_index, dtype=np.int64)
+    if use_origins and scanner_index is not None and (sc.min() < 0 or sc.max() >= len(o)):
+        raise ValueError(f"scanner index out of range 0..{len(o) - 1}")
+    if use_origins and scanner_index is None:
+        sc = np.zeros(n, dtype=np.int64)
+    out = Normals(np.empty((n, 3), np.float32), np.empty(n, np.float32), np.empty(n, np.float32),
+                  np.empty(n, np.int32), np.empty(n, np.bool_))
     resolved = np.zeros(n, dtype=np.bool_)
     want = np.empty(n, dtype=np.bool_)
+    # level 0 blocks reach past the radius, so every point resolves there at the latest
     for level in range(grid.depth, -1, -1):
         if not _wanted(point_level, resolved, level, want):
             continue
         lv = grid.level(0) if level == 0 else grid.level_within(level, np.flatnonzero(near_level >= level))
         todo = _cells_wanted(lv.begin, lv.end, want)
         _normals_at_level(grid.points, lv.cells, lv.begin, lv.end, lv.table_keys, lv.table_vals, lv.size,
-                          grid.origin, todo, want, float(radius), int(max_neighbours), normals, eig, nn, resolved)
-    # level 0 blocks reach past the radius, so every point resolves there at the latest
-    use_origins = origins is not None
-    o = np.zeros((1, 3)) if origins is None else np.asarray(origins, dtype=np.float64).reshape(-1, 3)
-    sc = np.zeros(n, dtype=np.int64) if scanner_index is None else np.asarray(scanner_index, dtype=np.int64)
-    if use_origins and scanner_index is not None and (sc.min() < 0 or sc.max() >= len(o)):
-        raise ValueError(f"scanner index out of range 0..{len(o) - 1}")
-    out = Normals(np.empty((n, 3), np.float32), np.empty(n, np.float32), np.empty(n, np.float32),
-                  np.empty(n, np.int32), np.empty(n, np.bool_))
-    _finish(_inverse(grid.order), grid.points, normals, eig, nn, int(min_neighbours), float(degenerate_ratio), o, sc,
-            use_origins, out.normals, out.curvature, out.planarity, out.neighbours, out.valid)
+                          grid.origin, todo, want, float(radius), int(max_neighbours), level == 0, resolved, grid.order,
+                          int(min_neighbours), float(degenerate_ratio), o, sc, use_origins,
+                          out.normals, out.curvature, out.planarity, out.neighbours, out.valid)
     return out
 
 

@@ -170,3 +170,28 @@ def test_batched_eigen_solver_matches_the_single_one(seed):
         gap = single[1] - single[0]
         if gap > 1e-3 * single[2]:
             assert abs(abs(np.dot(out[3:, t], single[3:])) - 1) < 1e-6
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 2 ** 31), st.integers(2, 3000), st.sampled_from([4, 20, 40, 62]))
+def test_sort_keys_is_an_argsort(seed, n, key_bits):
+    from extractors.grid import sort_keys
+
+    # small keys take the packed value sort, keys too wide for the index bits fall back to argsort
+    keys = np.random.default_rng(seed).integers(0, 2 ** key_bits, n)
+    order, sorted_keys = sort_keys(keys)
+    assert np.array_equal(np.sort(order), np.arange(n))
+    assert np.array_equal(keys[order], sorted_keys)
+    assert np.all(np.diff(sorted_keys) >= 0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2 ** 31), st.integers(1, 90), st.floats(0.2, 3.0))
+def test_every_point_is_searched_and_sparse_neighbourhoods_are_exact(seed, n, extent):
+    # with fewer points than max_neighbours every neighbourhood is all the points within the
+    # radius (the point itself included), whatever grid level resolves it
+    xyz = np.random.default_rng(seed).uniform(0, extent, (n, 3))
+    r = estimate_normals(xyz, radius=0.3, max_neighbours=100)
+    d = np.linalg.norm(xyz[:, None] - xyz[None], axis=2)
+    clear = ~(np.abs(d - 0.3) < 1e-5).any(axis=1)    # the kernel compares in float32
+    assert np.array_equal(r.neighbours[clear], (d < 0.3).sum(axis=1)[clear])
