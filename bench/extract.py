@@ -3,18 +3,18 @@
 1. Speed: the whole extraction (read, filter, normals, space, area,
    segments) of a 10M-point synthetic scan, in a child process, with its
    peak memory (targets: 15 s, 4 GB).
-2. Against Open3D on the same cloud (a smaller scan: on the 10M one a point has
-   about 8,000 others within DBSCAN's 0.2 m, and cluster_dbscan would keep every
-   neighbour list, some 330 GB; its radius filter alone takes minutes): remove_radius_outlier,
-   estimate_normals and cluster_dbscan (min_points 1, i.e. seed growth)
-   against SSS's extraction, which does more (space cells, area classes).
+2. Against Open3D on the same 10M-point cloud: a radius filter on Open3D's
+   KD-tree, estimate_normals, and cluster_dbscan (min_points 1, i.e. seed
+   growth) on 5 cm cells, against SSS's extraction, which does more (space
+   cells, area classes). Open3D's remove_radius_outlier and a DBSCAN on the
+   points themselves cannot run on this cloud here (see against_open3d).
 3. Accuracy against ground truth: per-class precision, recall and IoU on the
    synthetic scan, the 2D grid next to the 3D grid, ground growth next to the
    paper's single plane, building instances, five other synthetic scenes,
    sample_c.las (building against ground) and ISPRS sample 11 (type I,
    type II and total error).
 
-    python bench/extract.py [--points 10000000] [--open3d-points 1000000]
+    python bench/extract.py [--points 10000000] [--skip speed open3d accuracy seeds real]
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ from extractors.accuracy import best_iou, class_scores, ground_errors, reference
 from extractors.area import classify_area  # noqa: E402
 from extractors.extract import ExtractParams, extract  # noqa: E402
 from extractors.io import read_cloud, write_las  # noqa: E402
+from extractors.preprocess import radius_filter  # noqa: E402
 from extractors.synthetic import synthetic_scan  # noqa: E402
 
 CHILD = """
@@ -71,7 +72,7 @@ def class_rows(s, names=("ground", "building", "vegetation", "other")):
             for n in names]
 
 
-def speed(points: int, tmp: Path) -> None:
+def speed(points: int, tmp: Path) -> tuple[Path, dict]:
     scan = synthetic_scan(points, seed=0, scanners=3)
     path = write_las(scan.cloud, tmp / "scan.las")
     del scan
@@ -83,47 +84,61 @@ def speed(points: int, tmp: Path) -> None:
     print(f"total {r['total']:.1f} s (target 15 s): read {r['read']:.1f} s, " +
           ", ".join(f"{k} {v:.1f} s" for k, v in r["stages"].items()) +
           f"; {r['objects']} objects; peak RSS {r['peak_mb']} MB (target 4096 MB)")
+    return path, r
 
 
-def against_open3d(points: int) -> None:
+def against_open3d(path: Path, sss: dict, voxel: float = 0.05) -> None:
+    """The same cloud through Open3D: radius filter, normals, DBSCAN for the segments.
+
+    Open3D's own ``remove_radius_outlier`` lists every neighbour within the
+    radius (thousands per point on this scan: 1,220 s on the 5M one in
+    bench/preprocess.py), and ``cluster_dbscan`` stores every neighbour list
+    (about 330 GB here), so the equivalent uses Open3D as one would on a cloud
+    this size: the filter asks its KD-tree for ``min_neighbours + 1`` points
+    within the radius per point (hybrid search: the same points are kept, which
+    is checked), and DBSCAN (eps = F, min_points 1: seed growth) runs on the
+    centres of ``voxel`` cells of the kept points.
+    """
     import open3d as o3d
 
-    scan = synthetic_scan(points, seed=2, scanners=3)
-    cloud = scan.cloud
-    extract(synthetic_scan(100000, seed=1).cloud)
+    p = ExtractParams()
+    xyz = read_cloud(path).xyz
     t = time.perf_counter()
-    ex = extract(cloud)
-    t_sss = time.perf_counter() - t
-    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cloud.xyz))
-    t = time.perf_counter()
-    kept, _ = pc.remove_radius_outlier(nb_points=5, radius=0.3)
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(xyz))
+    search = o3d.geometry.KDTreeFlann(pc).search_hybrid_vector_3d
+    k = p.preprocess.min_neighbours + 1
+    r = p.preprocess.filter_radius
+    keep = np.fromiter((search(q, r, k)[0] >= k for q in xyz), dtype=bool, count=len(xyz))
     t1 = time.perf_counter()
-    kept.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=0.3, max_nn=30))
+    kept = pc.select_by_index(np.flatnonzero(keep))
+    kept.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=p.preprocess.normal_radius,
+                                                               max_nn=p.preprocess.normal_neighbours))
     t2 = time.perf_counter()
-    labels = np.asarray(kept.cluster_dbscan(eps=0.2, min_points=1))
+    cells = kept.voxel_down_sample(voxel)
+    labels = np.asarray(cells.cluster_dbscan(eps=p.segment.distance, min_points=1))
     t3 = time.perf_counter()
-    t_o3d = t3 - t
-    print(f"\n## 2. Against an Open3D pipeline on the same {len(cloud):,}-point scan")
-    table([["SSS extract (filter, normals, space, area, segments)", f"{t_sss:.1f}", f"{len(ex.model.objects)} objects"],
-           ["Open3D remove_radius_outlier + estimate_normals + cluster_dbscan", f"{t_o3d:.1f}",
-            f"{labels.max() + 1} clusters (filter {t1 - t:.1f} s, normals {t2 - t1:.1f} s, dbscan {t3 - t2:.1f} s)"]],
+    same = np.array_equal(keep, radius_filter(xyz, radius=r, min_neighbours=p.preprocess.min_neighbours))
+    t_sss = sss["total"] - sss["read"]
+    print(f"\n## 2. Against an Open3D pipeline on the same {len(xyz):,}-point scan (reading excluded)")
+    table([["SSS extract (filter, normals, space, area, segments)", f"{t_sss:.1f}", f"{sss['objects']} objects"],
+           [f"Open3D KD-tree radius filter + estimate_normals + cluster_dbscan on {voxel * 100:g} cm cells",
+            f"{t3 - t:.1f}", f"{labels.max() + 1} clusters of {len(cells.points):,} cells (filter {t1 - t:.1f} s, "
+            f"normals {t2 - t1:.1f} s, dbscan {t3 - t2:.1f} s)"]],
           ["pipeline", "seconds", "result"])
-    print(f"ratio {t_o3d / t_sss:.1f}x")
+    print(f"ratio {(t3 - t) / t_sss:.1f}x; the filter keeps the same {keep.sum():,} points as SSS's: {same}")
 
 
-def open3d_load(points: int, sample: int = 20_000) -> None:
-    """Why the Open3D pipeline does not run on the big scan: its neighbour lists."""
+def open3d_load(xyz: np.ndarray, sample: int = 20_000) -> None:
+    """Why Open3D's own radius filter and DBSCAN do not run on the big scan: its neighbour lists."""
     from scipy.spatial import cKDTree
 
-    xyz = synthetic_scan(points, seed=0, scanners=3).cloud.xyz
     tree = cKDTree(xyz)
     q = xyz[np.random.default_rng(0).integers(0, len(xyz), sample)]
     dbscan = tree.query_ball_point(q, 0.2, return_length=True)
     radius = tree.query_ball_point(q, 0.3, return_length=True)
-    print(f"on the {len(xyz):,}-point scan ({sample:,} sampled points): {dbscan.mean():,.0f} neighbours within "
-          f"DBSCAN's 0.2 m on average (median {np.median(dbscan):,.0f}), so cluster_dbscan's neighbour lists "
-          f"would take about {dbscan.mean() * len(xyz) * 4 / 1e9:,.0f} GB; {radius.mean():,.0f} within the "
-          f"filter's 0.3 m")
+    print(f"({sample:,} sampled points: {dbscan.mean():,.0f} neighbours within DBSCAN's 0.2 m on average "
+          f"(median {np.median(dbscan):,.0f}), so cluster_dbscan's neighbour lists on the points would take "
+          f"about {dbscan.mean() * len(xyz) * 4 / 1e9:,.0f} GB; {radius.mean():,.0f} within the filter's 0.3 m)")
 
 
 def accuracy(points: int) -> None:
@@ -209,17 +224,14 @@ def real_scans() -> None:
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=10_000_000)
-    ap.add_argument("--open3d-points", type=int, default=1_000_000,
-                    help="scan size for the Open3D comparison (its radius search is slow on dense scans)")
     ap.add_argument("--skip", nargs="*", default=[], choices=["speed", "open3d", "accuracy", "seeds", "real"])
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        if "speed" not in args.skip:
-            speed(args.points, Path(tmp))
-    if "open3d" not in args.skip:
-        against_open3d(args.open3d_points)
-        if args.open3d_points < args.points:
-            open3d_load(args.points)
+        if "speed" not in args.skip or "open3d" not in args.skip:
+            path, sss = speed(args.points, Path(tmp))
+        if "open3d" not in args.skip:
+            against_open3d(path, sss)
+            open3d_load(read_cloud(path).xyz)
     if "accuracy" not in args.skip:
         accuracy(args.points)
     if "seeds" not in args.skip:
