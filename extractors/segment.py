@@ -493,6 +493,8 @@ WALL_MIN_ASPECT = 0.1
 WALL_MIN_LENGTH = 1.0
 # Two pieces of one wall line join across a hidden gap of up to this many times wall_gap.
 WALL_HIDDEN_GAP = 3.0
+# A line is a piece's outer face when at most this share of its points lies on the far side.
+WALL_FACE_STRAY = 0.05
 
 
 def _gap_hidden(a, b, lo_end, hi_end, cls, bmin, bmax, obb_c, yaw, count, origins, p, samples=5, margin=0.5):
@@ -612,7 +614,8 @@ def _hidden_on_line(s, o, cls, bmin, bmax, obb_c, obb_h, yaw, count, origins, p,
     pairs = []
     s = s[count[s] >= p.min_points]
     # pieces whose points all lie near the ground have no raised box
-    o = o[(count[o] >= p.min_points) & np.isfinite(bmin[o]).all(axis=1) & np.isfinite(bmax[o]).all(axis=1)]
+    o = o[(count[o] >= p.min_points) & np.isfinite(bmin[o]).all(axis=1)
+          & np.isfinite(bmax[o]).all(axis=1)]
     if len(s) == 0 or len(o) == 0:
         return pairs
     # cheap test first: the corners of the others' boxes, in each wall's frame
@@ -642,7 +645,7 @@ def _hidden_on_line(s, o, cls, bmin, bmax, obb_c, obb_h, yaw, count, origins, p,
         # does not cross the other piece (its roof, its inner walls)
         if side.sum() < p.min_points or np.ptp(qt[side]) < WALL_MIN_LENGTH:
             continue
-        if min((qo > WALL_LINE_OFFSET).mean(), (qo < -WALL_LINE_OFFSET).mean()) > 0.05:
+        if min((qo > WALL_LINE_OFFSET).mean(), (qo < -WALL_LINE_OFFSET).mean()) > WALL_FACE_STRAY:
             continue
         near = qt[side].min() if side is ahead else qt[side].max()
         g = abs(near) - h[i, 0]
@@ -662,8 +665,8 @@ def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p, count=None, origins=None,
     """
     # a wall piece is a thin slab, not a line: a cable hung between two buildings is as thin, but
     # low for its length, and must not join them
-    slab = ((cls == AREA_CODES["building"]) & (2 * obb_h[:, 1] < p.slab_max_thickness) & (2 * obb_h[:, 0] >= WALL_MIN_LENGTH)
-            & (obb_h[:, 2] >= WALL_MIN_ASPECT * obb_h[:, 0]))
+    slab = ((cls == AREA_CODES["building"]) & (2 * obb_h[:, 1] < p.slab_max_thickness)
+            & (2 * obb_h[:, 0] >= WALL_MIN_LENGTH) & (obb_h[:, 2] >= WALL_MIN_ASPECT * obb_h[:, 0]))
     if not slab.any():
         return None
     lo, hi = bmin.copy(), bmax.copy()
