@@ -35,9 +35,10 @@ def test_synthetic_buildings_are_segmented(extracted_scan):
     inst = scan.cloud.instance[ex.keep]
     buildings = [o.instance for o in scan.scene.objects if o.kind == "building"]
     iou = best_iou(inst, ex.segment_ids, buildings)
-    # measured on this scan: 10 of 13 buildings at IoU >= 0.8; the misses are far buildings seen
-    # only as scattered wall pieces. The goal is 90 %; this guards what holds today.
-    assert np.mean([v >= 0.8 for v in iou.values()]) >= 0.7
+    # measured on this scan: 11 of 13 buildings at IoU >= 0.8 (10 before the wall-face and fragment
+    # rules); the misses are far buildings seen only as scattered wall pieces. The 90 % is
+    # measured over six scenes by bench/extract.py (70 of 77); this guards one of them.
+    assert np.mean([v >= 0.8 for v in iou.values()]) >= 0.8
     # every large, well-seen building is one object
     big = [b for b in buildings if (inst == b).sum() > 20000]
     assert big and all(iou[b] >= 0.9 for b in big)
