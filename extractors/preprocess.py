@@ -316,8 +316,8 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
     that the distance loops vectorise). Each point's neighbourhood is every
     candidate within the radius that holds about ``kmax`` points, found by one
     interpolation step from the radius of the last point resolved before its
-    group of four (on a surface the count grows with the squared radius), capped
-    at ``radius``. A point is resolved
+    pair (on a surface the count grows with the squared radius), capped at
+    ``radius``. A point is resolved
     when that neighbourhood cannot reach past the block; the rest wait for a
     coarser level (``final``: there is none, and the block holds the radius). The
     covariances of a chunk of cells are solved together by
@@ -334,13 +334,13 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
       qz = np.empty(cap, dtype=np.float32)
       rs = np.empty(27, dtype=np.int64)
       re = np.empty(27, dtype=np.int64)
-      bx = np.empty(4, dtype=np.float32)
-      by = np.empty(4, dtype=np.float32)
-      bz = np.empty(4, dtype=np.float32)
-      bg = np.empty(4, dtype=np.float32)
-      bl = np.empty(4, dtype=np.float32)
-      bt = np.empty(4, dtype=np.float32)
-      bc = np.empty(4, dtype=np.int32)
+      bx = np.empty(2, dtype=np.float32)
+      by = np.empty(2, dtype=np.float32)
+      bz = np.empty(2, dtype=np.float32)
+      bg = np.empty(2, dtype=np.float32)
+      bl = np.empty(2, dtype=np.float32)
+      bt = np.empty(2, dtype=np.float32)
+      bc = np.empty(2, dtype=np.int32)
       block = np.empty(27, dtype=np.int64)
       prev_block = np.empty(27, dtype=np.int64)
       px_ = np.int64(-1000)   # no previous block yet: nothing matches
@@ -420,14 +420,15 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
             if want[i]:
                 widx[nw] = i
                 nw += 1
-        for b0 in range(0, nw, 4):
+        for b0 in range(0, nw, 2):
           # the radius holding ~kmax points: one interpolation step (count ~ d^2 on a surface)
           # from the last resolved point's radius, then sums over the points inside it. The
-          # counts of four points are taken in one sweep over the candidates (loaded once;
-          # 7 % off the kernel); distances are recomputed in each pass, cheaper than storing them
-          nb4 = min(4, nw - b0)
-          for k in range(4):
-              i = widx[b0 + min(k, nb4 - 1)]
+          # counts of two points are taken in one sweep over the candidates (loaded once; 9 % off
+          # the kernel; four per sweep, as fast, start too many points from a stale radius and
+          # lost foliage); distances are recomputed in each pass, cheaper than storing them
+          nb2 = min(2, nw - b0)
+          for k in range(2):
+              i = widx[b0 + min(k, nb2 - 1)]
               bx[k] = np.float32(points[i, 0] - ox)
               by[k] = np.float32(points[i, 1] - oy)
               bz[k] = np.float32(points[i, 2] - oz)
@@ -441,12 +442,8 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
               bt[k] = min(rho2, bl[k])
           x0, y0, z0, u0 = bx[0], by[0], bz[0], bt[0]
           x1, y1, z1, u1 = bx[1], by[1], bz[1], bt[1]
-          x2, y2, z2, u2 = bx[2], by[2], bz[2], bt[2]
-          x3, y3, z3, u3 = bx[3], by[3], bz[3], bt[3]
           n0 = np.int32(0)
           n1 = np.int32(0)
-          n2 = np.int32(0)
-          n3 = np.int32(0)
           for q in range(total):
               ax_ = qx[q]
               ay_ = qy[q]
@@ -459,19 +456,9 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
               f1 = ay_ - y1
               h1 = az_ - z1
               n1 += np.int32(e1 * e1 + f1 * f1 + h1 * h1 < u1)
-              e2 = ax_ - x2
-              f2 = ay_ - y2
-              h2 = az_ - z2
-              n2 += np.int32(e2 * e2 + f2 * f2 + h2 * h2 < u2)
-              e3 = ax_ - x3
-              f3 = ay_ - y3
-              h3 = az_ - z3
-              n3 += np.int32(e3 * e3 + f3 * f3 + h3 * h3 < u3)
           bc[0] = n0
           bc[1] = n1
-          bc[2] = n2
-          bc[3] = n3
-          for k in range(nb4):
+          for k in range(nb2):
             i = widx[b0 + k]
             px = bx[k]
             py = by[k]
