@@ -424,8 +424,8 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
           # the radius holding ~kmax points: one interpolation step (count ~ d^2 on a surface)
           # from the last resolved point's radius, then sums over the points inside it. The
           # counts of two points are taken in one sweep over the candidates (loaded once; 9 % off
-          # the kernel; four per sweep, as fast, start too many points from a stale radius and
-          # lost foliage); distances are recomputed in each pass, cheaper than storing them
+          # the kernel; four per sweep were as fast and farther from Open3D's normals, as more
+          # points start from a stale radius); distances are recomputed in each pass
           nb2 = min(2, nw - b0)
           for k in range(2):
               i = widx[b0 + min(k, nb2 - 1)]
