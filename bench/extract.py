@@ -87,7 +87,7 @@ def speed(points: int, tmp: Path) -> tuple[Path, dict]:
     return path, r
 
 
-def against_open3d(path: Path, sss: dict, voxel: float = 0.05) -> None:
+def against_open3d(xyz: np.ndarray, sss: dict, voxel: float = 0.05) -> None:
     """The same cloud through Open3D: radius filter, normals, DBSCAN for the segments.
 
     Open3D's own ``remove_radius_outlier`` lists every neighbour within the
@@ -102,7 +102,6 @@ def against_open3d(path: Path, sss: dict, voxel: float = 0.05) -> None:
     import open3d as o3d
 
     p = ExtractParams()
-    xyz = read_cloud(path).xyz
     t = time.perf_counter()
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(xyz))
     search = o3d.geometry.KDTreeFlann(pc).search_hybrid_vector_3d
@@ -230,8 +229,9 @@ def main(argv=None) -> None:
         if "speed" not in args.skip or "open3d" not in args.skip:
             path, sss = speed(args.points, Path(tmp))
         if "open3d" not in args.skip:
-            against_open3d(path, sss)
-            open3d_load(read_cloud(path).xyz)
+            xyz = read_cloud(path).xyz   # as SSS's child read it
+            against_open3d(xyz, sss)
+            open3d_load(xyz)
     if "accuracy" not in args.skip:
         accuracy(args.points)
     if "seeds" not in args.skip:

@@ -236,7 +236,7 @@ def sort_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``order = argsort(keys)`` and ``keys[order]``, faster than numpy's argsort when they fit.
 
     numpy sorts int64 values with SIMD several times faster than it argsorts
-    them (5M keys: 0.05 s against 0.16 s), so when a key and the point index
+    them (5M keys: 0.05 s against 0.16 s in a one-off timing), so when a key and the point index
     fit in 63 bits together the index goes into the low bits of the values
     sorted. Coarse grids (the radius filter's) fit; otherwise ``np.argsort``.
     """

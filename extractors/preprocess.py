@@ -337,7 +337,7 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
       bx = np.empty(2, dtype=np.float32)
       by = np.empty(2, dtype=np.float32)
       bz = np.empty(2, dtype=np.float32)
-      bg = np.empty(2, dtype=np.float32)
+      bcpl = np.empty(2, dtype=np.bool_)
       bl = np.empty(2, dtype=np.float32)
       bt = np.empty(2, dtype=np.float32)
       bc = np.empty(2, dtype=np.int32)
@@ -434,11 +434,10 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
               bz[k] = np.float32(points[i, 2] - oz)
               # every point outside the block is farther than g
               g = min(half - abs(bx[k]), half - abs(by[k]), half - abs(bz[k]))
-              bg[k] = g
               # the last level's cells are at least the radius: its blocks hold every neighbour
               # (g may round a hair below the radius in float32)
-              cpl = final or g >= radius
-              bl[k] = r2 if cpl else np.float32(g) * np.float32(g)
+              bcpl[k] = final or g >= radius
+              bl[k] = r2 if bcpl[k] else np.float32(g) * np.float32(g)
               bt[k] = min(rho2, bl[k])
           x0, y0, z0, u0 = bx[0], by[0], bz[0], bt[0]
           x1, y1, z1, u1 = bx[1], by[1], bz[1], bt[1]
@@ -463,8 +462,7 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
             px = bx[k]
             py = by[k]
             pz = bz[k]
-            g = bg[k]
-            complete = final or g >= radius
+            complete = bcpl[k]
             lim2 = bl[k]
             t0 = bt[k]
             c0 = bc[k]
@@ -709,11 +707,12 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
     _point_levels(lvl0.begin, lvl0.end, level_of_cell0, point_level)
     use_origins = origins is not None
     o = np.zeros((1, 3)) if origins is None else np.asarray(origins, dtype=np.float64).reshape(-1, 3)
-    sc = np.zeros(1, dtype=np.int64) if scanner_index is None else np.asarray(scanner_index, dtype=np.int64)
-    if use_origins and scanner_index is not None and (sc.min() < 0 or sc.max() >= len(o)):
-        raise ValueError(f"scanner index out of range 0..{len(o) - 1}")
-    if use_origins and scanner_index is None:
-        sc = np.zeros(n, dtype=np.int64)
+    if scanner_index is None:
+        sc = np.zeros(n if use_origins else 1, dtype=np.int64)   # read per point only with origins
+    else:
+        sc = np.asarray(scanner_index, dtype=np.int64)
+        if use_origins and (sc.min() < 0 or sc.max() >= len(o)):
+            raise ValueError(f"scanner index out of range 0..{len(o) - 1}")
     out = Normals(np.empty((n, 3), np.float32), np.empty(n, np.float32), np.empty(n, np.float32),
                   np.empty(n, np.int32), np.empty(n, np.bool_))
     resolved = np.zeros(n, dtype=np.bool_)

@@ -690,14 +690,13 @@ def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p, count=None, origins=None,
     turn = np.abs(((ys[:, None] - ys[None]) + np.pi / 2) % np.pi - np.pi / 2)
     d = cs_[None, :, :2] - cs_[:, None, :2]
     off = np.abs(-np.sin(ys)[:, None] * d[..., 0] + np.cos(ys)[:, None] * d[..., 1])
-    gap = (np.abs(np.cos(ys)[:, None] * d[..., 0] + np.sin(ys)[:, None] * d[..., 1])
-           - obb_h[s, 0][:, None] - obb_h[s, 0][None])
+    along = np.cos(ys)[:, None] * d[..., 0] + np.sin(ys)[:, None] * d[..., 1]
+    gap = np.abs(along) - obb_h[s, 0][:, None] - obb_h[s, 0][None]
     zmeet = (bmin[s][None, :, 2] <= bmax[s][:, None, 2] + gz) & (bmin[s][:, None, 2] <= bmax[s][None, :, 2] + gz)
     line = ((turn < np.radians(WALL_LINE_TURN_DEG)) & (off < WALL_LINE_OFFSET) & (gap > p.wall_gap)
             & (gap <= WALL_HIDDEN_GAP * p.wall_gap) & zmeet)
     hidden = []
     if origins is not None and count is not None:
-        along = np.cos(ys)[:, None] * d[..., 0] + np.sin(ys)[:, None] * d[..., 1]
         for i, j in zip(*np.nonzero(np.triu(line, 1))):
             h = obb_h[s[i], 0]
             ends = (h, along[i, j] - obb_h[s[j], 0]) if along[i, j] > 0 else (along[i, j] + obb_h[s[j], 0], -h)
@@ -911,8 +910,9 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
             _attach_fragments(big[np.argsort(bmin[big, 0], kind="stable")], small, bmin, bmax,
                               cls.astype(np.int64), float(p.fragment_reach), root)
             if (root != np.arange(m)).any():
-                _, dense = np.unique(root, return_inverse=True)
-                seg, cls, m = _regroup(seg, root, cls)
+                # the segments are the pieces of this regrouping
+                dense, cls, m = _regroup(np.arange(m), root, cls)
+                seg = dense[seg]
                 bmin, bmax, sums = _group(dense, m, bmin, bmax, sums)
                 cen, cnt, obb_c, obb_h, yaw = _measure(xyz, raw, seg, m, bmin, bmax, sums)
     # dropping the small segments renumbers the rest; their measures stay the same
