@@ -37,8 +37,12 @@ demo: install
 test: install
 	$(PY) -m pytest -q
 
-bench: install
+bench: $(VENV)/.bench-installed
 	$(PY) bench/run_all.py
+
+$(VENV)/.bench-installed: $(STAMP)
+	$(PY) -m pip install --quiet -e '.[test,bench]'
+	touch $@
 
 serve: install
 	$(SSS) serve

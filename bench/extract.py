@@ -12,7 +12,8 @@
    synthetic scan, the 2D grid next to the 3D grid, ground growth next to the
    paper's single plane, building instances, five other synthetic scenes,
    sample_c.las (building against ground) and ISPRS sample 11 (type I,
-   type II and total error).
+   type II and total error), next to SMRF (pysmrf) and CSF
+   (cloth-simulation-filter) run here on the same points (the `bench` extra).
 
     python bench/extract.py [--points 10000000] [--skip speed open3d accuracy seeds real]
 """
@@ -20,7 +21,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -214,10 +217,82 @@ def real_scans() -> None:
         pred[np.flatnonzero(ex.keep)[ex.codes == 2]] = True
         e = ground_errors(truth, pred)
         rows.append([name, f"{100 * e['type_i']:.1f}", f"{100 * e['type_ii']:.1f}", f"{100 * e['total']:.1f}"])
-    rows += [["SMRF (pysmrf), best of a small grid (issue figure)", "", "", "8.3"],
-             ["CSF (cloth-simulation-filter), best of a grid (issue figure)", "", "", "27.7"]]
+    rows += ground_baselines(c.xyz + c.offset, truth)
     print(f"\n## 5. ISPRS sample 11 against its reference ground ({len(c):,} points, {truth.sum():,} ground)")
     table(rows, ["method", "type I %", "type II %", "total %"])
+
+
+# The baselines' grids: SMRF's cell and four parameters (96 settings, around its best on this sample in
+# a one-off search of 468), CSF's cloth (9 settings; one CSF run takes about 6 s here). Each baseline
+# gets its best setting on the sample itself.
+SMRF_GRID = {"cellsize": (1.0, 1.5), "window_m": (15, 18, 24), "slope_threshold": (0.1, 0.15, 0.18, 0.2),
+             "elevation_threshold": (0.4, 0.5), "elevation_scaler": (1.0, 1.25)}
+CSF_GRID = {"cloth_resolution": (0.5, 1.0, 2.0), "rigidness": (1, 2, 3)}
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with open(os.devnull, "w") as null:
+        os.dup2(null.fileno(), 1)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+
+
+def ground_baselines(xyz: np.ndarray, truth: np.ndarray) -> list[list[str]]:
+    """Rows for SMRF (pysmrf) and CSF (cloth-simulation-filter), run here at their defaults and at the
+    best of a grid, on the same points and reference."""
+    import itertools
+
+    def settings(g):
+        return ", ".join(f"{k} {v}" for k, v in g.items())
+
+    def row(name, e):
+        return [name, f"{100 * e['type_i']:.1f}", f"{100 * e['type_ii']:.1f}", f"{100 * e['total']:.1f}"]
+
+    rows = []
+    try:
+        import pysmrf
+    except ImportError:
+        rows.append(["SMRF: pysmrf is not installed (pip install -e '.[bench]')", "", "", ""])
+    else:
+        x, y, z = xyz.T
+
+        def smrf(cellsize=1.0, window_m=5.0, **kw):
+            r = pysmrf.classify(x, y, z, cellsize=cellsize, windows=max(1, int(round(window_m / cellsize))),
+                                workers=1, **kw)
+            return ground_errors(truth, np.asarray(r.is_ground, bool))
+
+        rows.append(row("SMRF (pysmrf), its defaults", smrf()))
+        grid = [dict(zip(SMRF_GRID, v)) for v in itertools.product(*SMRF_GRID.values())]
+        best = min(((smrf(**g), g) for g in grid), key=lambda eg: eg[0]["total"])
+        rows.append(row(f"SMRF (pysmrf), best of {len(grid)} settings ({settings(best[1])})", best[0]))
+    try:
+        import CSF
+    except ImportError:
+        rows.append(["CSF: cloth-simulation-filter is not installed (pip install -e '.[bench]')", "", "", ""])
+    else:
+        def csf(**params):
+            f = CSF.CSF()   # defaults: cloth 1 m, rigidness 3, threshold 0.5 m, slope smoothing on
+            for k, v in params.items():
+                setattr(f.params, k, v)
+            f.setPointCloud(np.ascontiguousarray(xyz - xyz.min(axis=0)))
+            ground, rest = CSF.VecInt(), CSF.VecInt()
+            with _quiet_stdout():   # CSF prints its progress from C++
+                f.do_filtering(ground, rest, exportCloth=False)
+            pred = np.zeros(len(xyz), bool)
+            pred[np.asarray(list(ground), dtype=np.int64)] = True
+            return ground_errors(truth, pred)
+
+        rows.append(row("CSF (cloth-simulation-filter), its defaults", csf()))
+        grid = [dict(zip(CSF_GRID, v)) for v in itertools.product(*CSF_GRID.values())]
+        best = min(((csf(**g), g) for g in grid), key=lambda eg: eg[0]["total"])
+        rows.append(row(f"CSF, best of {len(grid)} settings ({settings(best[1])})", best[0]))
+    return rows
 
 
 def main(argv=None) -> None:
