@@ -13,7 +13,8 @@
    paper's single plane, building instances, five other synthetic scenes,
    sample_c.las (building against ground) and ISPRS sample 11 (type I,
    type II and total error), next to SMRF (pysmrf) and CSF
-   (cloth-simulation-filter) run here on the same points (the `bench` extra).
+   (cloth-simulation-filter) run here on the same points (the `bench` extra),
+   and SSS against SMRF over 9 grid starts.
 
     python bench/extract.py [--points 10000000] [--skip speed open3d accuracy seeds real]
 """
@@ -208,7 +209,8 @@ def real_scans() -> None:
     ref = read_cloud(DATA / "isprs_samp11_ground.pcd")
     truth = reference_mask(c.xyz + c.offset, ref.xyz + ref.offset)
     rows = []
-    for name, params in (("SSS, airborne profile (lowest surface)", air),
+    for name, params in (("SSS, airborne profile (lowest surface, 3 x 3 grid phases)", air),
+                         ("SSS, lowest surface on one grid", air.with_overrides({"area.surface_phases": 1})),
                          ("SSS, ground growth", air.with_overrides({"area.ground_method": "growth", "area.ground_voxel": 1.0,
                                                                      "area.ground_link": 2.0, "area.ground_step": 0.5})),
                          ("SSS, the paper's single plane", air.with_overrides({"area.ground_method": "plane"}))):
@@ -216,10 +218,44 @@ def real_scans() -> None:
         pred = np.zeros(len(c), bool)
         pred[np.flatnonzero(ex.keep)[ex.codes == 2]] = True
         e = ground_errors(truth, pred)
-        rows.append([name, f"{100 * e['type_i']:.1f}", f"{100 * e['type_ii']:.1f}", f"{100 * e['total']:.1f}"])
-    rows += ground_baselines(c.xyz + c.offset, truth)
+        rows.append([name, f"{100 * e['type_i']:.2f}", f"{100 * e['type_ii']:.2f}", f"{100 * e['total']:.2f}"])
+    baseline_rows, smrf_best = ground_baselines(c.xyz + c.offset, truth)
+    rows += baseline_rows
     print(f"\n## 5. ISPRS sample 11 against its reference ground ({len(c):,} points, {truth.sum():,} ground)")
     table(rows, ["method", "type I %", "type II %", "total %"])
+    grid_starts(c, truth, air, smrf_best)
+
+
+def grid_starts(c, truth, air, smrf_best, steps=(0.0, 1 / 3, 2 / 3)) -> None:
+    """Total error when every grid starts elsewhere: the sample cropped by 0, 1/3 or 2/3 m at its west
+    and south edges (which moves SSS's grids, anchored at the lowest coordinates), and SMRF's input
+    shifted by as much (its grid is anchored at multiples of the cell in world coordinates)."""
+    world = c.xyz + c.offset
+    lo = world.min(axis=0)
+    rows, totals = [], []
+    for dx in steps:
+        for dy in steps:
+            m = (world[:, 0] >= lo[0] + dx) & (world[:, 1] >= lo[1] + dy)
+            sub = c.subset(np.flatnonzero(m))
+            row = []
+            for phases in (3, 1):
+                ex = extract(sub, air.with_overrides({"area.surface_phases": phases}))
+                pred = np.zeros(len(sub), bool)
+                pred[np.flatnonzero(ex.keep)[ex.codes == 2]] = True
+                row.append(ground_errors(truth[m], pred)["total"])
+            if smrf_best is not None:
+                row.append(smrf_best(world[m] + [dx, dy, 0.0], truth[m])["total"])
+            totals.append(row)
+            rows.append([f"{dx:.2f}, {dy:.2f}"] + [f"{100 * v:.2f}" for v in row])
+    t = 100 * np.array(totals)
+    for name, f in (("mean", t.mean(axis=0)), ("lowest", t.min(axis=0)), ("highest", t.max(axis=0))):
+        rows.append([name] + [f"{v:.2f}" for v in f])
+    if smrf_best is not None:
+        rows.append(["starts where SSS (3 x 3 phases) beats SMRF", f"{int((t[:, 0] < t[:, 2]).sum())} of {len(t)}",
+                     "", ""])
+    print(f"\n### Where the grids start: total error % over {len(totals)} crops of sample 11")
+    table(rows, ["crop west, south (m)", "SSS, 3 x 3 phases", "SSS, one grid"]
+          + (["SMRF, its best setting above"] if smrf_best is not None else []))
 
 
 # The baselines' grids: SMRF's cell and four parameters (96 settings, around its best on this sample in
@@ -243,34 +279,38 @@ def _quiet_stdout():
             os.close(saved)
 
 
-def ground_baselines(xyz: np.ndarray, truth: np.ndarray) -> list[list[str]]:
+def ground_baselines(xyz: np.ndarray, truth: np.ndarray):
     """Rows for SMRF (pysmrf) and CSF (cloth-simulation-filter), run here at their defaults and at the
-    best of a grid, on the same points and reference."""
+    best of a grid, on the same points and reference; and SMRF at its best setting, as a function of
+    (points, reference) (None without pysmrf)."""
     import itertools
 
     def settings(g):
         return ", ".join(f"{k} {v}" for k, v in g.items())
 
     def row(name, e):
-        return [name, f"{100 * e['type_i']:.1f}", f"{100 * e['type_ii']:.1f}", f"{100 * e['total']:.1f}"]
+        return [name, f"{100 * e['type_i']:.2f}", f"{100 * e['type_ii']:.2f}", f"{100 * e['total']:.2f}"]
 
     rows = []
+    smrf_best = None
     try:
         import pysmrf
     except ImportError:
         rows.append(["SMRF: pysmrf is not installed (pip install -e '.[bench]')", "", "", ""])
     else:
-        x, y, z = xyz.T
-
-        def smrf(cellsize=1.0, window_m=5.0, **kw):
+        def smrf(points=xyz, reference=truth, cellsize=1.0, window_m=5.0, **kw):
+            x, y, z = points.T
             r = pysmrf.classify(x, y, z, cellsize=cellsize, windows=max(1, int(round(window_m / cellsize))),
                                 workers=1, **kw)
-            return ground_errors(truth, np.asarray(r.is_ground, bool))
+            return ground_errors(reference, np.asarray(r.is_ground, bool))
 
         rows.append(row("SMRF (pysmrf), its defaults", smrf()))
         grid = [dict(zip(SMRF_GRID, v)) for v in itertools.product(*SMRF_GRID.values())]
         best = min(((smrf(**g), g) for g in grid), key=lambda eg: eg[0]["total"])
         rows.append(row(f"SMRF (pysmrf), best of {len(grid)} settings ({settings(best[1])})", best[0]))
+
+        def smrf_best(points, reference, g=best[1]):
+            return smrf(points, reference, **g)
     try:
         import CSF
     except ImportError:
@@ -292,7 +332,7 @@ def ground_baselines(xyz: np.ndarray, truth: np.ndarray) -> list[list[str]]:
         grid = [dict(zip(CSF_GRID, v)) for v in itertools.product(*CSF_GRID.values())]
         best = min(((csf(**g), g) for g in grid), key=lambda eg: eg[0]["total"])
         rows.append(row(f"CSF, best of {len(grid)} settings ({settings(best[1])})", best[0]))
-    return rows
+    return rows, smrf_best
 
 
 def main(argv=None) -> None:

@@ -100,6 +100,9 @@ class AreaParams:
         Lowest surface: grid cell (m), slope limit of the opening (m per m),
         largest object (m), height above the surface still ground (m), and
         the extra height allowed per unit of local slope (m per m).
+    surface_phases : int
+        Lowest surface: the mean of the surfaces on ``surface_phases`` squared
+        grids, shifted by fractions of a cell (1: one grid).
     rough_planarity : float
         With planarities given: a point is rough below this planarity
         ((lambda_mid - lambda_min) / lambda_max; medians on the synthetic
@@ -134,11 +137,12 @@ class AreaParams:
     ground_link: float = 0.6
     ground_step: float = 0.15
     ground_max_slope_deg: float = 50.0
-    surface_cell: float = 1.5
-    surface_slope: float = 0.2
+    surface_cell: float = 1.0
+    surface_slope: float = 0.15
     surface_window: float = 24.0
     surface_threshold: float = 0.3
-    surface_slope_scale: float = 2.0
+    surface_slope_scale: float = 1.5
+    surface_phases: int = 3
     rough_curvature: float = 0.02
     rough_planarity: float = 0.3
     vegetation_rough_fraction: float = 0.35
@@ -500,7 +504,8 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
                              agree_deg=p.extension_deg, max_slope_deg=p.ground_max_slope_deg) | seed
     elif p.ground_method == "surface":
         ground = surface_ground(xyz, cell=p.surface_cell, slope=p.surface_slope, window=p.surface_window,
-                                threshold=p.surface_threshold, slope_scale=p.surface_slope_scale)
+                                threshold=p.surface_threshold, slope_scale=p.surface_slope_scale,
+                                phases=p.surface_phases)
         # a roof wider than the window, or cut by the edge of the scan, survives the opening:
         # keep only the surface connected to the seed
         ground = connected_to(xyz, ground, seed, p.ground_link)

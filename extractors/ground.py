@@ -191,19 +191,35 @@ def _disk(r: int) -> np.ndarray:
     return x * x + y * y <= r * r
 
 
-def surface_ground(xyz: np.ndarray, *, cell: float = 1.5, slope: float = 0.2, window: float = 24.0,
-                   threshold: float = 0.3, slope_scale: float = 2.0) -> np.ndarray:
-    """Ground mask: points within ``threshold + slope_scale * local slope`` (m) above the lowest smooth surface.
+def _erode_disk(z: np.ndarray, r: int) -> np.ndarray:
+    """Grey erosion with the disk of radius r (as ``_disk``), edges reflected as scipy.ndimage does.
 
-    The minimum elevation per ``cell`` is opened with disks of growing radius
-    up to ``window`` (m, the largest building); a cell that drops by more than
-    ``slope`` times the radius is an object. The ground surface is
-    interpolated from the remaining cells.
+    One 1D minimum filter per row offset, as wide as the disk's chord there:
+    O(cells x r) instead of O(cells x r^2), which is what makes the openings
+    up to a 24 m window affordable on 1 m cells and several grid phases.
     """
     from scipy import ndimage
 
-    lo = xyz.min(axis=0)
-    ij = np.floor((xyz[:, :2] - lo[:2]) / cell).astype(np.int64)
+    n = z.shape[0]
+    padded = np.pad(z, ((r, r), (0, 0)), mode="symmetric")
+    out = np.full_like(z, np.inf)
+    for dy in range(-r, r + 1):
+        half = math.isqrt(r * r - dy * dy)
+        rows = padded[r + dy:r + dy + n]
+        np.minimum(out, ndimage.minimum_filter1d(rows, 2 * half + 1, axis=1, mode="reflect"), out=out)
+    return out
+
+
+def open_disk(z: np.ndarray, r: int) -> np.ndarray:
+    """Grey opening with the disk of radius ``r`` cells (equal to ``ndimage.grey_opening`` with that footprint)."""
+    return -_erode_disk(-_erode_disk(z, r), r)
+
+
+def _lowest_surface(xyz: np.ndarray, lo: np.ndarray, cell: float, slope: float, window: float):
+    """The ground surface and its slope at each point, on the grid of ``cell`` starting at ``lo`` (x, y)."""
+    from scipy import ndimage
+
+    ij = np.floor((xyz[:, :2] - lo) / cell).astype(np.int64)
     shape = tuple(ij.max(axis=0) + 1)
     if shape[0] * shape[1] > 50_000_000:
         raise ValueError(f"surface grid of {shape} cells of {cell} m is too large; use a larger cell")
@@ -214,19 +230,51 @@ def surface_ground(xyz: np.ndarray, *, cell: float = 1.5, slope: float = 0.2, wi
     surf = zmin
     objects = np.zeros(shape, dtype=bool)
     for r in range(1, int(math.ceil(window / cell)) + 1):
-        opened = ndimage.grey_opening(surf, footprint=_disk(r))
+        opened = open_disk(surf, r)
         objects |= (surf - opened) > slope * r * cell
         surf = opened
     keep = valid & ~objects
     if not keep.any():
-        return np.zeros(len(xyz), dtype=bool)
+        return None
     ground = _inpaint(np.where(keep, zmin, 0.0), keep)
     gy, gx = np.gradient(ground, cell)
     local_slope = np.hypot(gx, gy)
-    coords = ((xyz[:, :2] - lo[:2]) / cell - 0.5).T
-    zg = ndimage.map_coordinates(ground, coords, order=1, mode="nearest")
-    sg = ndimage.map_coordinates(local_slope, coords, order=1, mode="nearest")
-    return xyz[:, 2] - zg <= threshold + slope_scale * sg
+    coords = ((xyz[:, :2] - lo) / cell - 0.5).T
+    return (ndimage.map_coordinates(ground, coords, order=1, mode="nearest"),
+            ndimage.map_coordinates(local_slope, coords, order=1, mode="nearest"))
+
+
+def surface_ground(xyz: np.ndarray, *, cell: float = 1.0, slope: float = 0.15, window: float = 24.0,
+                   threshold: float = 0.3, slope_scale: float = 1.5, phases: int = 3) -> np.ndarray:
+    """Ground mask: points within ``threshold + slope_scale * local slope`` (m) above the lowest smooth surface.
+
+    The minimum elevation per ``cell`` is opened with disks of growing radius
+    up to ``window`` (m, the largest building); a cell that drops by more than
+    ``slope`` times the radius is an object. The ground surface is
+    interpolated from the remaining cells. Where the grid starts decides which
+    points share a cell, and so moves the result (ISPRS sample 11: 8.5 to 9.5 %
+    total error over shifts of the grid by fractions of a cell): the surface is
+    the mean of those found on ``phases`` x ``phases`` grids shifted by
+    1/``phases`` of a cell in x and y.
+    """
+    if not cell > 0 or not window > 0:
+        raise ValueError(f"surface cell and window must be positive, got {cell} and {window}")
+    if phases < 1:
+        raise ValueError(f"surface phases must be at least 1, got {phases}")
+    lo = xyz[:, :2].min(axis=0)
+    zg = np.zeros(len(xyz))
+    sg = np.zeros(len(xyz))
+    found = 0
+    for a in range(phases):
+        for b in range(phases):
+            surface = _lowest_surface(xyz, lo - cell * np.array([a, b]) / phases, cell, slope, window)
+            if surface is not None:
+                zg += surface[0]
+                sg += surface[1]
+                found += 1
+    if found == 0:
+        return np.zeros(len(xyz), dtype=bool)
+    return xyz[:, 2] - zg / found <= threshold + slope_scale * sg / found
 
 
 def connected_to(xyz: np.ndarray, mask: np.ndarray, seed: np.ndarray, distance: float) -> np.ndarray:

@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from extractors.area import AreaParams, bin_normals, classify_area, direction_bins
-from extractors.ground import ground_seed, surface_ground
+from extractors.ground import _disk, ground_seed, open_disk, surface_ground
 
 
 def unit(v):
@@ -90,10 +90,71 @@ def test_surface_ground_keeps_the_hillside_and_drops_a_house():
     assert g[~house].mean() > 0.97 and g[house].mean() < 0.05
 
 
+def _reflect(i, n):
+    i %= 2 * n
+    return i if i < n else 2 * n - 1 - i
+
+
+def _brute_opening(z, r):
+    """Erosion then dilation over the disk, edges reflected (d c b a | a b c d), point by point."""
+    disk = np.argwhere(_disk(r)) - r
+
+    def step(a, pick):
+        m, n = a.shape
+        return np.array([[pick(a[_reflect(i + dy, m), _reflect(j + dx, n)] for dy, dx in disk)
+                          for j in range(n)] for i in range(m)])
+
+    return step(step(z, min), max)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 9), st.integers(1, 9), st.integers(1, 11), st.integers(0, 2**31))
+def test_open_disk_is_the_grey_opening_with_the_disk(m, n, r, seed):
+    z = np.random.default_rng(seed).normal(size=(m, n)).round(1)   # ties too
+    assert np.array_equal(open_disk(z, r), _brute_opening(z, r))
+
+
+def test_open_disk_matches_scipy_where_the_disk_fits():
+    from scipy import ndimage
+
+    z = np.random.default_rng(3).normal(size=(60, 45)).cumsum(axis=0)
+    for r in (1, 2, 5, 9):
+        assert np.array_equal(open_disk(z, r), ndimage.grey_opening(z, footprint=_disk(r)))
+
+
+def test_surface_ground_hardly_depends_on_where_the_grid_starts():
+    # cropping the west edge moves where every cell starts; averaging the surface over shifted
+    # grids (phases) is what keeps the labels from following the grid
+    rng = np.random.default_rng(4)
+    xy = rng.uniform(0, 100, (40000, 2))
+    z = 0.3 * xy[:, 1] + 2 * np.sin(xy[:, 0] / 15) + rng.normal(0, 0.1, len(xy))
+    houses = np.zeros(len(xy), bool)
+    for cx, cy in ((25, 30), (60, 50), (75, 80), (40, 75)):
+        houses |= (np.abs(xy[:, 0] - cx) < 6) & (np.abs(xy[:, 1] - cy) < 5)
+    shrubs = ~houses & (rng.random(len(xy)) < 0.05)
+    z = z + np.where(houses, 6.0, 0.0) + np.where(shrubs, rng.uniform(0.2, 3.0, len(xy)), 0.0)
+    xyz = np.c_[xy, z]
+
+    def flips(phases):
+        whole = surface_ground(xyz, phases=phases)
+        total = 0
+        for d in (0.25, 0.5, 0.75):
+            m = xy[:, 0] >= d
+            total += int((whole[m] != surface_ground(xyz[m], phases=phases)).sum())
+        return total, whole
+
+    one, g1 = flips(1)
+    three, g3 = flips(3)
+    assert one >= 100 and three <= one / 3          # measured: 217 against 35
+    assert g3[~(houses | shrubs)].mean() > 0.999 and g3[houses].mean() < 0.01
+
+
 def test_bad_parameters_name_themselves():
     with pytest.raises(ValueError, match="ground_method"):
         AreaParams(ground_method="flood")
     with pytest.raises(ValueError, match="cell"):
         AreaParams(cell=0)
+    with pytest.raises(ValueError, match="phases"):
+        surface_ground(np.random.default_rng(0).uniform(0, 10, (100, 3)), phases=0)
     with pytest.raises(ValueError, match="normals shape"):
         classify_area(np.zeros((5, 3)), np.zeros((4, 3)))

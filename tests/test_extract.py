@@ -152,9 +152,10 @@ def test_isprs_sample_11_total_error():
     pred = np.zeros(len(c), bool)
     pred[np.flatnonzero(ex.keep)[ex.codes == 2]] = True   # dropped points count as not ground
     e = ground_errors(truth, pred)
-    # measured: total 8.5 % (type I 7.8 %, type II 9.6 %); SMRF 8.3 %, CSF 27.7 % (issue figures)
-    assert e["total"] <= 0.10
-    assert e["type_i"] <= 0.12 and e["type_ii"] <= 0.13
+    # measured: total 8.2 % (type I 8.4 %, type II 7.9 %); in bench/extract.py SMRF reaches 8.4 % at
+    # the best of 96 settings, CSF 27.7 % at the best of 9
+    assert e["total"] <= 0.09
+    assert e["type_i"] <= 0.10 and e["type_ii"] <= 0.10
 
 
 @needs_data
