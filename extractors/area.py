@@ -191,27 +191,46 @@ def direction_bins(bin_deg: float, shifted: bool = False) -> tuple[np.ndarray, i
     return np.ascontiguousarray(np.c_[first, np.r_[edges[:-1], 0.0][: len(first)]]), int(sum(per))
 
 
-@nb.njit(cache=True, parallel=True)
-def _bin_of(normals, table, azimuth_offset, out):
-    bands = table.shape[0] - 1
+@nb.njit(cache=True)
+def _cos_edges(table):
     # band edges as cosines (descending), so no arccos per point
+    bands = table.shape[0] - 1
     cos_edge = np.empty(bands + 1)
     for b in range(bands):
         cos_edge[b] = math.cos(table[b, 1])
     cos_edge[bands] = -2.0
+    return cos_edge
+
+
+@nb.njit(cache=True, inline="always")
+def _bin_one(z, az, table, cos_edge, azimuth_offset):
+    bands = table.shape[0] - 1
+    b = 0
+    while b < bands - 1 and z <= cos_edge[b + 1]:
+        b += 1
+    first = np.int64(table[b, 0])
+    per = np.int64(table[b + 1, 0]) - first
+    if per == 1:
+        return first
+    return first + int(az / (2 * math.pi) * per + azimuth_offset) % per
+
+
+@nb.njit(cache=True, parallel=True)
+def _bin_of(normals, table, azimuth_offset, out):
+    cos_edge = _cos_edges(table)
     for i in nb.prange(normals.shape[0]):
-        z = normals[i, 2]
-        b = 0
-        while b < bands - 1 and z <= cos_edge[b + 1]:
-            b += 1
-        first = np.int64(table[b, 0])
-        per = np.int64(table[b + 1, 0]) - first
-        if per == 1:
-            out[i] = first
-            continue
         az = math.atan2(normals[i, 1], normals[i, 0]) + math.pi
-        a = int(az / (2 * math.pi) * per + azimuth_offset) % per
-        out[i] = first + a
+        out[i] = _bin_one(normals[i, 2], az, table, cos_edge, azimuth_offset)
+
+
+@nb.njit(cache=True, parallel=True)
+def _bin_pair(normals, table, table2, out, out2):
+    cos_edge = _cos_edges(table)
+    cos_edge2 = _cos_edges(table2)
+    for i in nb.prange(normals.shape[0]):
+        az = math.atan2(normals[i, 1], normals[i, 0]) + math.pi
+        out[i] = _bin_one(normals[i, 2], az, table, cos_edge, 0.0)
+        out2[i] = _bin_one(normals[i, 2], az, table2, cos_edge2, 0.5)
 
 
 def bin_normals(normals: np.ndarray, bin_deg: float, turned: bool = False) -> tuple[np.ndarray, int]:
@@ -226,6 +245,16 @@ def bin_normals(normals: np.ndarray, bin_deg: float, turned: bool = False) -> tu
     out = np.empty(len(normals), dtype=np.int64)
     _bin_of(np.ascontiguousarray(normals, dtype=np.float64), table, 0.5 if turned else 0.0, out)
     return out, nbins
+
+
+def bin_normals_both(normals: np.ndarray, bin_deg: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """Both binnings of :func:`bin_normals` in one pass (the azimuth once), and the larger bin count."""
+    table, nbins = direction_bins(bin_deg)
+    table2, nbins2 = direction_bins(bin_deg, shifted=True)
+    out = np.empty(len(normals), dtype=np.int64)
+    out2 = np.empty(len(normals), dtype=np.int64)
+    _bin_pair(np.ascontiguousarray(normals, dtype=np.float64), table, table2, out, out2)
+    return out, out2, max(nbins, nbins2)
 
 
 # ---------------------------------------------------------------------------
@@ -388,12 +417,37 @@ def _correct(cls, checked, offsets, weak_majority):
 
 
 @nb.njit(cache=True, parallel=True)
-def _flat_cells(xyz, lo, cell, height, shape, out):
+def _flat_cells(xyz, lo, cell, height, shapes, factors, out):
+    # the cells f times as large hold index // f (floor(floor(t) / f) = floor(t / f)), so one
+    # division per axis serves every grid
     for i in nb.prange(xyz.shape[0]):
-        a = min(np.int64((xyz[i, 0] - lo[0]) / cell), shape[0] - 1)
-        b = min(np.int64((xyz[i, 1] - lo[1]) / cell), shape[1] - 1)
-        c = min(np.int64((xyz[i, 2] - lo[2]) / height), shape[2] - 1) if height > 0 else 0
-        out[i] = (a * shape[1] + b) * shape[2] + c
+        a = min(np.int64((xyz[i, 0] - lo[0]) / cell), shapes[0, 0] - 1)
+        b = min(np.int64((xyz[i, 1] - lo[1]) / cell), shapes[0, 1] - 1)
+        c = min(np.int64((xyz[i, 2] - lo[2]) / height), shapes[0, 2] - 1) if height > 0 else 0
+        for g in range(factors.shape[0]):
+            f = factors[g]
+            out[g, i] = ((a // f) * shapes[g, 1] + b // f) * shapes[g, 2] + (c // f if height > 0 else 0)
+
+
+@nb.njit(cache=True, parallel=True)
+def _upward(normals, out):
+    """Normals flipped to point up (z >= 0); numpy's broadcast over rows of 3 is ten times slower."""
+    for i in nb.prange(normals.shape[0]):
+        s = -1.0 if normals[i, 2] < 0 else 1.0
+        out[i, 0] = s * normals[i, 0]
+        out[i, 1] = s * normals[i, 1]
+        out[i, 2] = s * normals[i, 2]
+
+
+@nb.njit(cache=True, parallel=True)
+def _extend(rest, flat, ext_cells, near_unit, up, cos_e, out):
+    """Ground extension: points of the extended cells whose normal agrees with the ground near them."""
+    for t in nb.prange(rest.shape[0]):
+        i = rest[t]
+        c = flat[i]
+        if ext_cells[c] and (up[i, 0] * near_unit[c, 0] + up[i, 1] * near_unit[c, 1]
+                             + up[i, 2] * near_unit[c, 2]) >= cos_e:
+            out[i] = True
 
 
 @nb.njit(cache=True)
@@ -407,15 +461,20 @@ def _sum_by_cell(flat, mask, vec, count, total):
             total[c, 2] += vec[i, 2]
 
 
-def _cell_index(xyz, lo, cell, height, hi):
-    """Flat cell index of each point and the grid shape; ``height`` None makes columns (2D grid)."""
-    shape = np.array([np.floor((hi[0] - lo[0]) / cell) + 1, np.floor((hi[1] - lo[1]) / cell) + 1,
-                      1 if height is None else np.floor((hi[2] - lo[2]) / height) + 1], dtype=np.int64)
-    if float(np.prod(shape.astype(float))) > 200_000_000:
-        raise ValueError(f"area grid of {tuple(shape)} cells is too large; use larger cells")
-    flat = np.empty(len(xyz), dtype=np.int64)
-    _flat_cells(xyz, lo, float(cell), -1.0 if height is None else float(height), shape, flat)
-    return flat, shape
+def _cell_index(xyz, lo, cell, height, hi, factors=(1,)):
+    """Flat cell index of each point and the grid shape, for cells ``factors`` times ``cell`` (one row
+    and shape each); ``height`` None makes columns (2D grid)."""
+    span = np.floor(np.array([(hi[0] - lo[0]) / cell, (hi[1] - lo[1]) / cell,
+                              0.0 if height is None else (hi[2] - lo[2]) / height])).astype(np.int64)
+    f = np.asarray(factors, dtype=np.int64)
+    shapes = span[None, :] // f[:, None] + 1
+    if height is None:
+        shapes[:, 2] = 1
+    if float(np.prod(shapes[0].astype(float))) > 200_000_000:
+        raise ValueError(f"area grid of {tuple(shapes[0])} cells is too large; use larger cells")
+    flat = np.empty((len(f), len(xyz)), dtype=np.int64)
+    _flat_cells(xyz, lo, float(cell), -1.0 if height is None else float(height), shapes, f, flat)
+    return flat, shapes
 
 
 def _classify_cells(p, xyz, normals, bins, bins2, nbins, rough, rest, flat, ncell):
@@ -490,11 +549,16 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
         raise ValueError("area classification needs a cloud with points")
     if normals.shape != xyz.shape:
         raise ValueError(f"normals shape {normals.shape} does not match points {xyz.shape}")
-    up = normals * np.where(normals[:, 2] < 0, -1.0, 1.0)[:, None]
+    up = np.empty_like(normals)
+    _upward(normals, up)
     # the seed looks at upward normals only
     steep = up[:, 2] < math.cos(math.radians(p.extension_deg))
-    up_bins = np.full(n, -1, dtype=np.int64)
-    up_bins[~steep] = bin_normals(up[~steep], p.bin_deg)[0]
+    bins, bins2, nbins = bin_normals_both(normals, p.bin_deg)
+    # the upward normals' bins differ only where a normal was flipped
+    up_bins = bins.copy()
+    flipped = np.flatnonzero((normals[:, 2] < 0) & ~steep)
+    up_bins[flipped] = bin_normals(up[flipped], p.bin_deg)[0]
+    up_bins[steep] = -1
     cos_e = math.cos(math.radians(p.extension_deg))
 
     seed, pn, pd = ground_seed(xyz, up, up_bins, distance=p.ground_distance, agree_deg=p.extension_deg,
@@ -515,12 +579,10 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     # the grid over all points; ground points are counted apart from the rest
     lo, hi = bounds(xyz)
     height = p.cell_height if p.grid == "3d" else None
-    flat, shape = _cell_index(xyz, lo, p.cell, height, hi)
+    flats, shapes = _cell_index(xyz, lo, p.cell, height, hi, factors=(1, 2, 4))
+    flat, shape = flats[0], shapes[0]
     ncell = int(np.prod(shape))
     rest = np.flatnonzero(~ground)
-    bins, nbins = bin_normals(normals, p.bin_deg)
-    bins2, nbins2 = bin_normals(normals, p.bin_deg, turned=True)
-    nbins = max(nbins, nbins2)
     # rough: foliage-like neighbourhoods; planarity tells leaves from the faces and edges of rubble
     # better than curvature does (rubble edges curve too, but stay planar on one side)
     rough = None
@@ -532,8 +594,7 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     # cells too sparse to check, with no checked neighbour either (far from the scanner): the
     # same tests on cells twice and four times as large
     coarse = []
-    for factor in (2, 4):
-        cflat, cshape = _cell_index(xyz, lo, p.cell * factor, None if height is None else height * factor, hi)
+    for cflat, cshape in zip(flats[1:], shapes[1:]):
         ccls, cchecked, _ = _classify_cells(p, xyz, normals, bins, bins2, nbins, rough, rest, cflat,
                                             int(np.prod(cshape)))
         coarse.append((cflat, np.where(cchecked, ccls, C_NONE)))
@@ -559,9 +620,7 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     ext_cells = (cell_grid == C_BUILDING) & has_ground & p.ground_extension
     extended = np.zeros(n, dtype=bool)
     if ext_cells.any():
-        pts_ext = rest[ext_cells.reshape(-1)[flat[rest]]]
-        g = near_unit.reshape(-1, 3)[flat[pts_ext]]
-        extended[pts_ext[np.einsum("ij,ij->i", up[pts_ext], g) >= cos_e]] = True
+        _extend(rest, flat, ext_cells.reshape(-1), near_unit.reshape(-1, 3), up, cos_e, extended)
 
     corrected, resolved = _correct(cell_grid, checked.reshape(tuple(shape)), offsets, 0.5)
     point_cls[rest] = corrected.reshape(-1)[flat[rest]]

@@ -66,9 +66,10 @@ def ground_seed(xyz: np.ndarray, normals: np.ndarray, bins: np.ndarray, *, dista
     if not ok.any():
         return np.zeros(len(xyz), bool), np.array([0.0, 0.0, 1.0]), 0.0
     n, d = n[ok], d[ok]
-    dist_g = gsample @ n.T + d              # (sample, planes)
-    inliers = (np.abs(dist_g) <= distance).sum(axis=0)
-    below = ((allsample @ n.T + d) < -distance).sum(axis=0) / len(allsample)
+    inliers = np.empty(len(n), dtype=np.int64)
+    below_count = np.empty(len(n), dtype=np.int64)
+    _plane_support(gsample, allsample, n, d, float(distance), inliers, below_count)
+    below = below_count / len(allsample)
     # ground is the lowest surface: the best supported plane with (almost) nothing below it, else,
     # among the well supported planes, the lowest (on a hillside every plane cuts the terrain)
     clear = below <= 0.03
@@ -85,8 +86,31 @@ def ground_seed(xyz: np.ndarray, normals: np.ndarray, bins: np.ndarray, *, dista
         w, v = np.linalg.eigh(np.cov((inl - c).T))
         nb_ = v[:, 0] * (1 if v[2, 0] >= 0 else -1)
         db = -float(nb_ @ c)
-    mask = (np.abs(xyz @ nb_ + db) <= distance) & (normals @ nb_ >= math.cos(math.radians(agree_deg)))
+    mask = np.empty(len(xyz), dtype=bool)
+    _near_plane(xyz, normals, nb_, float(db), float(distance), math.cos(math.radians(agree_deg)), mask)
     return mask, nb_, float(db)
+
+
+@nb.njit(cache=True, parallel=True)
+def _plane_support(gsample, allsample, n, d, distance, inliers, below):
+    """Per plane: group points within ``distance``, and all points farther than it below the plane."""
+    for k in nb.prange(n.shape[0]):
+        a, b, c, e = n[k, 0], n[k, 1], n[k, 2], d[k]
+        m = 0
+        for i in range(gsample.shape[0]):
+            m += abs(gsample[i, 0] * a + gsample[i, 1] * b + gsample[i, 2] * c + e) <= distance
+        inliers[k] = m
+        m = 0
+        for i in range(allsample.shape[0]):
+            m += (allsample[i, 0] * a + allsample[i, 1] * b + allsample[i, 2] * c + e) < -distance
+        below[k] = m
+
+
+@nb.njit(cache=True, parallel=True)
+def _near_plane(xyz, normals, n, d, distance, cos_agree, out):
+    for i in nb.prange(xyz.shape[0]):
+        out[i] = (abs(xyz[i, 0] * n[0] + xyz[i, 1] * n[1] + xyz[i, 2] * n[2] + d) <= distance
+                  and normals[i, 0] * n[0] + normals[i, 1] * n[1] + normals[i, 2] * n[2] >= cos_agree)
 
 
 # ---------------------------------------------------------------------------

@@ -22,7 +22,7 @@ import numba as nb
 import numpy as np
 from scipy import ndimage
 
-from .grid import bounds, gather_rows
+from .grid import _runs, bounds, gather_rows, sort_keys
 from .pointcloud import AREA_CODES
 
 
@@ -207,22 +207,6 @@ def _voxel_keys(xyz, lo, voxel, dims, out):
         out[i] = (ix * dims[1] + iy) * dims[2] + iz
 
 
-@nb.njit(cache=True)
-def _voxel_runs(keys, order):
-    n = order.shape[0]
-    starts = np.empty(n + 1, dtype=np.int64)
-    m = 0
-    for t in range(n):
-        if t == 0 or keys[order[t]] != keys[order[t - 1]]:
-            starts[m] = t
-            m += 1
-    starts[m] = n
-    vkeys = np.empty(m, dtype=np.int64)
-    for v in range(m):
-        vkeys[v] = keys[order[starts[v]]]
-    return vkeys, starts[:m].copy(), starts[1:m + 1].copy()
-
-
 def voxelise(xyz: np.ndarray, voxel: float):
     """Sort points into voxels: (order, sorted voxel keys, begin, end, dims).
 
@@ -236,9 +220,9 @@ def voxelise(xyz: np.ndarray, voxel: float):
         raise ValueError(f"cloud extent too large for voxels of {voxel} m")
     keys = np.empty(len(xyz), dtype=np.int64)
     _voxel_keys(xyz, lo, float(voxel), dims, keys)
-    order = np.argsort(keys)   # introsort: measured faster here than an LSD radix sort in numba
-    vkeys, begin, end = _voxel_runs(keys, order)
-    return order, vkeys, begin, end, dims
+    order, sorted_keys = sort_keys(keys)   # ties in input order
+    vkeys, starts = _runs(sorted_keys, 0)
+    return order, vkeys, starts[:-1], starts[1:], dims
 
 
 @nb.njit(cache=True)

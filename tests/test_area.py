@@ -3,7 +3,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from extractors.area import AreaParams, bin_normals, classify_area, direction_bins
+from extractors.area import AreaParams, _cell_index, bin_normals, bin_normals_both, classify_area, direction_bins
 from extractors.ground import _disk, ground_seed, open_disk, surface_ground
 
 
@@ -147,6 +147,37 @@ def test_surface_ground_hardly_depends_on_where_the_grid_starts():
     three, g3 = flips(3)
     assert one >= 100 and three <= one / 3          # measured: 217 against 35
     assert g3[~(houses | shrubs)].mean() > 0.999 and g3[houses].mean() < 0.01
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31), st.sampled_from([10.0, 15.0, 22.5]))
+def test_both_binnings_in_one_pass_match_each_alone(seed, bin_deg):
+    v = unit(np.random.default_rng(seed).normal(size=(2000, 3)))
+    v[:50, :2] = 0.0                               # straight up and down: the polar caps
+    v[50:100, 2] = 0.0                             # on the horizon
+    v = unit(v)
+    b, b2, n = bin_normals_both(v, bin_deg)
+    assert np.array_equal(b, bin_normals(v, bin_deg)[0])
+    assert np.array_equal(b2, bin_normals(v, bin_deg, turned=True)[0])
+    assert n == max(bin_normals(v, bin_deg)[1], bin_normals(v, bin_deg, turned=True)[1])
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31), st.sampled_from([0.5, 2.0, 3.0]), st.booleans())
+def test_coarse_cells_from_one_pass_match_their_own_grids(seed, cell, columns):
+    xyz = np.random.default_rng(seed).uniform(-20, 35, (3000, 3))
+    lo, hi = xyz.min(axis=0), xyz.max(axis=0)
+    height = None if columns else 1.5
+    flats, shapes = _cell_index(xyz, lo, cell, height, hi, factors=(1, 2, 4))
+    for k, f in enumerate((1, 2, 4)):
+        h = None if height is None else height * f
+        ijk = np.floor((xyz - lo) / np.array([cell * f, cell * f, h or 1.0])).astype(np.int64)
+        shape = np.floor((hi - lo) / np.array([cell * f, cell * f, h or 1.0])).astype(np.int64) + 1
+        if height is None:
+            ijk[:, 2], shape[2] = 0, 1
+        ijk = np.minimum(ijk, shape - 1)
+        assert np.array_equal(shapes[k], shape)
+        assert np.array_equal(flats[k], (ijk[:, 0] * shape[1] + ijk[:, 1]) * shape[2] + ijk[:, 2])
 
 
 def test_bad_parameters_name_themselves():
