@@ -235,7 +235,12 @@ def _erode_disk(z: np.ndarray, r: int) -> np.ndarray:
 
 
 def open_disk(z: np.ndarray, r: int) -> np.ndarray:
-    """Grey opening with the disk of radius ``r`` cells (equal to ``ndimage.grey_opening`` with that footprint)."""
+    """Grey opening with the disk of radius ``r`` cells, edges reflected.
+
+    Equal to ``ndimage.grey_opening`` with the ``_disk(r)`` footprint wherever
+    the disk fits in the grid; where it does not, scipy's result changes from
+    call to call (it reads past the array), this one does not.
+    """
     return -_erode_disk(-_erode_disk(z, r), r)
 
 
@@ -276,8 +281,8 @@ def surface_ground(xyz: np.ndarray, *, cell: float = 1.0, slope: float = 0.15, w
     up to ``window`` (m, the largest building); a cell that drops by more than
     ``slope`` times the radius is an object. The ground surface is
     interpolated from the remaining cells. Where the grid starts decides which
-    points share a cell, and so moves the result (ISPRS sample 11: 8.5 to 9.5 %
-    total error over shifts of the grid by fractions of a cell): the surface is
+    points share a cell, and so moves the result (ISPRS sample 11: 8.3 to 9.3 %
+    total error over 9 grid starts, 8.1 to 8.6 % with 3 x 3 phases): the surface is
     the mean of those found on ``phases`` x ``phases`` grids shifted by
     1/``phases`` of a cell in x and y.
     """
