@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import itertools
 import json
 import os
 import subprocess
@@ -214,16 +215,24 @@ def real_scans() -> None:
                          ("SSS, ground growth", air.with_overrides({"area.ground_method": "growth", "area.ground_voxel": 1.0,
                                                                      "area.ground_link": 2.0, "area.ground_step": 0.5})),
                          ("SSS, the paper's single plane", air.with_overrides({"area.ground_method": "plane"}))):
-        ex = extract(c, params)
-        pred = np.zeros(len(c), bool)
-        pred[np.flatnonzero(ex.keep)[ex.codes == 2]] = True
-        e = ground_errors(truth, pred)
-        rows.append([name, f"{100 * e['type_i']:.2f}", f"{100 * e['type_ii']:.2f}", f"{100 * e['total']:.2f}"])
+        rows.append(error_row(name, sss_ground_errors(c, truth, params)))
     baseline_rows, smrf_best = ground_baselines(c.xyz + c.offset, truth)
     rows += baseline_rows
     print(f"\n## 5. ISPRS sample 11 against its reference ground ({len(c):,} points, {truth.sum():,} ground)")
     table(rows, ["method", "type I %", "type II %", "total %"])
     grid_starts(c, truth, air, smrf_best)
+
+
+def sss_ground_errors(cloud, truth: np.ndarray, params: ExtractParams) -> dict:
+    """Type I, type II and total error of SSS's ground on ``cloud`` (dropped points count as not ground)."""
+    ex = extract(cloud, params)
+    pred = np.zeros(len(cloud), bool)
+    pred[np.flatnonzero(ex.keep)[ex.codes == 2]] = True
+    return ground_errors(truth, pred)
+
+
+def error_row(name: str, e: dict) -> list[str]:
+    return [name, f"{100 * e['type_i']:.2f}", f"{100 * e['type_ii']:.2f}", f"{100 * e['total']:.2f}"]
 
 
 def grid_starts(c, truth, air, smrf_best, steps=(0.0, 1 / 3, 2 / 3)) -> None:
@@ -237,12 +246,8 @@ def grid_starts(c, truth, air, smrf_best, steps=(0.0, 1 / 3, 2 / 3)) -> None:
         for dy in steps:
             m = (world[:, 0] >= lo[0] + dx) & (world[:, 1] >= lo[1] + dy)
             sub = c.subset(np.flatnonzero(m))
-            row = []
-            for phases in (3, 1):
-                ex = extract(sub, air.with_overrides({"area.surface_phases": phases}))
-                pred = np.zeros(len(sub), bool)
-                pred[np.flatnonzero(ex.keep)[ex.codes == 2]] = True
-                row.append(ground_errors(truth[m], pred)["total"])
+            row = [sss_ground_errors(sub, truth[m], air.with_overrides({"area.surface_phases": phases}))["total"]
+                   for phases in (3, 1)]
             if smrf_best is not None:
                 row.append(smrf_best(world[m] + [dx, dy, 0.0], truth[m])["total"])
             totals.append(row)
@@ -283,13 +288,8 @@ def ground_baselines(xyz: np.ndarray, truth: np.ndarray):
     """Rows for SMRF (pysmrf) and CSF (cloth-simulation-filter), run here at their defaults and at the
     best of a grid, on the same points and reference; and SMRF at its best setting, as a function of
     (points, reference) (None without pysmrf)."""
-    import itertools
-
     def settings(g):
         return ", ".join(f"{k} {v}" for k, v in g.items())
-
-    def row(name, e):
-        return [name, f"{100 * e['type_i']:.2f}", f"{100 * e['type_ii']:.2f}", f"{100 * e['total']:.2f}"]
 
     rows = []
     smrf_best = None
@@ -304,10 +304,10 @@ def ground_baselines(xyz: np.ndarray, truth: np.ndarray):
                                 workers=1, **kw)
             return ground_errors(reference, np.asarray(r.is_ground, bool))
 
-        rows.append(row("SMRF (pysmrf), its defaults", smrf()))
+        rows.append(error_row("SMRF (pysmrf), its defaults", smrf()))
         grid = [dict(zip(SMRF_GRID, v)) for v in itertools.product(*SMRF_GRID.values())]
         best = min(((smrf(**g), g) for g in grid), key=lambda eg: eg[0]["total"])
-        rows.append(row(f"SMRF (pysmrf), best of {len(grid)} settings ({settings(best[1])})", best[0]))
+        rows.append(error_row(f"SMRF (pysmrf), best of {len(grid)} settings ({settings(best[1])})", best[0]))
 
         def smrf_best(points, reference, g=best[1]):
             return smrf(points, reference, **g)
@@ -328,10 +328,10 @@ def ground_baselines(xyz: np.ndarray, truth: np.ndarray):
             pred[np.asarray(list(ground), dtype=np.int64)] = True
             return ground_errors(truth, pred)
 
-        rows.append(row("CSF (cloth-simulation-filter), its defaults", csf()))
+        rows.append(error_row("CSF (cloth-simulation-filter), its defaults", csf()))
         grid = [dict(zip(CSF_GRID, v)) for v in itertools.product(*CSF_GRID.values())]
         best = min(((csf(**g), g) for g in grid), key=lambda eg: eg[0]["total"])
-        rows.append(row(f"CSF, best of {len(grid)} settings ({settings(best[1])})", best[0]))
+        rows.append(error_row(f"CSF, best of {len(grid)} settings ({settings(best[1])})", best[0]))
     return rows, smrf_best
 
 

@@ -431,7 +431,8 @@ def _flat_cells(xyz, lo, cell, height, shapes, factors, out):
 
 @nb.njit(cache=True, parallel=True)
 def _upward(normals, out):
-    """Normals flipped to point up (z >= 0); numpy's broadcast over rows of 3 is ten times slower."""
+    """Normals flipped to point up (z >= 0), in one pass (numpy broadcasts the sign row by row, a
+    three-element inner loop per point)."""
     for i in nb.prange(normals.shape[0]):
         s = -1.0 if normals[i, 2] < 0 else 1.0
         out[i, 0] = s * normals[i, 0]

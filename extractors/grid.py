@@ -98,7 +98,7 @@ def gather_rows(src, idx):
 
 
 @nb.njit(cache=True)
-def _runs(keys, shift):
+def sorted_runs(keys, shift):
     """Start of each run of equal ``keys >> shift`` in a sorted key array (plus the end)."""
     n = keys.shape[0]
     count = 1 if n else 0
@@ -312,7 +312,7 @@ class MortonGrid:
             raise ValueError(f"level {level} outside 0..{self.depth}")
         if level not in self._levels:
             shift = 3 * (self.depth - level)
-            cells, starts = _runs(self.keys, shift)
+            cells, starts = sorted_runs(self.keys, shift)
             tk, tv = _build_hash(cells)
             self._levels[level] = Level(self.cell_size / 2 ** level, shift, cells, starts[:-1], starts[1:], tk, tv)
         return self._levels[level]

@@ -22,7 +22,7 @@ import numba as nb
 import numpy as np
 from scipy import ndimage
 
-from .grid import _runs, bounds, gather_rows, sort_keys
+from .grid import bounds, gather_rows, sort_keys, sorted_runs
 from .pointcloud import AREA_CODES
 
 
@@ -221,7 +221,7 @@ def voxelise(xyz: np.ndarray, voxel: float):
     keys = np.empty(len(xyz), dtype=np.int64)
     _voxel_keys(xyz, lo, float(voxel), dims, keys)
     order, sorted_keys = sort_keys(keys)   # ties in input order
-    vkeys, starts = _runs(sorted_keys, 0)
+    vkeys, starts = sorted_runs(sorted_keys, 0)
     return order, vkeys, starts[:-1], starts[1:], dims
 
 
