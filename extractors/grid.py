@@ -147,8 +147,7 @@ def _build_hash(cells):
 
 
 @nb.njit(cache=True, inline="always")
-def lookup(table_keys, table_vals, key):
-    """Index of the cell with Morton ``key`` at this level, or -1."""
+def _hash_get(table_keys, table_vals, key):
     mask = table_keys.shape[0] - 1
     s = _slot(key, mask)
     while True:
@@ -158,6 +157,60 @@ def lookup(table_keys, table_vals, key):
         if k == -1:
             return -1
         s = (s + 1) & mask
+
+
+# Cells are found through bricks of 4 x 4 x 4 cells (the Morton key without its low BRICK_BITS):
+# a hash table of the occupied bricks, and per brick a dense table of its 64 cells. The 26
+# neighbours of a cell mostly share its brick, so a search reads a few cache lines instead of
+# probing a hash table of every cell once per neighbour (5M-point scan, one core: the normals'
+# search 1.35-1.43 s -> 1.16-1.18 s, one-off).
+BRICK_BITS = 6
+
+
+@nb.njit(cache=True)
+def _build_bricks(cells):
+    """Hash of the occupied bricks of sorted ``cells`` and each brick's 64 cell indices (-1: empty)."""
+    nbrick = 0
+    for c in range(cells.shape[0]):
+        if c == 0 or (cells[c] >> BRICK_BITS) != (cells[c - 1] >> BRICK_BITS):
+            nbrick += 1
+    bricks = np.empty(nbrick, dtype=np.int64)
+    brick_cells = np.full(nbrick * 64, -1, dtype=np.int32)
+    b = -1
+    for c in range(cells.shape[0]):
+        if c == 0 or (cells[c] >> BRICK_BITS) != (cells[c - 1] >> BRICK_BITS):
+            b += 1
+            bricks[b] = cells[c] >> BRICK_BITS
+        brick_cells[b * 64 + (cells[c] & 63)] = c
+    brick_keys, brick_vals = _build_hash(bricks)
+    return brick_keys, brick_vals, brick_cells
+
+
+@nb.njit(cache=True, inline="always")
+def lookup(brick_keys, brick_vals, brick_cells, key):
+    """Index of the cell with Morton ``key`` at this level, or -1."""
+    b = _hash_get(brick_keys, brick_vals, key >> BRICK_BITS)
+    if b < 0:
+        return -1
+    return np.int64(brick_cells[b * 64 + (key & 63)])
+
+
+@nb.njit(cache=True, inline="always")
+def brick_child(x, y, z):
+    """Position of cell (x, y, z) in its brick's table: the low 2 bits of each axis, interleaved."""
+    return (x & 1) | ((y & 1) << 1) | ((z & 1) << 2) | ((x & 2) << 2) | ((y & 2) << 3) | ((z & 2) << 4)
+
+
+@nb.njit(cache=True, inline="always")
+def brick_of(bricks, bx, by, bz, obx, oby, obz, brick_keys, brick_vals):
+    """Index of brick (bx, by, bz) next to brick (obx, oby, obz), looked up once and kept in ``bricks``
+    (27 entries, -2 until looked up)."""
+    t = (bx - obx + 1) * 9 + (by - oby + 1) * 3 + (bz - obz + 1)
+    b = bricks[t]
+    if b == -2:
+        b = _hash_get(brick_keys, brick_vals, morton(bx, by, bz))
+        bricks[t] = b
+    return b
 
 
 @nb.njit(cache=True, parallel=True)
@@ -198,23 +251,36 @@ def _runs_within(keys, shift, starts0, chosen):
 
 
 @nb.njit(cache=True, inline="always")
-def neighbour_cells(key, table_keys, table_vals, out):
-    """Indices of the occupied cells of the 3x3x3 block around cell ``key`` (itself first); returns how many."""
+def neighbour_cells(key, brick_keys, brick_vals, brick_cells, bricks, out):
+    """Indices of the occupied cells of the 3x3x3 block around cell ``key`` (itself first); returns how many.
+
+    ``bricks`` is scratch space of 27 entries.
+    """
     cx, cy, cz = demorton(key)
-    own = lookup(table_keys, table_vals, key)
+    obx = cx >> 2
+    oby = cy >> 2
+    obz = cz >> 2
+    for t in range(27):
+        bricks[t] = -2
     m = 0
-    if own >= 0:
-        out[0] = own
+    own = brick_of(bricks, obx, oby, obz, obx, oby, obz, brick_keys, brick_vals)
+    if own >= 0 and brick_cells[own * 64 + (key & 63)] >= 0:
+        out[0] = brick_cells[own * 64 + (key & 63)]
         m = 1
     for dx in range(-1, 2):
         for dy in range(-1, 2):
             for dz in range(-1, 2):
                 if dx == 0 and dy == 0 and dz == 0:
                     continue
-                j = lookup(table_keys, table_vals, morton(cx + dx, cy + dy, cz + dz))
-                if j >= 0:
-                    out[m] = j
-                    m += 1
+                x = cx + dx
+                y = cy + dy
+                z = cz + dz
+                b = brick_of(bricks, x >> 2, y >> 2, z >> 2, obx, oby, obz, brick_keys, brick_vals)
+                if b >= 0:
+                    j = brick_cells[b * 64 + brick_child(x, y, z)]
+                    if j >= 0:
+                        out[m] = j
+                        m += 1
     return m
 
 
@@ -257,15 +323,16 @@ def sort_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 @dataclass
 class Level:
     """The cells of one grid level: Morton keys, their point ranges [begin, end) in the sorted
-    points, and a hash from key to cell index."""
+    points, and the tables that find a cell from its key (see :func:`lookup`)."""
 
     size: float
     shift: int
     cells: np.ndarray
     begin: np.ndarray
     end: np.ndarray
-    table_keys: np.ndarray
-    table_vals: np.ndarray
+    brick_keys: np.ndarray
+    brick_vals: np.ndarray
+    brick_cells: np.ndarray
 
 
 class MortonGrid:
@@ -313,8 +380,8 @@ class MortonGrid:
         if level not in self._levels:
             shift = 3 * (self.depth - level)
             cells, starts = sorted_runs(self.keys, shift)
-            tk, tv = _build_hash(cells)
-            self._levels[level] = Level(self.cell_size / 2 ** level, shift, cells, starts[:-1], starts[1:], tk, tv)
+            self._levels[level] = Level(self.cell_size / 2 ** level, shift, cells, starts[:-1], starts[1:],
+                                        *_build_bricks(cells))
         return self._levels[level]
 
     def level_within(self, level: int, chosen0: np.ndarray) -> Level:
@@ -326,8 +393,7 @@ class MortonGrid:
         lv0 = self.level(0)
         shift = 3 * (self.depth - level)
         cells, begin, end = _runs_within(self.keys, shift, np.append(lv0.begin, self.n), np.asarray(chosen0, np.int64))
-        tk, tv = _build_hash(cells)
-        return Level(self.cell_size / 2 ** level, shift, cells, begin, end, tk, tv)
+        return Level(self.cell_size / 2 ** level, shift, cells, begin, end, *_build_bricks(cells))
 
     def unsort(self, values: np.ndarray) -> np.ndarray:
         """Values computed in sorted order, put back in the input order."""

@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, field
 import numba as nb
 import numpy as np
 
-from .grid import MortonGrid, bounds, demorton, gather_rows, lookup, morton, neighbour_cells
+from .grid import MortonGrid, bounds, brick_child, brick_of, demorton, gather_rows, neighbour_cells
 
 
 @dataclass(frozen=True)
@@ -71,12 +71,13 @@ class PreprocessParams:
 # ---------------------------------------------------------------------------
 
 @nb.njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-def _radius_keep(points, cells, begin, end, tk, tv, radius, k, keep):
+def _radius_keep(points, cells, begin, end, brk, brv, brick_cells, radius, k, keep):
     r2 = radius * radius
     ncell = cells.shape[0]
     for c in nb.prange(ncell):
         nb_cells = np.empty(27, dtype=np.int64)
-        m = neighbour_cells(cells[c], tk, tv, nb_cells)   # own cell first: most points stop there
+        bricks = np.empty(27, dtype=np.int64)
+        m = neighbour_cells(cells[c], brk, brv, brick_cells, bricks, nb_cells)   # own cell first: most points stop there
         rs = begin[nb_cells[:m]]
         re = end[nb_cells[:m]]
         for i in range(begin[c], end[c]):
@@ -119,7 +120,7 @@ def radius_filter(xyz: np.ndarray, *, radius: float = 0.3, min_neighbours: int =
     lvl = grid.level(0)
     keep = np.zeros(grid.n, dtype=np.bool_)
     # the kernel counts the point itself, hence + 1
-    _radius_keep(grid.points, lvl.cells, lvl.begin, lvl.end, lvl.table_keys, lvl.table_vals, float(radius),
+    _radius_keep(grid.points, lvl.cells, lvl.begin, lvl.end, lvl.brick_keys, lvl.brick_vals, lvl.brick_cells, float(radius),
                  int(min_neighbours) + 1, keep)
     return grid.unsort(keep)
 
@@ -306,7 +307,7 @@ NEWTON_STEPS = 8
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cells, want, radius, kmax,
+def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, origin, todo_cells, want, radius, kmax,
                       final, resolved, order, min_nn, degenerate_ratio, origins, scanner, use_origins,
                       out_n, out_curv, out_plan, out_nn, out_valid):
     """Normals for the points flagged in ``want`` of the given level cells.
@@ -341,11 +342,10 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
       bl = np.empty(2, dtype=np.float32)
       bt = np.empty(2, dtype=np.float32)
       bc = np.empty(2, dtype=np.int32)
-      block = np.empty(27, dtype=np.int64)
-      prev_block = np.empty(27, dtype=np.int64)
-      px_ = np.int64(-1000)   # no previous block yet: nothing matches
-      py_ = np.int64(-1000)
-      pz_ = np.int64(-1000)
+      bricks = np.empty(27, dtype=np.int64)
+      pbx = np.int64(-1)   # no brick yet
+      pby = np.int64(-1)
+      pbz = np.int64(-1)
       npts = 0
       for w in range(ch * CHUNK, min((ch + 1) * CHUNK, todo_cells.shape[0])):
         npts += end[todo_cells[w]] - begin[todo_cells[w]]
@@ -372,33 +372,33 @@ def _normals_at_level(points, cells, begin, end, tk, tv, size, origin, todo_cell
         if not any_wanted:
             continue
         cx, cy, cz = demorton(cells[c])
-        # consecutive cells in Morton order are mostly neighbours: reuse the part of the
-        # previous block's lookups that the new block shares
+        # consecutive cells in Morton order mostly share their brick and its neighbours: the
+        # bricks found for the last cell are kept while the cell's own brick stays the same
+        obx = cx >> 2
+        oby = cy >> 2
+        obz = cz >> 2
+        if obx != pbx or oby != pby or obz != pbz:
+            for t in range(27):
+                bricks[t] = -2
+            pbx = obx
+            pby = oby
+            pbz = obz
         m = 0
         total = 0
-        t = 0
         for dx in range(-1, 2):
             for dy in range(-1, 2):
                 for dz in range(-1, 2):
-                    ax = cx + dx - px_
-                    ay = cy + dy - py_
-                    az = cz + dz - pz_
-                    if -1 <= ax <= 1 and -1 <= ay <= 1 and -1 <= az <= 1:
-                        j = prev_block[(ax + 1) * 9 + (ay + 1) * 3 + (az + 1)]
-                    else:
-                        j = lookup(tk, tv, morton(cx + dx, cy + dy, cz + dz))
-                    block[t] = j
-                    t += 1
-                    if j >= 0:
-                        rs[m] = begin[j]
-                        re[m] = end[j]
-                        total += end[j] - begin[j]
-                        m += 1
-        for t in range(27):
-            prev_block[t] = block[t]
-        px_ = cx
-        py_ = cy
-        pz_ = cz
+                    x = cx + dx
+                    y = cy + dy
+                    z = cz + dz
+                    b = brick_of(bricks, x >> 2, y >> 2, z >> 2, obx, oby, obz, brk, brv)
+                    if b >= 0:
+                        j = brick_cells[b * 64 + brick_child(x, y, z)]
+                        if j >= 0:
+                            rs[m] = begin[j]
+                            re[m] = end[j]
+                            total += end[j] - begin[j]
+                            m += 1
         if total > cap:
             cap = 2 * total
             qx = np.empty(cap, dtype=np.float32)
@@ -542,13 +542,14 @@ CELL_PER_KTH = 1.25
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-def _choose_levels(cells, begin, end, tk, tv, cell_size, kmax, depth, out):
+def _choose_levels(cells, begin, end, brk, brv, brick_cells, cell_size, kmax, depth, out):
     # a surface of density sigma crossing the 3x3x3 block around a cell leaves ~ 9 sigma size^2
     # points in it (the block, not the cell, so that a surface lying on a cell face counts whole),
     # and the k-th neighbour lies at ~ sqrt(k / (pi sigma))
     for c in nb.prange(cells.shape[0]):
         nb_cells = np.empty(27, dtype=np.int64)
-        m = neighbour_cells(cells[c], tk, tv, nb_cells)
+        bricks = np.empty(27, dtype=np.int64)
+        m = neighbour_cells(cells[c], brk, brv, brick_cells, bricks, nb_cells)
         total = 0
         for b in range(m):
             total += end[nb_cells[b]] - begin[nb_cells[b]]
@@ -559,11 +560,12 @@ def _choose_levels(cells, begin, end, tk, tv, cell_size, kmax, depth, out):
 
 
 @nb.njit(cache=True, parallel=True)
-def _neighbourhood_max(cells, tk, tv, values, out):
+def _neighbourhood_max(cells, brk, brv, brick_cells, values, out):
     """For each cell, the largest value among it and its 26 neighbours."""
     for c in nb.prange(cells.shape[0]):
         nb_cells = np.empty(27, dtype=np.int64)
-        m = neighbour_cells(cells[c], tk, tv, nb_cells)
+        bricks = np.empty(27, dtype=np.int64)
+        m = neighbour_cells(cells[c], brk, brv, brick_cells, bricks, nb_cells)
         best = values[c]
         for b in range(m):
             best = max(best, values[nb_cells[b]])
@@ -696,12 +698,12 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
     grid = MortonGrid(xyz, _tuned_cell_size(xyz, radius, max_neighbours), depth=depth)
     lvl0 = grid.level(0)
     level_of_cell0 = np.empty(len(lvl0.cells), dtype=np.int64)
-    _choose_levels(lvl0.cells, lvl0.begin, lvl0.end, lvl0.table_keys, lvl0.table_vals, grid.cell_size,
+    _choose_levels(lvl0.cells, lvl0.begin, lvl0.end, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, grid.cell_size,
                    int(max_neighbours), grid.depth, level_of_cell0)
     # a fine cell's search block lies in its level-0 cell's block: tables of level l need only
     # the level-0 cells near one that searches at level l or finer
     near_level = np.empty_like(level_of_cell0)
-    _neighbourhood_max(lvl0.cells, lvl0.table_keys, lvl0.table_vals, level_of_cell0, near_level)
+    _neighbourhood_max(lvl0.cells, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, level_of_cell0, near_level)
     # each point starts at the level chosen for its level-0 cell
     point_level = np.empty(n, dtype=np.int64)
     _point_levels(lvl0.begin, lvl0.end, level_of_cell0, point_level)
@@ -717,13 +719,13 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
                   np.empty(n, np.int32), np.empty(n, np.bool_))
     resolved = np.zeros(n, dtype=np.bool_)
     want = np.empty(n, dtype=np.bool_)
-    # level 0 blocks reach past the radius, so every point resolves there at the latest
+    # level 0 bricks reach past the radius, so every point resolves there at the latest
     for level in range(grid.depth, -1, -1):
         if not _wanted(point_level, resolved, level, want):
             continue
         lv = grid.level(0) if level == 0 else grid.level_within(level, np.flatnonzero(near_level >= level))
         todo = _cells_wanted(lv.begin, lv.end, want)
-        _normals_at_level(grid.points, lv.cells, lv.begin, lv.end, lv.table_keys, lv.table_vals, lv.size,
+        _normals_at_level(grid.points, lv.cells, lv.begin, lv.end, lv.brick_keys, lv.brick_vals, lv.brick_cells, lv.size,
                           grid.origin, todo, want, float(radius), int(max_neighbours), level == 0, resolved, grid.order,
                           int(min_neighbours), float(degenerate_ratio), o, sc, use_origins,
                           out.normals, out.curvature, out.planarity, out.neighbours, out.valid)

@@ -197,3 +197,27 @@ def test_every_point_is_searched_and_its_neighbourhood_lies_within_the_radius(se
     within = (d < 0.3).sum(axis=1)
     assert (r.neighbours >= 1).all() and (r.neighbours[clear] <= within[clear]).all()
     assert (r.neighbours[clear & (within == 1)] == 1).all()
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2 ** 31), st.integers(1, 400), st.integers(2, 40))
+def test_cell_tables_find_every_cell_and_its_26_neighbours(seed, n, span):
+    from extractors.grid import _build_bricks, lookup, morton, neighbour_cells
+
+    # cells clustered in a small box (many share 4x4x4 bricks, many sit on block edges) and
+    # some far away; coordinates start at 1 as on a grid, whose origin lies a cell below the points
+    rng = np.random.default_rng(seed)
+    xyz = rng.integers(1, span, (n, 3))
+    xyz[: n // 4] += rng.integers(0, 5000, (n // 4, 1))
+    keys = np.unique([morton(*c) for c in xyz])
+    brk, brv, brick_cells = _build_bricks(keys)
+    index = {int(k): i for i, k in enumerate(keys)}
+    bricks = np.empty(27, np.int64)
+    out = np.empty(27, np.int64)
+    offsets = np.array(list(np.ndindex(3, 3, 3))) - 1
+    for c in np.unique(xyz, axis=0)[:60]:
+        block = [int(morton(*(c + d))) for d in offsets]
+        m = neighbour_cells(int(morton(*c)), brk, brv, brick_cells, bricks, out)
+        assert out[0] == index[int(morton(*c))]                   # own cell first
+        assert sorted(out[:m]) == sorted(index[k] for k in block if k in index)
+        assert [lookup(brk, brv, brick_cells, k) for k in block] == [index.get(k, -1) for k in block]
