@@ -320,6 +320,35 @@ def sort_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return order, out
 
 
+@nb.njit(cache=True, parallel=True)
+def _gather_sorted(xyz, keys, packed, bits):
+    mask = (np.int64(1) << bits) - 1
+    n = packed.shape[0]
+    order = np.empty(n, dtype=np.int64)
+    sorted_keys = np.empty(n, dtype=np.int64)
+    points = np.empty((n, 3), dtype=np.float64)
+    for t in nb.prange(n):
+        j = packed[t] & mask
+        order[t] = j
+        sorted_keys[t] = keys[j]
+        points[t, 0] = xyz[j, 0]
+        points[t, 1] = xyz[j, 1]
+        points[t, 2] = xyz[j, 2]
+    return order, sorted_keys, points
+
+
+def _sorted_points(xyz: np.ndarray, keys: np.ndarray):
+    """``order = argsort(keys)``, ``keys[order]`` and ``xyz[order]``, gathered in one parallel pass."""
+    n = keys.shape[0]
+    bits = max(1, int(n - 1).bit_length())
+    if n >= 2 and int(keys.max()).bit_length() + bits <= 63:
+        packed = np.empty(n, dtype=np.int64)
+        _pack(keys, bits, packed)
+        packed.sort()
+        return _gather_sorted(xyz, keys, packed, bits)
+    return _gather_sorted(xyz, keys, np.argsort(keys), 63)
+
+
 @dataclass
 class Level:
     """The cells of one grid level: Morton keys, their point ranges [begin, end) in the sorted
@@ -369,8 +398,7 @@ class MortonGrid:
         self.fine = self.cell_size / 2 ** depth
         keys = np.empty(self.n, dtype=np.int64)
         _keys(xyz, self.origin, self.fine, keys)
-        self.order, self.keys = sort_keys(keys)
-        self.points = gather_rows(xyz, self.order)
+        self.order, self.keys, self.points = _sorted_points(xyz, keys)
         self._levels: dict[int, Level] = {}
 
     def level(self, level: int) -> Level:

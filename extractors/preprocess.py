@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, field
 import numba as nb
 import numpy as np
 
-from .grid import MortonGrid, bounds, brick_child, brick_of, demorton, gather_rows, neighbour_cells
+from .grid import MortonGrid, brick_child, brick_of, demorton, gather_rows, neighbour_cells
 
 
 @dataclass(frozen=True)
@@ -307,10 +307,10 @@ NEWTON_STEPS = 8
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, origin, todo_cells, want, radius, kmax,
+def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, origin, todo_cells, radius, kmax,
                       final, resolved, order, min_nn, degenerate_ratio, origins, scanner, use_origins,
                       out_n, out_curv, out_plan, out_nn, out_valid):
-    """Normals for the points flagged in ``want`` of the given level cells.
+    """Normals for the points not yet ``resolved`` of the given level cells.
 
     For each cell the points of the 3x3x3 block around it are the candidates
     (copied once, as float32 offsets from the cell centre, column by column so
@@ -364,13 +364,6 @@ def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, or
         c = todo_cells[w]
         s0 = begin[c]
         s1 = end[c]
-        any_wanted = False
-        for i in range(s0, s1):
-            if want[i]:
-                any_wanted = True
-                break
-        if not any_wanted:
-            continue
         cx, cy, cz = demorton(cells[c])
         # consecutive cells in Morton order mostly share their brick and its neighbours: the
         # bricks found for the last cell are kept while the cell's own brick stays the same
@@ -417,7 +410,7 @@ def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, or
         half = np.float32(1.5 * size)
         nw = 0
         for i in range(s0, s1):
-            if want[i]:
+            if not resolved[i]:
                 widx[nw] = i
                 nw += 1
         for b0 in range(0, nw, 2):
@@ -572,43 +565,77 @@ def _neighbourhood_max(cells, brk, brv, brick_cells, values, out):
         out[c] = best
 
 
-@nb.njit(cache=True)
-def _cells_wanted(begin, end, want):
-    """Indices of the cells that hold at least one wanted point."""
+@nb.njit(cache=True, parallel=True)
+def _cells_to_search(begin, end, point_level, level, resolved):
+    """Indices of this level's cells that hold a point not yet resolved whose level-0 cell searches
+    at this level or finer (its first visit when it is this level: none resolved yet)."""
     n = begin.shape[0]
     flag = np.zeros(n, dtype=np.bool_)
-    count = 0
-    for c in range(n):
-        for i in range(begin[c], end[c]):
-            if want[i]:
-                flag[c] = True
-                count += 1
-                break
-    out = np.empty(count, dtype=np.int64)
-    t = 0
-    for c in range(n):
-        if flag[c]:
-            out[t] = c
-            t += 1
-    return out
+    for c in nb.prange(n):
+        first = point_level[begin[c]]
+        if first == level:
+            flag[c] = True
+        elif first > level:
+            for i in range(begin[c], end[c]):
+                if not resolved[i]:
+                    flag[c] = True
+                    break
+    return np.flatnonzero(flag)
+
+
+@nb.njit(cache=True)
+def _median_cell_count(xyz, step, cell):
+    """Median over every ``step``-th point of the number of those points in its cell (edge ``cell``)."""
+    m = (xyz.shape[0] + step - 1) // step
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    for t in range(m):
+        for k in range(3):
+            lo[k] = min(lo[k], xyz[t * step, k])
+            hi[k] = max(hi[k], xyz[t * step, k])
+    ny = np.int64((hi[1] - lo[1]) / cell) + 1
+    nz = np.int64((hi[2] - lo[2]) / cell) + 1
+    keys = np.empty(m, dtype=np.int64)
+    for t in range(m):
+        i = t * step
+        keys[t] = ((np.int64((xyz[i, 0] - lo[0]) / cell) * ny + np.int64((xyz[i, 1] - lo[1]) / cell)) * nz
+                   + np.int64((xyz[i, 2] - lo[2]) / cell))
+    keys.sort()
+    runs = np.empty(m, dtype=np.int64)
+    nrun = 0
+    start = 0
+    for t in range(1, m + 1):
+        if t == m or keys[t] != keys[t - 1]:
+            runs[nrun] = t - start
+            nrun += 1
+            start = t
+    lengths = np.sort(runs[:nrun])
+    # each point of a cell of n points counts n: the two middle values of those m counts
+    lo_rank = (m - 1) // 2
+    hi_rank = m // 2
+    seen = 0
+    a = -1
+    b = -1
+    for r in range(nrun):
+        seen += lengths[r]
+        if a < 0 and seen > lo_rank:
+            a = lengths[r]
+        if seen > hi_rank:
+            b = lengths[r]
+            break
+    return 0.5 * (a + b)
 
 
 def _tuned_cell_size(xyz: np.ndarray, radius: float, kmax: int, sample: int = 16) -> float:
     """Level-0 cell edge (>= radius) such that a grid level fits the typical density exactly.
 
     Levels halve the cell edge, so a fixed edge can miss the best size by up to
-    a factor of 1.4; tuning the base edge on a sample puts the most common
-    density right on a level.
+    a factor of 1.4; tuning the base edge on a sample (every ``sample``-th
+    point) puts the most common density right on a level.
     """
-    sub = np.ascontiguousarray(xyz[::sample])
-    if len(sub) < 64:
+    if (len(xyz) + sample - 1) // sample < 64:
         return radius
-    lo, _ = bounds(sub)
-    cells = ((sub - lo) / radius).astype(np.int64)
-    key = (cells[:, 0] * (cells[:, 1].max() + 1) + cells[:, 1]) * (cells[:, 2].max() + 1) + cells[:, 2]
-    _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
-    per_point = counts[inverse] * sample
-    sigma = np.median(per_point) / (radius * radius)
+    sigma = _median_cell_count(xyz, sample, radius) * sample / (radius * radius)
     ideal = CELL_PER_KTH * math.sqrt(kmax / (math.pi * sigma))
     if ideal >= radius:
         return float(ideal)
@@ -646,18 +673,6 @@ def _point_levels(begin0, end0, level_of_cell0, out):
     for c in nb.prange(level_of_cell0.shape[0]):
         for i in range(begin0[c], end0[c]):
             out[i] = level_of_cell0[c]
-
-
-@nb.njit(cache=True, parallel=True)
-def _wanted(point_level, resolved, level, out):
-    any_ = False
-    for i in nb.prange(point_level.shape[0]):
-        out[i] = point_level[i] >= level and not resolved[i]
-    for i in range(point_level.shape[0]):
-        if out[i]:
-            any_ = True
-            break
-    return any_
 
 
 @dataclass
@@ -705,8 +720,11 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
     near_level = np.empty_like(level_of_cell0)
     _neighbourhood_max(lvl0.cells, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, level_of_cell0, near_level)
     # each point starts at the level chosen for its level-0 cell
-    point_level = np.empty(n, dtype=np.int64)
+    point_level = np.empty(n, dtype=np.int8)
     _point_levels(lvl0.begin, lvl0.end, level_of_cell0, point_level)
+    # points that start at each level or finer
+    at_or_finer = np.cumsum(np.bincount(level_of_cell0, weights=lvl0.end - lvl0.begin,
+                                        minlength=grid.depth + 1)[::-1])[::-1].astype(np.int64)
     use_origins = origins is not None
     o = np.zeros((1, 3)) if origins is None else np.asarray(origins, dtype=np.float64).reshape(-1, 3)
     if scanner_index is None:
@@ -718,17 +736,18 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
     out = Normals(np.empty((n, 3), np.float32), np.empty(n, np.float32), np.empty(n, np.float32),
                   np.empty(n, np.int32), np.empty(n, np.bool_))
     resolved = np.zeros(n, dtype=np.bool_)
-    want = np.empty(n, dtype=np.bool_)
-    # level 0 bricks reach past the radius, so every point resolves there at the latest
+    done = 0
+    # level 0 blocks reach past the radius, so every point resolves there at the latest
     for level in range(grid.depth, -1, -1):
-        if not _wanted(point_level, resolved, level, want):
-            continue
+        if at_or_finer[level] == done:
+            continue    # every point that starts here or finer is resolved
         lv = grid.level(0) if level == 0 else grid.level_within(level, np.flatnonzero(near_level >= level))
-        todo = _cells_wanted(lv.begin, lv.end, want)
+        todo = _cells_to_search(lv.begin, lv.end, point_level, level, resolved)
         _normals_at_level(grid.points, lv.cells, lv.begin, lv.end, lv.brick_keys, lv.brick_vals, lv.brick_cells, lv.size,
-                          grid.origin, todo, want, float(radius), int(max_neighbours), level == 0, resolved, grid.order,
+                          grid.origin, todo, float(radius), int(max_neighbours), level == 0, resolved, grid.order,
                           int(min_neighbours), float(degenerate_ratio), o, sc, use_origins,
                           out.normals, out.curvature, out.planarity, out.neighbours, out.valid)
+        done = int(np.count_nonzero(resolved))
     return out
 
 
