@@ -221,3 +221,15 @@ def test_cell_tables_find_every_cell_and_its_26_neighbours(seed, n, span):
         assert out[0] == index[int(morton(*c))]                   # own cell first
         assert sorted(out[:m]) == sorted(index[k] for k in block if k in index)
         assert [lookup(brk, brv, brick_cells, k) for k in block] == [index.get(k, -1) for k in block]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2 ** 31), st.integers(1, 3000), st.integers(1, 20), st.floats(0.05, 2.0))
+def test_median_cell_count_is_the_median_over_the_sampled_points(seed, n, step, cell):
+    from extractors.preprocess import _median_cell_count
+
+    xyz = np.random.default_rng(seed).normal(0, 1, (n, 3)) ** 3     # dense core, sparse tails
+    sub = xyz[::step]
+    ijk = np.floor((sub - sub.min(0)) / cell).astype(np.int64)
+    _, inverse, counts = np.unique(ijk, axis=0, return_inverse=True, return_counts=True)
+    assert _median_cell_count(xyz, step, cell) == np.median(counts[inverse.ravel()])
