@@ -337,16 +337,72 @@ def _gather_sorted(xyz, keys, packed, bits):
     return order, sorted_keys, points
 
 
+@nb.njit(cache=True, parallel=True)
+def _pack_high(keys, shift, bits, out):
+    for i in nb.prange(keys.shape[0]):
+        out[i] = ((keys[i] >> shift) << bits) | i
+
+
+@nb.njit(cache=True, parallel=True)
+def _order_runs(packed, bits, order, sorted_keys, points):
+    """Put each run of equal ``packed >> bits`` (values sorted by the keys' high bits only, a few
+    points each) in full key order, ties in input order, in place."""
+    n = packed.shape[0]
+    nchunk = 256
+    step = (n + nchunk - 1) // nchunk
+    for ch in nb.prange(nchunk):
+        # a chunk owns the runs that start inside it
+        a = min(n, ch * step)
+        b = min(n, (ch + 1) * step)
+        while 0 < a < n and (packed[a] >> bits) == (packed[a - 1] >> bits):
+            a += 1
+        while b < n and (packed[b] >> bits) == (packed[b - 1] >> bits):
+            b += 1
+        for t in range(a + 1, b):
+            if (packed[t] >> bits) != (packed[t - 1] >> bits) or sorted_keys[t] >= sorted_keys[t - 1]:
+                continue    # a new run, or in order already (equal keys: input order already)
+            k = sorted_keys[t]
+            o = order[t]
+            x = points[t, 0]
+            y = points[t, 1]
+            z = points[t, 2]
+            u = t - 1
+            while u >= a and (packed[u] >> bits) == (packed[t] >> bits) and sorted_keys[u] > k:
+                sorted_keys[u + 1] = sorted_keys[u]
+                order[u + 1] = order[u]
+                points[u + 1, 0] = points[u, 0]
+                points[u + 1, 1] = points[u, 1]
+                points[u + 1, 2] = points[u, 2]
+                u -= 1
+            sorted_keys[u + 1] = k
+            order[u + 1] = o
+            points[u + 1, 0] = x
+            points[u + 1, 1] = y
+            points[u + 1, 2] = z
+
+
 def _sorted_points(xyz: np.ndarray, keys: np.ndarray):
-    """``order = argsort(keys)``, ``keys[order]`` and ``xyz[order]``, gathered in one parallel pass."""
+    """``order`` (a stable argsort of ``keys``), ``keys[order]`` and ``xyz[order]``.
+
+    numpy sorts int64 values with SIMD several times faster than it argsorts
+    them, so the point index goes into the values' low bits and as many of the
+    keys' high bits as fit above it; the runs of equal high bits are then put in
+    full key order while gathering.
+    """
     n = keys.shape[0]
     bits = max(1, int(n - 1).bit_length())
-    if n >= 2 and int(keys.max()).bit_length() + bits <= 63:
-        packed = np.empty(n, dtype=np.int64)
-        _pack(keys, bits, packed)
-        packed.sort()
-        return _gather_sorted(xyz, keys, packed, bits)
-    return _gather_sorted(xyz, keys, np.argsort(keys), 63)
+    key_bits = int(keys.max()).bit_length() if n else 0
+    shift = max(0, key_bits + bits - 63)
+    if n < 2 or shift > 9:
+        order = np.argsort(keys, kind="stable")
+        return _gather_sorted(xyz, keys, order, 62)
+    packed = np.empty(n, dtype=np.int64)
+    _pack_high(keys, shift, bits, packed)
+    packed.sort()
+    order, sorted_keys, points = _gather_sorted(xyz, keys, packed, bits)
+    if shift:
+        _order_runs(packed, bits, order, sorted_keys, points)
+    return order, sorted_keys, points
 
 
 @dataclass

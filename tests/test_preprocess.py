@@ -233,3 +233,21 @@ def test_median_cell_count_is_the_median_over_the_sampled_points(seed, n, step, 
     ijk = np.floor((sub - sub.min(0)) / cell).astype(np.int64)
     _, inverse, counts = np.unique(ijk, axis=0, return_inverse=True, return_counts=True)
     assert _median_cell_count(xyz, step, cell) == np.median(counts[inverse.ravel()])
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 2 ** 31), st.integers(2, 3000), st.sampled_from([4, 40, 52, 56, 60, 62]), st.booleans())
+def test_grid_points_are_in_stable_key_order(seed, n, key_bits, ties):
+    from extractors.grid import _sorted_points
+
+    # wide keys leave fewer high bits for the value sort (its runs are ordered after) or none;
+    # keys share their high bits in groups, with low bits that differ or tie
+    rng = np.random.default_rng(seed)
+    high = rng.integers(0, 2 ** max(1, key_bits - 12), max(1, n // 8)) << min(12, key_bits - 1)
+    keys = rng.choice(high, n) + rng.integers(0, 4 if ties else 2 ** min(12, key_bits - 1), n)
+    xyz = rng.normal(size=(n, 3))
+    order, sorted_keys, points = _sorted_points(xyz, keys)
+    expected = np.argsort(keys, kind="stable")
+    assert np.array_equal(order, expected)
+    assert np.array_equal(sorted_keys, keys[expected])
+    assert np.array_equal(points, xyz[expected])
