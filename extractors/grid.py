@@ -52,16 +52,6 @@ def demorton(key):
 
 
 @nb.njit(cache=True, parallel=True)
-def _keys(xyz, origin, fine, out):
-    inv = 1.0 / fine
-    for i in nb.prange(xyz.shape[0]):
-        ix = np.int64((xyz[i, 0] - origin[0]) * inv)
-        iy = np.int64((xyz[i, 1] - origin[1]) * inv)
-        iz = np.int64((xyz[i, 2] - origin[2]) * inv)
-        out[i] = morton(ix, iy, iz)
-
-
-@nb.njit(cache=True, parallel=True)
 def bounds(xyz):
     """Per-axis minimum and maximum of an (n, 3) array (numpy's axis-0 reductions are slow here)."""
     n = xyz.shape[0]
@@ -320,89 +310,113 @@ def sort_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return order, out
 
 
+@nb.njit(cache=True, inline="always")
+def _cell_key(xyz, i, origin, inv):
+    return morton(np.int64((xyz[i, 0] - origin[0]) * inv), np.int64((xyz[i, 1] - origin[1]) * inv),
+                  np.int64((xyz[i, 2] - origin[2]) * inv))
+
+
 @nb.njit(cache=True, parallel=True)
-def _gather_sorted(xyz, keys, packed, bits):
+def _pack_cells(xyz, origin, fine, shift, bits, out):
+    """Each point's key without its low ``shift`` bits, with the point index in the low ``bits`` (0: none)."""
+    inv = 1.0 / fine
+    for i in nb.prange(xyz.shape[0]):
+        out[i] = ((_cell_key(xyz, i, origin, inv) >> shift) << bits) | (i * np.int64(bits > 0))
+
+
+@nb.njit(cache=True, parallel=True)
+def _gather(xyz, origin, fine, order, shift, bits):
+    """Turn ``order`` (indices in its low ``bits`` under the keys' high bits, as packed by
+    :func:`_pack_cells`) into plain indices, with the points and their keys."""
+    inv = 1.0 / fine
     mask = (np.int64(1) << bits) - 1
-    n = packed.shape[0]
-    order = np.empty(n, dtype=np.int64)
-    sorted_keys = np.empty(n, dtype=np.int64)
+    low_mask = (np.int64(1) << shift) - 1
+    n = order.shape[0]
+    keys = np.empty(n, dtype=np.int64)
     points = np.empty((n, 3), dtype=np.float64)
     for t in nb.prange(n):
-        j = packed[t] & mask
+        j = order[t] & mask
+        high = order[t] >> bits
         order[t] = j
-        sorted_keys[t] = keys[j]
+        # the key's low bits interleave the low 3 bits of each axis (shift <= MAX_RUN_BITS)
+        ix = np.int64((xyz[j, 0] - origin[0]) * inv) & 7
+        iy = np.int64((xyz[j, 1] - origin[1]) * inv) & 7
+        iz = np.int64((xyz[j, 2] - origin[2]) * inv) & 7
+        keys[t] = (high << shift) | (morton(ix, iy, iz) & low_mask)
         points[t, 0] = xyz[j, 0]
         points[t, 1] = xyz[j, 1]
         points[t, 2] = xyz[j, 2]
-    return order, sorted_keys, points
+    return keys, points
 
 
 @nb.njit(cache=True, parallel=True)
-def _pack_high(keys, shift, bits, out):
-    for i in nb.prange(keys.shape[0]):
-        out[i] = ((keys[i] >> shift) << bits) | i
-
-
-@nb.njit(cache=True, parallel=True)
-def _order_runs(packed, bits, order, sorted_keys, points):
-    """Put each run of equal ``packed >> bits`` (values sorted by the keys' high bits only, a few
-    points each) in full key order, ties in input order, in place."""
-    n = packed.shape[0]
+def _order_runs(shift, order, keys, points):
+    """Put each run of equal ``keys >> shift`` (sorted by those high bits only, ties in input
+    order; a few points each) in full key order, ties in input order, in place."""
+    n = keys.shape[0]
     nchunk = 256
     step = (n + nchunk - 1) // nchunk
     for ch in nb.prange(nchunk):
         # a chunk owns the runs that start inside it
         a = min(n, ch * step)
         b = min(n, (ch + 1) * step)
-        while 0 < a < n and (packed[a] >> bits) == (packed[a - 1] >> bits):
+        while 0 < a < n and (keys[a] >> shift) == (keys[a - 1] >> shift):
             a += 1
-        while b < n and (packed[b] >> bits) == (packed[b - 1] >> bits):
+        while b < n and (keys[b] >> shift) == (keys[b - 1] >> shift):
             b += 1
         for t in range(a + 1, b):
-            if (packed[t] >> bits) != (packed[t - 1] >> bits) or sorted_keys[t] >= sorted_keys[t - 1]:
-                continue    # a new run, or in order already (equal keys: input order already)
-            k = sorted_keys[t]
+            k = keys[t]
+            if k >= keys[t - 1] or (k >> shift) != (keys[t - 1] >> shift):
+                continue    # in order already, or a new run
             o = order[t]
             x = points[t, 0]
             y = points[t, 1]
             z = points[t, 2]
             u = t - 1
-            while u >= a and (packed[u] >> bits) == (packed[t] >> bits) and sorted_keys[u] > k:
-                sorted_keys[u + 1] = sorted_keys[u]
+            while u >= a and keys[u] > k and (keys[u] >> shift) == (k >> shift):
+                keys[u + 1] = keys[u]
                 order[u + 1] = order[u]
                 points[u + 1, 0] = points[u, 0]
                 points[u + 1, 1] = points[u, 1]
                 points[u + 1, 2] = points[u, 2]
                 u -= 1
-            sorted_keys[u + 1] = k
+            keys[u + 1] = k
             order[u + 1] = o
             points[u + 1, 0] = x
             points[u + 1, 1] = y
             points[u + 1, 2] = z
 
 
-def _sorted_points(xyz: np.ndarray, keys: np.ndarray):
-    """``order`` (a stable argsort of ``keys``), ``keys[order]`` and ``xyz[order]``.
+# Key bits left out of the value sort at most (runs of up to 2**9 cells to order after it);
+# more, and the grid takes a stable argsort of the keys.
+MAX_RUN_BITS = 9
+
+
+def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: int):
+    """The points in Morton order of their cells of edge ``fine``: ``order`` (a stable argsort
+    of the keys), the sorted keys and points.
 
     numpy sorts int64 values with SIMD several times faster than it argsorts
     them, so the point index goes into the values' low bits and as many of the
-    keys' high bits as fit above it; the runs of equal high bits are then put in
-    full key order while gathering.
+    keys' high bits as fit above it; the runs of equal high bits (a few points)
+    are then put in full key order. No array of unsorted keys is kept: fresh
+    memory costs page faults.
     """
-    n = keys.shape[0]
+    n = xyz.shape[0]
     bits = max(1, int(n - 1).bit_length())
-    key_bits = int(keys.max()).bit_length() if n else 0
     shift = max(0, key_bits + bits - 63)
-    if n < 2 or shift > 9:
+    if shift > MAX_RUN_BITS:
+        keys = np.empty(n, dtype=np.int64)
+        _pack_cells(xyz, origin, fine, 0, 0, keys)
         order = np.argsort(keys, kind="stable")
-        return _gather_sorted(xyz, keys, order, 62)
-    packed = np.empty(n, dtype=np.int64)
-    _pack_high(keys, shift, bits, packed)
-    packed.sort()
-    order, sorted_keys, points = _gather_sorted(xyz, keys, packed, bits)
+        return order, keys[order], gather_rows(xyz, order)
+    order = np.empty(n, dtype=np.int64)
+    _pack_cells(xyz, origin, fine, shift, bits, order)
+    order.sort()
+    keys, points = _gather(xyz, origin, fine, order, shift, bits)
     if shift:
-        _order_runs(packed, bits, order, sorted_keys, points)
-    return order, sorted_keys, points
+        _order_runs(shift, order, keys, points)
+    return order, keys, points
 
 
 @dataclass
@@ -452,9 +466,8 @@ class MortonGrid:
         self.cell_size = float(cell_size)
         self.depth = depth
         self.fine = self.cell_size / 2 ** depth
-        keys = np.empty(self.n, dtype=np.int64)
-        _keys(xyz, self.origin, self.fine, keys)
-        self.order, self.keys, self.points = _sorted_points(xyz, keys)
+        key_bits = 3 * max(int(v).bit_length() for v in (hi - self.origin) / self.fine + 1)
+        self.order, self.keys, self.points = _sorted_points(xyz, self.origin, self.fine, key_bits)
         self._levels: dict[int, Level] = {}
 
     def level(self, level: int) -> Level:

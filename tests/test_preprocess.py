@@ -236,18 +236,21 @@ def test_median_cell_count_is_the_median_over_the_sampled_points(seed, n, step, 
 
 
 @settings(max_examples=80, deadline=None)
-@given(st.integers(0, 2 ** 31), st.integers(2, 3000), st.sampled_from([4, 40, 52, 56, 60, 62]), st.booleans())
-def test_grid_points_are_in_stable_key_order(seed, n, key_bits, ties):
-    from extractors.grid import _sorted_points
+@given(st.integers(0, 2 ** 31), st.integers(2, 3000), st.sampled_from([2.0 ** -4, 2.0 ** 9, 2.0 ** 13, 2.0 ** 14, 2.0 ** 16]),
+       st.booleans())
+def test_grid_points_are_in_stable_key_order(seed, n, extent, clustered):
+    from extractors.grid import MortonGrid, morton
 
-    # wide keys leave fewer high bits for the value sort (its runs are ordered after) or none;
-    # keys share their high bits in groups, with low bits that differ or tie
+    # wide extents (in cells) leave fewer key bits for the value sort, whose runs are ordered
+    # after it, or none (a stable argsort); clusters give runs with shared high bits and ties
     rng = np.random.default_rng(seed)
-    high = rng.integers(0, 2 ** max(1, key_bits - 12), max(1, n // 8)) << min(12, key_bits - 1)
-    keys = rng.choice(high, n) + rng.integers(0, 4 if ties else 2 ** min(12, key_bits - 1), n)
-    xyz = rng.normal(size=(n, 3))
-    order, sorted_keys, points = _sorted_points(xyz, keys)
+    xyz = rng.uniform(0, extent, (n, 3))
+    if clustered:
+        xyz = xyz[rng.integers(0, max(1, n // 20), n)] + rng.normal(0, 2.0 ** -8, (n, 3))
+    grid = MortonGrid(xyz, 1.0, depth=6)
+    ijk = ((xyz - grid.origin) * (1.0 / grid.fine)).astype(np.int64)
+    keys = np.array([morton(*c) for c in ijk])
     expected = np.argsort(keys, kind="stable")
-    assert np.array_equal(order, expected)
-    assert np.array_equal(sorted_keys, keys[expected])
-    assert np.array_equal(points, xyz[expected])
+    assert np.array_equal(grid.order, expected)
+    assert np.array_equal(grid.keys, keys[expected])
+    assert np.array_equal(grid.points, xyz[expected])
