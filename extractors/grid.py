@@ -289,17 +289,18 @@ def _unpack(packed, bits, order, keys):
 
 
 def sort_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``order = argsort(keys)`` and ``keys[order]``, faster than numpy's argsort when they fit.
+    """``order`` (a stable argsort of ``keys``) and ``keys[order]``, faster than numpy's argsort
+    when they fit.
 
     numpy sorts int64 values with SIMD several times faster than it argsorts
     them (5M keys: 0.05 s against 0.16 s in a one-off timing), so when a key and the point index
     fit in 63 bits together the index goes into the low bits of the values
-    sorted. Coarse grids (the radius filter's) fit; otherwise ``np.argsort``.
+    sorted; otherwise a stable ``np.argsort``. Ties keep the input order either way.
     """
     n = keys.shape[0]
     bits = max(1, int(n - 1).bit_length())
     if n < 2 or int(keys.max()).bit_length() + bits > 63:
-        order = np.argsort(keys)
+        order = np.argsort(keys, kind="stable")
         return order, keys[order]
     packed = np.empty(n, dtype=np.int64)
     _pack(keys, bits, packed)

@@ -177,12 +177,13 @@ def test_batched_eigen_solver_matches_the_single_one(seed):
 def test_sort_keys_is_an_argsort(seed, n, key_bits):
     from extractors.grid import sort_keys
 
-    # small keys take the packed value sort, keys too wide for the index bits fall back to argsort
-    keys = np.random.default_rng(seed).integers(0, 2 ** key_bits, n)
+    # small keys take the packed value sort, keys too wide for the index bits fall back to
+    # argsort; ties (a few distinct keys) keep the input order either way
+    rng = np.random.default_rng(seed)
+    keys = rng.choice(rng.integers(0, 2 ** key_bits, max(1, n // 10)), n)
     order, sorted_keys = sort_keys(keys)
-    assert np.array_equal(np.sort(order), np.arange(n))
+    assert np.array_equal(order, np.argsort(keys, kind="stable"))
     assert np.array_equal(keys[order], sorted_keys)
-    assert np.all(np.diff(sorted_keys) >= 0)
 
 
 @settings(max_examples=60, deadline=None)
