@@ -353,7 +353,8 @@ def _gather(xyz, origin, fine, order, shift, bits):
 @nb.njit(cache=True, parallel=True)
 def _order_runs(shift, order, keys, points):
     """Put each run of equal ``keys >> shift`` (sorted by those high bits only, ties in input
-    order; a few points each) in full key order, ties in input order, in place."""
+    order) in full key order, ties in input order, in place: short runs (the usual few points)
+    by insertion, longer ones by a stable argsort."""
     n = keys.shape[0]
     nchunk = 256
     step = (n + nchunk - 1) // nchunk
@@ -365,31 +366,46 @@ def _order_runs(shift, order, keys, points):
             a += 1
         while b < n and (keys[b] >> shift) == (keys[b - 1] >> shift):
             b += 1
-        for t in range(a + 1, b):
-            k = keys[t]
-            if k >= keys[t - 1] or (k >> shift) != (keys[t - 1] >> shift):
-                continue    # in order already, or a new run
-            o = order[t]
-            x = points[t, 0]
-            y = points[t, 1]
-            z = points[t, 2]
-            u = t - 1
-            while u >= a and keys[u] > k and (keys[u] >> shift) == (k >> shift):
-                keys[u + 1] = keys[u]
-                order[u + 1] = order[u]
-                points[u + 1, 0] = points[u, 0]
-                points[u + 1, 1] = points[u, 1]
-                points[u + 1, 2] = points[u, 2]
-                u -= 1
-            keys[u + 1] = k
-            order[u + 1] = o
-            points[u + 1, 0] = x
-            points[u + 1, 1] = y
-            points[u + 1, 2] = z
+        r0 = a
+        while r0 < b:
+            r1 = r0 + 1
+            while r1 < n and (keys[r1] >> shift) == (keys[r0] >> shift):
+                r1 += 1
+            if r1 - r0 > 32:
+                perm = np.argsort(keys[r0:r1], kind="mergesort") + r0
+                k = keys[perm]
+                o = order[perm]
+                p = points[perm]
+                keys[r0:r1] = k
+                order[r0:r1] = o
+                points[r0:r1] = p
+            else:
+                for t in range(r0 + 1, r1):
+                    k = keys[t]
+                    if k >= keys[t - 1]:
+                        continue
+                    o = order[t]
+                    x = points[t, 0]
+                    y = points[t, 1]
+                    z = points[t, 2]
+                    u = t - 1
+                    while u >= r0 and keys[u] > k:
+                        keys[u + 1] = keys[u]
+                        order[u + 1] = order[u]
+                        points[u + 1, 0] = points[u, 0]
+                        points[u + 1, 1] = points[u, 1]
+                        points[u + 1, 2] = points[u, 2]
+                        u -= 1
+                    keys[u + 1] = k
+                    order[u + 1] = o
+                    points[u + 1, 0] = x
+                    points[u + 1, 1] = y
+                    points[u + 1, 2] = z
+            r0 = r1
 
 
-# Key bits left out of the value sort at most (runs of up to 2**9 cells to order after it);
-# more, and the grid takes a stable argsort of the keys.
+# Key bits left out of the value sort at most (each run of up to 2**9 cells is ordered after
+# it); more, and the grid takes a stable argsort of the keys.
 MAX_RUN_BITS = 9
 
 

@@ -255,3 +255,18 @@ def test_grid_points_are_in_stable_key_order(seed, n, extent, clustered):
     assert np.array_equal(grid.order, expected)
     assert np.array_equal(grid.keys, keys[expected])
     assert np.array_equal(grid.points, xyz[expected])
+
+
+def test_grid_orders_a_long_run_of_shared_high_key_bits():
+    from extractors.grid import MortonGrid, morton
+
+    # 4,000 points in 8 x 8 x 8 fine cells, two far ones widening the keys so that 9 bits stay
+    # out of the value sort: one run of about 4,000 points to put in key order after it
+    rng = np.random.default_rng(3)
+    xyz = np.vstack([rng.uniform(0, 8 / 64, (4000, 3)), [[2.0 ** 13] * 3, [0.5, 2.0 ** 13, 7.0]]])
+    grid = MortonGrid(xyz, 1.0, depth=6)
+    assert grid.fine == 1 / 64 and (8193 * 64).bit_length() == 20       # 60 key bits: 9 left out
+    ijk = ((xyz - grid.origin) * (1.0 / grid.fine)).astype(np.int64)
+    keys = np.array([morton(*c) for c in ijk])
+    assert np.array_equal(grid.order, np.argsort(keys, kind="stable"))
+    assert np.array_equal(grid.points, xyz[grid.order])
