@@ -584,8 +584,8 @@ def _cells_to_search(begin, end, point_level, level, resolved):
 
 
 @nb.njit(cache=True)
-def _median_cell_count(xyz, step, cell):
-    """Median over every ``step``-th point of the number of those points in its cell (edge ``cell``)."""
+def _sample_cell_keys(xyz, step, cell):
+    """The cell (edge ``cell``) of every ``step``-th point, as one integer per point."""
     m = (xyz.shape[0] + step - 1) // step
     lo = np.full(3, np.inf)
     hi = np.full(3, -np.inf)
@@ -600,7 +600,13 @@ def _median_cell_count(xyz, step, cell):
         i = t * step
         keys[t] = ((np.int64((xyz[i, 0] - lo[0]) / cell) * ny + np.int64((xyz[i, 1] - lo[1]) / cell)) * nz
                    + np.int64((xyz[i, 2] - lo[2]) / cell))
-    keys.sort()
+    return keys
+
+
+@nb.njit(cache=True)
+def _median_run_length(keys):
+    """Median over the sorted ``keys`` of the length of the run each one is in."""
+    m = keys.shape[0]
     runs = np.empty(m, dtype=np.int64)
     nrun = 0
     start = 0
@@ -624,6 +630,13 @@ def _median_cell_count(xyz, step, cell):
             b = lengths[r]
             break
     return 0.5 * (a + b)
+
+
+def _median_cell_count(xyz: np.ndarray, step: int, cell: float) -> float:
+    """Median over every ``step``-th point of the number of those points in its cell (edge ``cell``)."""
+    keys = _sample_cell_keys(xyz, step, cell)
+    keys.sort()     # numpy's SIMD sort, several times numba's
+    return float(_median_run_length(keys))
 
 
 def _tuned_cell_size(xyz: np.ndarray, radius: float, kmax: int, sample: int = 16) -> float:
