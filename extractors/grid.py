@@ -177,15 +177,6 @@ def _build_bricks(cells):
 
 
 @nb.njit(cache=True, inline="always")
-def lookup(brick_keys, brick_vals, brick_cells, key):
-    """Index of the cell with Morton ``key`` at this level, or -1."""
-    b = _hash_get(brick_keys, brick_vals, key >> BRICK_BITS)
-    if b < 0:
-        return -1
-    return np.int64(brick_cells[b * 64 + (key & 63)])
-
-
-@nb.njit(cache=True, inline="always")
 def brick_child(x, y, z):
     """Position of cell (x, y, z) in its brick's table: the low 2 bits of each axis, interleaved."""
     return (x & 1) | ((y & 1) << 1) | ((z & 1) << 2) | ((x & 2) << 2) | ((y & 2) << 3) | ((z & 2) << 4)
@@ -241,36 +232,49 @@ def _runs_within(keys, shift, starts0, chosen):
 
 
 @nb.njit(cache=True, inline="always")
-def neighbour_cells(key, brick_keys, brick_vals, brick_cells, bricks, out):
-    """Indices of the occupied cells of the 3x3x3 block around cell ``key`` (itself first); returns how many.
+def block_cells(cx, cy, cz, brick_keys, brick_vals, brick_cells, bricks, out):
+    """Indices of the 27 cells of the 3x3x3 block around cell (cx, cy, cz), -1 where empty, in
+    (dx, dy, dz) order (the cell itself is out[13]).
 
-    ``bricks`` is scratch space of 27 entries.
+    ``bricks`` caches the bricks next to the cell's own (27 entries, -2 until looked up): the
+    caller resets it when the own brick changes, so consecutive cells share the lookups.
     """
-    cx, cy, cz = demorton(key)
     obx = cx >> 2
     oby = cy >> 2
     obz = cz >> 2
-    for t in range(27):
-        bricks[t] = -2
-    m = 0
-    own = brick_of(bricks, obx, oby, obz, obx, oby, obz, brick_keys, brick_vals)
-    if own >= 0 and brick_cells[own * 64 + (key & 63)] >= 0:
-        out[0] = brick_cells[own * 64 + (key & 63)]
-        m = 1
+    t = 0
     for dx in range(-1, 2):
         for dy in range(-1, 2):
             for dz in range(-1, 2):
-                if dx == 0 and dy == 0 and dz == 0:
-                    continue
                 x = cx + dx
                 y = cy + dy
                 z = cz + dz
                 b = brick_of(bricks, x >> 2, y >> 2, z >> 2, obx, oby, obz, brick_keys, brick_vals)
-                if b >= 0:
-                    j = brick_cells[b * 64 + brick_child(x, y, z)]
-                    if j >= 0:
-                        out[m] = j
-                        m += 1
+                out[t] = -1 if b < 0 else brick_cells[b * 64 + brick_child(x, y, z)]
+                t += 1
+
+
+@nb.njit(cache=True, inline="always")
+def neighbour_cells(key, brick_keys, brick_vals, brick_cells, bricks, out):
+    """Indices of the occupied cells of the 3x3x3 block around cell ``key`` (itself first); returns how many.
+
+    ``bricks`` and ``out`` are scratch space of 27 entries.
+    """
+    cx, cy, cz = demorton(key)
+    for t in range(27):
+        bricks[t] = -2
+    block_cells(cx, cy, cz, brick_keys, brick_vals, brick_cells, bricks, out)
+    own = out[13]
+    m = 0
+    for t in range(27):
+        if out[t] >= 0 and t != 13:
+            out[m] = out[t]     # m <= t: nothing unread is overwritten
+            m += 1
+    if own >= 0:
+        for u in range(m, 0, -1):
+            out[u] = out[u - 1]
+        out[0] = own
+        m += 1
     return m
 
 
@@ -439,7 +443,7 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
 @dataclass
 class Level:
     """The cells of one grid level: Morton keys, their point ranges [begin, end) in the sorted
-    points, and the tables that find a cell from its key (see :func:`lookup`)."""
+    points, and the tables that find a cell from its key (see :func:`block_cells`)."""
 
     size: float
     shift: int

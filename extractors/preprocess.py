@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, field
 import numba as nb
 import numpy as np
 
-from .grid import MortonGrid, brick_child, brick_of, demorton, gather_rows, neighbour_cells
+from .grid import MortonGrid, block_cells, demorton, gather_rows, neighbour_cells
 
 
 @dataclass(frozen=True)
@@ -343,6 +343,7 @@ def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, or
       bt = np.empty(2, dtype=np.float32)
       bc = np.empty(2, dtype=np.int32)
       bricks = np.empty(27, dtype=np.int64)
+      block = np.empty(27, dtype=np.int64)
       pbx = np.int64(-1)   # no brick yet
       pby = np.int64(-1)
       pbz = np.int64(-1)
@@ -376,22 +377,16 @@ def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, or
             pbx = obx
             pby = oby
             pbz = obz
+        block_cells(cx, cy, cz, brk, brv, brick_cells, bricks, block)
         m = 0
         total = 0
-        for dx in range(-1, 2):
-            for dy in range(-1, 2):
-                for dz in range(-1, 2):
-                    x = cx + dx
-                    y = cy + dy
-                    z = cz + dz
-                    b = brick_of(bricks, x >> 2, y >> 2, z >> 2, obx, oby, obz, brk, brv)
-                    if b >= 0:
-                        j = brick_cells[b * 64 + brick_child(x, y, z)]
-                        if j >= 0:
-                            rs[m] = begin[j]
-                            re[m] = end[j]
-                            total += end[j] - begin[j]
-                            m += 1
+        for t in range(27):
+            j = block[t]
+            if j >= 0:
+                rs[m] = begin[j]
+                re[m] = end[j]
+                total += end[j] - begin[j]
+                m += 1
         if total > cap:
             cap = 2 * total
             qx = np.empty(cap, dtype=np.float32)

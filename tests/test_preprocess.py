@@ -203,7 +203,7 @@ def test_every_point_is_searched_and_its_neighbourhood_lies_within_the_radius(se
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2 ** 31), st.integers(1, 400), st.integers(2, 40))
 def test_cell_tables_find_every_cell_and_its_26_neighbours(seed, n, span):
-    from extractors.grid import _build_bricks, lookup, morton, neighbour_cells
+    from extractors.grid import _build_bricks, block_cells, morton, neighbour_cells
 
     # cells clustered in a small box (many share 4x4x4 bricks, many sit on block edges) and
     # some far away; coordinates start at 1 as on a grid, whose origin lies a cell below the points
@@ -221,7 +221,9 @@ def test_cell_tables_find_every_cell_and_its_26_neighbours(seed, n, span):
         m = neighbour_cells(int(morton(*c)), brk, brv, brick_cells, bricks, out)
         assert out[0] == index[int(morton(*c))]                   # own cell first
         assert sorted(out[:m]) == sorted(index[k] for k in block if k in index)
-        assert [lookup(brk, brv, brick_cells, k) for k in block] == [index.get(k, -1) for k in block]
+        bricks[:] = -2
+        block_cells(*c, brk, brv, brick_cells, bricks, out)
+        assert out.tolist() == [index.get(k, -1) for k in block]
 
 
 @settings(max_examples=40, deadline=None)
