@@ -87,6 +87,18 @@ def gather_rows(src, idx):
     return out
 
 
+@nb.njit(cache=True, parallel=True)
+def gather_local(src, idx, origin):
+    """``src[idx] - origin`` for an (n, 3) array, as float32, in parallel."""
+    out = np.empty((idx.shape[0], 3), dtype=np.float32)
+    for t in nb.prange(idx.shape[0]):
+        j = idx[t]
+        out[t, 0] = src[j, 0] - origin[0]
+        out[t, 1] = src[j, 1] - origin[1]
+        out[t, 2] = src[j, 2] - origin[2]
+    return out
+
+
 @nb.njit(cache=True)
 def sorted_runs(keys, shift):
     """Start of each run of equal ``keys >> shift`` in a sorted key array (plus the end)."""
@@ -330,27 +342,31 @@ def _pack_cells(xyz, origin, fine, shift, bits, out):
 
 
 @nb.njit(cache=True, parallel=True)
-def _gather(xyz, origin, fine, order, shift, bits):
+def _gather(xyz, origin, fine, order, shift, bits, like, sub):
     """Turn ``order`` (indices in its low ``bits`` under the keys' high bits, as packed by
-    :func:`_pack_cells`) into plain indices, with the points and their keys."""
+    :func:`_pack_cells`) into plain indices, with the points less ``sub`` (of ``like``'s
+    dtype) and their keys."""
     inv = 1.0 / fine
     mask = (np.int64(1) << bits) - 1
     low_mask = (np.int64(1) << shift) - 1
     n = order.shape[0]
     keys = np.empty(n, dtype=np.int64)
-    points = np.empty((n, 3), dtype=np.float64)
+    points = np.empty((n, 3), dtype=like.dtype)
     for t in nb.prange(n):
         j = order[t] & mask
         high = order[t] >> bits
         order[t] = j
+        x = xyz[j, 0] - origin[0]
+        y = xyz[j, 1] - origin[1]
+        z = xyz[j, 2] - origin[2]
         # the key's low bits interleave the low 3 bits of each axis (shift <= MAX_RUN_BITS)
-        ix = np.int64((xyz[j, 0] - origin[0]) * inv) & 7
-        iy = np.int64((xyz[j, 1] - origin[1]) * inv) & 7
-        iz = np.int64((xyz[j, 2] - origin[2]) * inv) & 7
+        ix = np.int64(x * inv) & 7
+        iy = np.int64(y * inv) & 7
+        iz = np.int64(z * inv) & 7
         keys[t] = (high << shift) | (morton(ix, iy, iz) & low_mask)
-        points[t, 0] = xyz[j, 0]
-        points[t, 1] = xyz[j, 1]
-        points[t, 2] = xyz[j, 2]
+        points[t, 0] = xyz[j, 0] - sub[0]
+        points[t, 1] = xyz[j, 1] - sub[1]
+        points[t, 2] = xyz[j, 2] - sub[2]
     return keys, points
 
 
@@ -413,9 +429,9 @@ def _order_runs(shift, order, keys, points):
 MAX_RUN_BITS = 9
 
 
-def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: int):
+def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: int, local: bool = False):
     """The points in Morton order of their cells of edge ``fine``: ``order`` (a stable argsort
-    of the keys), the sorted keys and points.
+    of the keys), the sorted keys and points (float32 offsets from ``origin`` when ``local``).
 
     numpy sorts int64 values with SIMD several times faster than it argsorts
     them, so the point index goes into the values' low bits and as many of the
@@ -430,11 +446,12 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
         keys = np.empty(n, dtype=np.int64)
         _pack_cells(xyz, origin, fine, 0, 0, keys)
         order = np.argsort(keys, kind="stable")
-        return order, keys[order], gather_rows(xyz, order)
+        return order, keys[order], gather_local(xyz, order, origin) if local else gather_rows(xyz, order)
     order = np.empty(n, dtype=np.int64)
     _pack_cells(xyz, origin, fine, shift, bits, order)
     order.sort()
-    keys, points = _gather(xyz, origin, fine, order, shift, bits)
+    like = np.empty((0, 3), np.float32 if local else np.float64)
+    keys, points = _gather(xyz, origin, fine, order, shift, bits, like, origin if local else np.zeros(3))
     if shift:
         _order_runs(shift, order, keys, points)
     return order, keys, points
@@ -467,9 +484,14 @@ class MortonGrid:
     depth : int
         Number of halvings below level 0; reduced automatically so that keys
         fit 21 bits per axis.
+    local : bool
+        Keep the sorted points as float32 offsets from ``origin`` (``local``,
+        half the memory; about 10 um of rounding over a 150 m scene) instead of
+        float64 coordinates (``points``). Searches that only need neighbour
+        offsets read half the bytes.
     """
 
-    def __init__(self, xyz: np.ndarray, cell_size: float, depth: int = 5):
+    def __init__(self, xyz: np.ndarray, cell_size: float, depth: int = 5, local: bool = False):
         xyz = np.ascontiguousarray(xyz, dtype=np.float64)
         if xyz.ndim != 2 or xyz.shape[1] != 3:
             raise ValueError(f"points must be an (n, 3) array, got shape {xyz.shape}")
@@ -488,7 +510,9 @@ class MortonGrid:
         self.depth = depth
         self.fine = self.cell_size / 2 ** depth
         key_bits = 3 * max(int(v).bit_length() for v in (hi - self.origin) / self.fine + 1)
-        self.order, self.keys, self.points = _sorted_points(xyz, self.origin, self.fine, key_bits)
+        self.order, self.keys, sorted_xyz = _sorted_points(xyz, self.origin, self.fine, key_bits, local)
+        self.points = None if local else sorted_xyz
+        self.local = sorted_xyz if local else None
         self._levels: dict[int, Level] = {}
 
     def level(self, level: int) -> Level:

@@ -307,14 +307,17 @@ NEWTON_STEPS = 8
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, origin, todo_cells, radius, kmax,
+def _normals_at_level(local, cells, begin, end, brk, brv, brick_cells, size, todo_cells, radius, kmax,
                       final, resolved, order, min_nn, degenerate_ratio, origins, scanner, use_origins,
                       out_n, out_curv, out_plan, out_nn, out_valid):
     """Normals for the points not yet ``resolved`` of the given level cells.
 
+    ``local`` holds the sorted points as float32 offsets from the grid origin
+    (:class:`MortonGrid` with ``local``); ``origins`` are in that frame too.
     For each cell the points of the 3x3x3 block around it are the candidates
-    (copied once, as float32 offsets from the cell centre, column by column so
-    that the distance loops vectorise). Each point's neighbourhood is every
+    (copied once, as offsets from the cell centre, column by column so that the
+    distance loops vectorise, with their squared norms, padded with far dummies
+    to whole vectors). Each point's neighbourhood is every
     candidate within the radius that holds about ``kmax`` points, found by one
     interpolation step from the radius of the last point resolved before its
     pair (on a surface the count grows with the squared radius), capped at
@@ -333,6 +336,7 @@ def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, or
       qx = np.empty(cap, dtype=np.float32)
       qy = np.empty(cap, dtype=np.float32)
       qz = np.empty(cap, dtype=np.float32)
+      qq = np.empty(cap, dtype=np.float32)
       rs = np.empty(27, dtype=np.int64)
       re = np.empty(27, dtype=np.int64)
       bx = np.empty(2, dtype=np.float32)
@@ -387,21 +391,32 @@ def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, or
                 re[m] = end[j]
                 total += end[j] - begin[j]
                 m += 1
-        if total > cap:
-            cap = 2 * total
+        padded = (total + 15) & ~15
+        if padded > cap:
+            cap = 2 * padded
             qx = np.empty(cap, dtype=np.float32)
             qy = np.empty(cap, dtype=np.float32)
             qz = np.empty(cap, dtype=np.float32)
-        ox = origin[0] + (cx + 0.5) * size
-        oy = origin[1] + (cy + 0.5) * size
-        oz = origin[2] + (cz + 0.5) * size
+            qq = np.empty(cap, dtype=np.float32)
+        # the cell centre, in the grid frame (the points are float32 offsets from its origin)
+        ox = np.float32((cx + 0.5) * size)
+        oy = np.float32((cy + 0.5) * size)
+        oz = np.float32((cz + 0.5) * size)
         t = 0
         for b in range(m):
             for q in range(rs[b], re[b]):
-                qx[t] = points[q, 0] - ox
-                qy[t] = points[q, 1] - oy
-                qz[t] = points[q, 2] - oz
+                qx[t] = local[q, 0] - ox
+                qy[t] = local[q, 1] - oy
+                qz[t] = local[q, 2] - oz
+                qq[t] = qx[t] * qx[t] + qy[t] * qy[t] + qz[t] * qz[t]
                 t += 1
+        # far dummies fill the last vector: no scalar tail in the sweeps
+        for q in range(total, padded):
+            qx[q] = np.float32(1e15)
+            qy[q] = np.float32(1e15)
+            qz[q] = np.float32(1e15)
+            qq[q] = np.float32(3e30)
+        total = padded
         half = np.float32(1.5 * size)
         nw = 0
         for i in range(s0, s1):
@@ -417,9 +432,9 @@ def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, or
           nb2 = min(2, nw - b0)
           for k in range(2):
               i = widx[b0 + min(k, nb2 - 1)]
-              bx[k] = np.float32(points[i, 0] - ox)
-              by[k] = np.float32(points[i, 1] - oy)
-              bz[k] = np.float32(points[i, 2] - oz)
+              bx[k] = local[i, 0] - ox
+              by[k] = local[i, 1] - oy
+              bz[k] = local[i, 2] - oz
               # every point outside the block is farther than g
               g = min(half - abs(bx[k]), half - abs(by[k]), half - abs(bz[k]))
               # the last level's cells are at least the radius: its blocks hold every neighbour
@@ -427,22 +442,20 @@ def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, or
               bcpl[k] = final or g >= radius
               bl[k] = r2 if bcpl[k] else np.float32(g) * np.float32(g)
               bt[k] = min(rho2, bl[k])
-          x0, y0, z0, u0 = bx[0], by[0], bz[0], bt[0]
-          x1, y1, z1, u1 = bx[1], by[1], bz[1], bt[1]
+          # |q - p|^2 < t as |q|^2 - 2 q.p < t - |p|^2: three fused multiply-adds a candidate
+          x0, y0, z0 = np.float32(-2.0) * bx[0], np.float32(-2.0) * by[0], np.float32(-2.0) * bz[0]
+          x1, y1, z1 = np.float32(-2.0) * bx[1], np.float32(-2.0) * by[1], np.float32(-2.0) * bz[1]
+          u0 = bt[0] - (bx[0] * bx[0] + by[0] * by[0] + bz[0] * bz[0])
+          u1 = bt[1] - (bx[1] * bx[1] + by[1] * by[1] + bz[1] * bz[1])
           n0 = np.int32(0)
           n1 = np.int32(0)
           for q in range(total):
               ax_ = qx[q]
               ay_ = qy[q]
               az_ = qz[q]
-              e0 = ax_ - x0
-              f0 = ay_ - y0
-              h0 = az_ - z0
-              n0 += np.int32(e0 * e0 + f0 * f0 + h0 * h0 < u0)
-              e1 = ax_ - x1
-              f1 = ay_ - y1
-              h1 = az_ - z1
-              n1 += np.int32(e1 * e1 + f1 * f1 + h1 * h1 < u1)
+              a2 = qq[q]
+              n0 += np.int32(a2 + ax_ * x0 + ay_ * y0 + az_ * z0 < u0)
+              n1 += np.int32(a2 + ax_ * x1 + ay_ * y1 + az_ * z1 < u1)
           bc[0] = n0
           bc[1] = n1
           for k in range(nb2):
@@ -468,31 +481,33 @@ def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, or
             syy = np.float32(0.0)
             syz = np.float32(0.0)
             szz = np.float32(0.0)
+            mx2 = np.float32(-2.0) * px
+            my2 = np.float32(-2.0) * py
+            mz2 = np.float32(-2.0) * pz
+            u2 = t2 - (px * px + py * py + pz * pz)
+            # moments about the cell centre (the covariance does not depend on the origin)
             for q in range(total):
-                ex = qx[q] - px
-                ey = qy[q] - py
-                ez = qz[q] - pz
-                wq = np.float32(1.0) if ex * ex + ey * ey + ez * ez < t2 else np.float32(0.0)
-                sw += wq
-                wx = wq * ex
-                wy = wq * ey
-                wz = wq * ez
-                sx += wx
-                sy += wy
-                sz += wz
-                sxx += wx * ex
-                sxy += wx * ey
-                sxz += wx * ez
-                syy += wy * ey
-                syz += wy * ez
-                szz += wz * ez
+                ex = qx[q]
+                ey = qy[q]
+                ez = qz[q]
+                if qq[q] + ex * mx2 + ey * my2 + ez * mz2 < u2:
+                    sw += np.float32(1.0)
+                    sx += ex
+                    sy += ey
+                    sz += ez
+                    sxx += ex * ex
+                    sxy += ex * ey
+                    sxz += ex * ez
+                    syy += ey * ey
+                    syz += ey * ez
+                    szz += ez * ez
             if t2 >= lim2 and sw < kmax and not complete:
                 continue  # more neighbours may lie outside the block: try a coarser level
             rho2 = t2
             use = int(sw + 0.5)
             resolved[i] = True
             if use < 3:
-                _emit(i, order[i], 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, use, points, min_nn, degenerate_ratio, origins,
+                _emit(i, order[i], 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, use, local, min_nn, degenerate_ratio, origins,
                       scanner, use_origins, out_n, out_curv, out_plan, out_nn, out_valid)
                 continue
             fw = float(sw)
@@ -516,7 +531,7 @@ def _normals_at_level(points, cells, begin, end, brk, brv, brick_cells, size, or
             res[0, t], res[1, t], res[2, t], res[3, t], res[4, t], res[5, t] = _eig3(
                 cov[0, t], cov[1, t], cov[2, t], cov[3, t], cov[4, t], cov[5, t])
         i = owner[t]
-        _emit(i, order[i], res[0, t], res[1, t], res[2, t], res[3, t], res[4, t], res[5, t], nuse[t], points,
+        _emit(i, order[i], res[0, t], res[1, t], res[2, t], res[3, t], res[4, t], res[5, t], nuse[t], local,
               min_nn, degenerate_ratio, origins, scanner, use_origins, out_n, out_curv, out_plan, out_nn, out_valid)
 
 
@@ -652,7 +667,7 @@ def _tuned_cell_size(xyz: np.ndarray, radius: float, kmax: int, sample: int = 16
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy", fastmath=True)
-def _emit(i, j, l0, l1, l2, nx, ny, nz, use, points, min_nn, degenerate_ratio, origins, scanner, use_origins,
+def _emit(i, j, l0, l1, l2, nx, ny, nz, use, local, min_nn, degenerate_ratio, origins, scanner, use_origins,
           out_n, out_curv, out_plan, out_nn, out_valid):
     """Validity, curvature, planarity and orientation of sorted point ``i``, written at input index ``j``."""
     l0 = max(l0, 0.0)  # rounding can leave the smallest eigenvalue a hair below zero
@@ -660,8 +675,8 @@ def _emit(i, j, l0, l1, l2, nx, ny, nz, use, points, min_nn, degenerate_ratio, o
     ok = use >= min_nn and l2 > 0 and l1 > degenerate_ratio * l2
     if use_origins:
         k = scanner[j]
-        flip = (nx * (origins[k, 0] - points[i, 0]) + ny * (origins[k, 1] - points[i, 1])
-                + nz * (origins[k, 2] - points[i, 2])) < 0
+        flip = (nx * (origins[k, 0] - local[i, 0]) + ny * (origins[k, 1] - local[i, 1])
+                + nz * (origins[k, 2] - local[i, 2])) < 0
     else:
         flip = nz < 0
     sgn = -1.0 if flip else 1.0
@@ -718,7 +733,7 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
     if n == 0:
         return Normals(np.zeros((0, 3), np.float32), np.zeros(0, np.float32), np.zeros(0, np.float32),
                        np.zeros(0, np.int32), np.zeros(0, bool))
-    grid = MortonGrid(xyz, _tuned_cell_size(xyz, radius, max_neighbours), depth=depth)
+    grid = MortonGrid(xyz, _tuned_cell_size(xyz, radius, max_neighbours), depth=depth, local=True)
     lvl0 = grid.level(0)
     level_of_cell0 = np.empty(len(lvl0.cells), dtype=np.int64)
     _choose_levels(lvl0.cells, lvl0.begin, lvl0.end, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, grid.cell_size,
@@ -741,6 +756,7 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
         sc = np.asarray(scanner_index, dtype=np.int64)
         if use_origins and (sc.min() < 0 or sc.max() >= len(o)):
             raise ValueError(f"scanner index out of range 0..{len(o) - 1}")
+    o = o - grid.origin     # in the grid's frame, like its points
     out = Normals(np.empty((n, 3), np.float32), np.empty(n, np.float32), np.empty(n, np.float32),
                   np.empty(n, np.int32), np.empty(n, np.bool_))
     resolved = np.zeros(n, dtype=np.bool_)
@@ -751,8 +767,8 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
             continue    # every point that starts here or finer is resolved
         lv = grid.level(0) if level == 0 else grid.level_within(level, np.flatnonzero(near_level >= level))
         todo = _cells_to_search(lv.begin, lv.end, point_level, level, resolved)
-        _normals_at_level(grid.points, lv.cells, lv.begin, lv.end, lv.brick_keys, lv.brick_vals, lv.brick_cells, lv.size,
-                          grid.origin, todo, float(radius), int(max_neighbours), level == 0, resolved, grid.order,
+        _normals_at_level(grid.local, lv.cells, lv.begin, lv.end, lv.brick_keys, lv.brick_vals, lv.brick_cells, lv.size,
+                          todo, float(radius), int(max_neighbours), level == 0, resolved, grid.order,
                           int(min_neighbours), float(degenerate_ratio), o, sc, use_origins,
                           out.normals, out.curvature, out.planarity, out.neighbours, out.valid)
         done = int(np.count_nonzero(resolved))

@@ -89,6 +89,10 @@ def test_normals_point_to_their_scanner_and_curvature_is_kept():
     assert (r.normals[len(xy):, 2] > 0.99).all()           # ceiling seen from scanner 1 above it points up too
     r2 = estimate_normals(xyz, origins=origins[:1], scanner_index=np.zeros(len(xyz), int))
     assert (r2.normals[len(xy):, 2] < -0.99).all()         # seen from below it points down
+    # far from the origin (the search works in its grid's frame; the scanners must follow it)
+    shift = np.array([5000.0, -3000.0, 200.0])
+    r3 = estimate_normals(xyz + shift, origins=origins[:1] + shift, scanner_index=np.zeros(len(xyz), int))
+    assert (r3.normals[: len(xy), 2] > 0.99).all() and (r3.normals[len(xy):, 2] < -0.99).all()
     assert 0 <= r.curvature.min() and r.curvature.max() < 0.01 and np.median(r.planarity) > 0.5
 
 
@@ -257,6 +261,11 @@ def test_grid_points_are_in_stable_key_order(seed, n, extent, clustered):
     assert np.array_equal(grid.order, expected)
     assert np.array_equal(grid.keys, keys[expected])
     assert np.array_equal(grid.points, xyz[expected])
+    # the float32 frame holds the same points, in the same order, as offsets from the origin
+    local = MortonGrid(xyz, 1.0, depth=6, local=True)
+    assert local.points is None and local.local.dtype == np.float32
+    assert np.array_equal(local.order, expected) and np.array_equal(local.keys, keys[expected])
+    assert np.array_equal(local.local, (xyz[expected] - grid.origin).astype(np.float32))
 
 
 def test_grid_orders_a_long_run_of_shared_high_key_bits():
@@ -272,3 +281,5 @@ def test_grid_orders_a_long_run_of_shared_high_key_bits():
     keys = np.array([morton(*c) for c in ijk])
     assert np.array_equal(grid.order, np.argsort(keys, kind="stable"))
     assert np.array_equal(grid.points, xyz[grid.order])
+    local = MortonGrid(xyz, 1.0, depth=6, local=True)
+    assert np.array_equal(local.local, (grid.points - grid.origin).astype(np.float32))
