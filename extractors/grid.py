@@ -15,6 +15,10 @@ from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
+from llvmlite import binding as llvm
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 MAX_BITS = 21  # per axis: 63-bit Morton keys
 
@@ -341,6 +345,52 @@ def _pack_cells(xyz, origin, fine, shift, bits, out):
         out[i] = ((_cell_key(xyz, i, origin, inv) >> shift) << bits) | (i * np.int64(bits > 0))
 
 
+@intrinsic
+def _pdep(typingctx, src, mask):
+    """BMI2's parallel bit deposit: the low bits of ``src`` spread to the set bits of ``mask``."""
+    def codegen(context, builder, signature, args):
+        fnty = ir.FunctionType(ir.IntType(64), [ir.IntType(64), ir.IntType(64)])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.x86.bmi.pdep.64")
+        return builder.call(fn, args)
+    return types.int64(types.int64, types.int64), codegen
+
+
+def _has_fast_pdep() -> bool:
+    """Whether numba compiles for this CPU and the CPU deposits bits in one instruction (BMI2;
+    AMD before Zen 3 runs it in microcode, hundreds of cycles)."""
+    if nb.config.CPU_NAME not in (None, "host"):
+        return False
+    name = llvm.get_host_cpu_name()
+    return bool(llvm.get_host_cpu_features().get("bmi2", False)) and not name.startswith(
+        ("znver1", "znver2", "bdver", "btver"))
+
+
+FAST_PDEP = _has_fast_pdep()
+_AXIS_BITS = 0x1249249249249249     # every third bit: where one axis goes in a Morton key
+
+
+@nb.njit(cache=True, parallel=True)
+def _pack_cells_pdep(xyz, origin, fine, shift, bits, out):
+    """:func:`_pack_cells` with the Morton key from three bit deposits (5M points: ~0.06 -> ~0.02 s)."""
+    inv = 1.0 / fine
+    m = np.int64(_AXIS_BITS)
+    for i in nb.prange(xyz.shape[0]):
+        key = (_pdep(np.int64((xyz[i, 0] - origin[0]) * inv), m)
+               | (_pdep(np.int64((xyz[i, 1] - origin[1]) * inv), m) << 1)
+               | (_pdep(np.int64((xyz[i, 2] - origin[2]) * inv), m) << 2))
+        out[i] = ((key >> shift) << bits) | (i * np.int64(bits > 0))
+
+
+def pack_cells(xyz, origin, fine, shift, bits, out):
+    """Each point's Morton key of cells of edge ``fine`` without its low ``shift`` bits, with the
+    point index in the low ``bits`` (0: none), into ``out``."""
+    (_pack_cells_pdep if FAST_PDEP else _pack_cells)(xyz, origin, fine, shift, bits, out)
+
+
+# _spread of 0..7
+_SPREAD3 = np.array([0, 1, 8, 9, 64, 65, 72, 73], dtype=np.int64)
+
+
 @nb.njit(cache=True, parallel=True)
 def _gather(xyz, origin, fine, order, shift, bits, like, sub):
     """Turn ``order`` (indices in its low ``bits`` under the keys' high bits, as packed by
@@ -363,7 +413,8 @@ def _gather(xyz, origin, fine, order, shift, bits, like, sub):
         ix = np.int64(x * inv) & 7
         iy = np.int64(y * inv) & 7
         iz = np.int64(z * inv) & 7
-        keys[t] = (high << shift) | (morton(ix, iy, iz) & low_mask)
+        low = _SPREAD3[ix] | (_SPREAD3[iy] << 1) | (_SPREAD3[iz] << 2)
+        keys[t] = (high << shift) | (low & low_mask)
         points[t, 0] = xyz[j, 0] - sub[0]
         points[t, 1] = xyz[j, 1] - sub[1]
         points[t, 2] = xyz[j, 2] - sub[2]
@@ -444,11 +495,11 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
     shift = max(0, key_bits + bits - 63)
     if shift > MAX_RUN_BITS:
         keys = np.empty(n, dtype=np.int64)
-        _pack_cells(xyz, origin, fine, 0, 0, keys)
+        pack_cells(xyz, origin, fine, 0, 0, keys)
         order = np.argsort(keys, kind="stable")
         return order, keys[order], gather_local(xyz, order, origin) if local else gather_rows(xyz, order)
     order = np.empty(n, dtype=np.int64)
-    _pack_cells(xyz, origin, fine, shift, bits, order)
+    pack_cells(xyz, origin, fine, shift, bits, order)
     order.sort()
     like = np.empty((0, 3), np.float32 if local else np.float64)
     keys, points = _gather(xyz, origin, fine, order, shift, bits, like, origin if local else np.zeros(3))

@@ -268,6 +268,26 @@ def test_grid_points_are_in_stable_key_order(seed, n, extent, clustered):
     assert np.array_equal(local.local, (xyz[expected] - grid.origin).astype(np.float32))
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2 ** 31), st.integers(1, 2000), st.floats(2.0 ** -6, 2.0 ** 14), st.integers(0, 9))
+def test_both_ways_of_packing_cell_keys_agree(seed, n, extent, shift):
+    from extractors.grid import FAST_PDEP, _SPREAD3, _pack_cells, _pack_cells_pdep, _spread, morton
+
+    assert _SPREAD3.tolist() == [_spread(v) for v in range(8)]
+    rng = np.random.default_rng(seed)
+    xyz = rng.uniform(0, extent, (n, 3))
+    origin, fine, bits = xyz.min(0) - 1.0, extent / 2 ** 15, 11
+    portable = np.empty(n, np.int64)
+    _pack_cells(xyz, origin, fine, shift, bits, portable)
+    ijk = ((xyz - origin) * (1.0 / fine)).astype(np.int64)
+    expected = np.array([(morton(*c) >> shift) << bits for c in ijk]) | np.arange(n)
+    assert np.array_equal(portable, expected)
+    if FAST_PDEP:       # the bit-deposit path gives the same keys
+        deposit = np.empty(n, np.int64)
+        _pack_cells_pdep(xyz, origin, fine, shift, bits, deposit)
+        assert np.array_equal(deposit, portable)
+
+
 def test_grid_orders_a_long_run_of_shared_high_key_bits():
     from extractors.grid import MortonGrid, morton
 
