@@ -93,13 +93,13 @@ def gather_rows(src, idx):
 
 @nb.njit(cache=True, parallel=True)
 def gather_local(src, idx, origin):
-    """``src[idx] - origin`` for an (n, 3) array, as float32, in parallel."""
-    out = np.empty((idx.shape[0], 3), dtype=np.float32)
+    """``(src[idx] - origin).T`` for an (n, 3) array, as float32 columns (3, n), in parallel."""
+    out = np.empty((3, idx.shape[0]), dtype=np.float32)
     for t in nb.prange(idx.shape[0]):
         j = idx[t]
-        out[t, 0] = src[j, 0] - origin[0]
-        out[t, 1] = src[j, 1] - origin[1]
-        out[t, 2] = src[j, 2] - origin[2]
+        out[0, t] = src[j, 0] - origin[0]
+        out[1, t] = src[j, 1] - origin[1]
+        out[2, t] = src[j, 2] - origin[2]
     return out
 
 
@@ -391,34 +391,52 @@ def pack_cells(xyz, origin, fine, shift, bits, out):
 _SPREAD3 = np.array([0, 1, 8, 9, 64, 65, 72, 73], dtype=np.int64)
 
 
+@nb.njit(cache=True, inline="always")
+def _sorted_key(xyz, j, origin, inv, high, shift):
+    """A point's full key from the high bits it was sorted by and its own low bits: these
+    interleave the low 3 bits of each axis (shift <= MAX_RUN_BITS)."""
+    ix = np.int64((xyz[j, 0] - origin[0]) * inv) & 7
+    iy = np.int64((xyz[j, 1] - origin[1]) * inv) & 7
+    iz = np.int64((xyz[j, 2] - origin[2]) * inv) & 7
+    low = _SPREAD3[ix] | (_SPREAD3[iy] << 1) | (_SPREAD3[iz] << 2)
+    return (high << shift) | (low & ((np.int64(1) << shift) - 1))
+
+
 @nb.njit(cache=True, parallel=True)
-def _gather(xyz, origin, fine, order, shift, bits, like, sub):
+def _gather(xyz, origin, fine, order, shift, bits):
     """Turn ``order`` (indices in its low ``bits`` under the keys' high bits, as packed by
-    :func:`_pack_cells`) into plain indices, with the points less ``sub`` (of ``like``'s
-    dtype) and their keys."""
+    :func:`_pack_cells`) into plain indices, with the points and their keys."""
     inv = 1.0 / fine
     mask = (np.int64(1) << bits) - 1
-    low_mask = (np.int64(1) << shift) - 1
     n = order.shape[0]
     keys = np.empty(n, dtype=np.int64)
-    points = np.empty((n, 3), dtype=like.dtype)
+    points = np.empty((n, 3), dtype=np.float64)
     for t in nb.prange(n):
         j = order[t] & mask
-        high = order[t] >> bits
+        keys[t] = _sorted_key(xyz, j, origin, inv, order[t] >> bits, shift)
         order[t] = j
-        x = xyz[j, 0] - origin[0]
-        y = xyz[j, 1] - origin[1]
-        z = xyz[j, 2] - origin[2]
-        # the key's low bits interleave the low 3 bits of each axis (shift <= MAX_RUN_BITS)
-        ix = np.int64(x * inv) & 7
-        iy = np.int64(y * inv) & 7
-        iz = np.int64(z * inv) & 7
-        low = _SPREAD3[ix] | (_SPREAD3[iy] << 1) | (_SPREAD3[iz] << 2)
-        keys[t] = (high << shift) | (low & low_mask)
-        points[t, 0] = xyz[j, 0] - sub[0]
-        points[t, 1] = xyz[j, 1] - sub[1]
-        points[t, 2] = xyz[j, 2] - sub[2]
+        points[t, 0] = xyz[j, 0]
+        points[t, 1] = xyz[j, 1]
+        points[t, 2] = xyz[j, 2]
     return keys, points
+
+
+@nb.njit(cache=True, parallel=True)
+def _gather_local(xyz, origin, fine, order, shift, bits):
+    """:func:`_gather` with the points as float32 offsets from ``origin``, in columns (3, n)."""
+    inv = 1.0 / fine
+    mask = (np.int64(1) << bits) - 1
+    n = order.shape[0]
+    keys = np.empty(n, dtype=np.int64)
+    local = np.empty((3, n), dtype=np.float32)
+    for t in nb.prange(n):
+        j = order[t] & mask
+        keys[t] = _sorted_key(xyz, j, origin, inv, order[t] >> bits, shift)
+        order[t] = j
+        local[0, t] = xyz[j, 0] - origin[0]
+        local[1, t] = xyz[j, 1] - origin[1]
+        local[2, t] = xyz[j, 2] - origin[2]
+    return keys, local
 
 
 @nb.njit(cache=True, parallel=True)
@@ -487,7 +505,7 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
     numpy sorts int64 values with SIMD several times faster than it argsorts
     them, so the point index goes into the values' low bits and as many of the
     keys' high bits as fit above it; the runs of equal high bits (a few points)
-    are then put in full key order. No array of unsorted keys is kept: fresh
+    are then put in full key order. Local points come as columns (3, n). No array of unsorted keys is kept: fresh
     memory costs page faults.
     """
     n = xyz.shape[0]
@@ -501,10 +519,9 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
     order = np.empty(n, dtype=np.int64)
     pack_cells(xyz, origin, fine, shift, bits, order)
     order.sort()
-    like = np.empty((0, 3), np.float32 if local else np.float64)
-    keys, points = _gather(xyz, origin, fine, order, shift, bits, like, origin if local else np.zeros(3))
+    keys, points = (_gather_local if local else _gather)(xyz, origin, fine, order, shift, bits)
     if shift:
-        _order_runs(shift, order, keys, points)
+        _order_runs(shift, order, keys, points.T if local else points)
     return order, keys, points
 
 
@@ -536,10 +553,10 @@ class MortonGrid:
         Number of halvings below level 0; reduced automatically so that keys
         fit 21 bits per axis.
     local : bool
-        Keep the sorted points as float32 offsets from ``origin`` (``local``,
-        half the memory; about 10 um of rounding over a 150 m scene) instead of
-        float64 coordinates (``points``). Searches that only need neighbour
-        offsets read half the bytes.
+        Keep the sorted points as float32 offsets from ``origin``, in columns
+        (``local``, shape (3, n): half the memory, about 10 um of rounding over a
+        150 m scene) instead of float64 coordinates (``points``). Searches that
+        only need neighbour offsets read half the bytes, a vector at a time.
     """
 
     def __init__(self, xyz: np.ndarray, cell_size: float, depth: int = 5, local: bool = False):

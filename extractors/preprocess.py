@@ -19,6 +19,9 @@ from dataclasses import asdict, dataclass, field
 
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba.core import types
+from numba.extending import intrinsic
 
 from .grid import MortonGrid, block_cells, demorton, gather_rows, neighbour_cells
 
@@ -302,6 +305,31 @@ def _eig3_batch(cov, n, out, bad):
         bad[t] = not ok
 
 
+@intrinsic
+def _sub8(typingctx, src, row, start, dst, at, off):
+    """``dst[at:at + 8] = src[row, start:start + 8] - off`` as one 8-wide vector (float32; no
+    bounds checks). numba leaves LLVM's SLP vectoriser off, and its loop vectoriser will not
+    take 8 iterations with possibly aliasing arrays."""
+    def codegen(context, builder, sig, args):
+        s_ary = context.make_array(sig.args[0])(context, builder, args[0])
+        d_ary = context.make_array(sig.args[3])(context, builder, args[3])
+        row_len = builder.extract_value(s_ary.shape, 1)
+        first = builder.add(builder.mul(args[1], row_len), args[2])
+        vec = ir.VectorType(ir.FloatType(), 8)
+        src_ptr = builder.bitcast(builder.gep(s_ary.data, [first]), vec.as_pointer())
+        dst_ptr = builder.bitcast(builder.gep(d_ary.data, [args[4]]), vec.as_pointer())
+        lane = builder.insert_element(ir.Constant(vec, ir.Undefined), args[5], ir.Constant(ir.IntType(32), 0))
+        splat = builder.shuffle_vector(lane, ir.Constant(vec, ir.Undefined),
+                                       ir.Constant(ir.VectorType(ir.IntType(32), 8), [0] * 8))
+        builder.store(builder.fsub(builder.load(src_ptr, align=4), splat), dst_ptr, align=4)
+        return context.get_dummy_value()
+    if not (isinstance(src, types.Array) and src.dtype == types.float32 and src.ndim == 2 and src.layout == "C"
+            and isinstance(dst, types.Array) and dst.dtype == types.float32 and dst.ndim == 1
+            and dst.layout == "C" and off == types.float32):
+        return None
+    return types.void(src, types.intp, types.intp, dst, types.intp, types.float32), codegen
+
+
 # Newton steps from 0 in :func:`_eig3_batch`; a surface's smallest root converges in 3 to 5.
 NEWTON_STEPS = 8
 
@@ -329,6 +357,7 @@ def _normals_at_level(local, cells, begin, end, brk, brv, brick_cells, size, tod
     the input order (``order[i]``) through :func:`_emit`.
     """
     r2 = np.float32(radius * radius)
+    npts_all = local.shape[1]
     nchunk = (todo_cells.shape[0] + CHUNK - 1) // CHUNK
     for ch in nb.prange(nchunk):
       # scratch buffers live for a chunk of cells: allocating per cell costs more than the search
@@ -392,8 +421,8 @@ def _normals_at_level(local, cells, begin, end, brk, brv, brick_cells, size, tod
                 total += end[j] - begin[j]
                 m += 1
         padded = (total + 15) & ~15
-        if padded > cap:
-            cap = 2 * padded
+        if padded + 8 > cap:
+            cap = 2 * padded + 8
             qx = np.empty(cap, dtype=np.float32)
             qy = np.empty(cap, dtype=np.float32)
             qz = np.empty(cap, dtype=np.float32)
@@ -404,12 +433,23 @@ def _normals_at_level(local, cells, begin, end, brk, brv, brick_cells, size, tod
         oz = np.float32((cz + 0.5) * size)
         t = 0
         for b in range(m):
-            for q in range(rs[b], re[b]):
-                qx[t] = local[q, 0] - ox
-                qy[t] = local[q, 1] - oy
-                qz[t] = local[q, 2] - oz
-                qq[t] = qx[t] * qx[t] + qy[t] * qy[t] + qz[t] * qz[t]
-                t += 1
+            q0 = rs[b]
+            run = re[b] - q0
+            if q0 + run + 8 <= npts_all:
+                # whole vectors of 8 read past the run's end; the next run (or the dummies)
+                # overwrites what lands past it
+                for c0 in range(0, run, 8):
+                    _sub8(local, 0, q0 + c0, qx, t + c0, ox)
+                    _sub8(local, 1, q0 + c0, qy, t + c0, oy)
+                    _sub8(local, 2, q0 + c0, qz, t + c0, oz)
+            else:
+                for u in range(run):
+                    qx[t + u] = local[0, q0 + u] - ox
+                    qy[t + u] = local[1, q0 + u] - oy
+                    qz[t + u] = local[2, q0 + u] - oz
+            t += run
+        for q in range(total):
+            qq[q] = qx[q] * qx[q] + qy[q] * qy[q] + qz[q] * qz[q]
         # far dummies fill the last vector: no scalar tail in the sweeps
         for q in range(total, padded):
             qx[q] = np.float32(1e15)
@@ -432,9 +472,9 @@ def _normals_at_level(local, cells, begin, end, brk, brv, brick_cells, size, tod
           nb2 = min(2, nw - b0)
           for k in range(2):
               i = widx[b0 + min(k, nb2 - 1)]
-              bx[k] = local[i, 0] - ox
-              by[k] = local[i, 1] - oy
-              bz[k] = local[i, 2] - oz
+              bx[k] = local[0, i] - ox
+              by[k] = local[1, i] - oy
+              bz[k] = local[2, i] - oz
               # every point outside the block is farther than g
               g = min(half - abs(bx[k]), half - abs(by[k]), half - abs(bz[k]))
               # the last level's cells are at least the radius: its blocks hold every neighbour
@@ -675,8 +715,8 @@ def _emit(i, j, l0, l1, l2, nx, ny, nz, use, local, min_nn, degenerate_ratio, or
     ok = use >= min_nn and l2 > 0 and l1 > degenerate_ratio * l2
     if use_origins:
         k = scanner[j]
-        flip = (nx * (origins[k, 0] - local[i, 0]) + ny * (origins[k, 1] - local[i, 1])
-                + nz * (origins[k, 2] - local[i, 2])) < 0
+        flip = (nx * (origins[k, 0] - local[0, i]) + ny * (origins[k, 1] - local[1, i])
+                + nz * (origins[k, 2] - local[2, i])) < 0
     else:
         flip = nz < 0
     sgn = -1.0 if flip else 1.0

@@ -263,9 +263,9 @@ def test_grid_points_are_in_stable_key_order(seed, n, extent, clustered):
     assert np.array_equal(grid.points, xyz[expected])
     # the float32 frame holds the same points, in the same order, as offsets from the origin
     local = MortonGrid(xyz, 1.0, depth=6, local=True)
-    assert local.points is None and local.local.dtype == np.float32
+    assert local.points is None and local.local.dtype == np.float32 and local.local.flags.c_contiguous
     assert np.array_equal(local.order, expected) and np.array_equal(local.keys, keys[expected])
-    assert np.array_equal(local.local, (xyz[expected] - grid.origin).astype(np.float32))
+    assert np.array_equal(local.local, (xyz[expected] - grid.origin).astype(np.float32).T)
 
 
 @settings(max_examples=40, deadline=None)
@@ -302,4 +302,4 @@ def test_grid_orders_a_long_run_of_shared_high_key_bits():
     assert np.array_equal(grid.order, np.argsort(keys, kind="stable"))
     assert np.array_equal(grid.points, xyz[grid.order])
     local = MortonGrid(xyz, 1.0, depth=6, local=True)
-    assert np.array_equal(local.local, (grid.points - grid.origin).astype(np.float32))
+    assert np.array_equal(local.local, (grid.points - grid.origin).astype(np.float32).T)
