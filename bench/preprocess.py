@@ -7,7 +7,10 @@ and neighbour count:
   - PCA normals vs Open3D ``estimate_normals(KDTreeSearchParamHybrid)``
     (median angle between the two, sign ignored);
   - peak memory of ``preprocess`` on a 10M-point scan, in a child process.
-SSS's times and Open3D's normals are the best of 3 runs; Open3D's filter runs once (minutes).
+SSS's filter times are the best of 3 runs, Open3D's filter runs once (minutes); the normals
+of both run in interleaved rounds (5 on the scan, 3 on the surface sample: Open3D takes about
+a minute there), so that a slow spell of the machine hits both, and print the best and the
+median of each.
 
     python bench/preprocess.py [--points 5000000] [--memory-points 10000000]
 """
@@ -30,6 +33,7 @@ from extractors.synthetic import surface_sample, synthetic_scan  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from timing import best_of as timed  # noqa: E402
+from timing import interleaved  # noqa: E402
 
 MEMORY_CHILD = """
 import resource, sys, time
@@ -43,8 +47,9 @@ print(len(c), r.stats["kept_points"], round(time.perf_counter() - t, 2),
 """
 
 
-def compare(xyz, p: PreprocessParams, o3d, open3d_filter: bool) -> None:
-    """Print SSS against Open3D on one cloud: radius filter, then normals."""
+def compare(xyz, p: PreprocessParams, o3d, open3d_filter: bool, normal_rounds: int) -> None:
+    """Print SSS against Open3D on one cloud: radius filter, then normals (``normal_rounds``
+    rounds of SSS then Open3D, interleaved)."""
     t_ours_f, keep = timed(lambda: radius_filter(xyz, radius=p.filter_radius, min_neighbours=p.min_neighbours),
                            repeat=3)
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(xyz))
@@ -58,16 +63,19 @@ def compare(xyz, p: PreprocessParams, o3d, open3d_filter: bool) -> None:
         print(f"radius filter:  SSS {t_ours_f:7.2f} s   Open3D {t_o3d_f:7.2f} s   ratio {t_o3d_f / t_ours_f:6.1f}x   "
               f"same points kept: {np.array_equal(keep, expected)} ({keep.sum()} kept)")
 
-    t_ours_n, nrm = timed(lambda: estimate_normals(xyz, radius=p.normal_radius, max_neighbours=p.normal_neighbours),
-                          repeat=3)
-    t_o3d_n, _ = timed(lambda: pc.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(
-        radius=p.normal_radius, max_nn=p.normal_neighbours)), repeat=3)
+    (t_ours_n, med_ours, nrm), (t_o3d_n, med_o3d, _) = interleaved([
+        lambda: estimate_normals(xyz, radius=p.normal_radius, max_neighbours=p.normal_neighbours),
+        lambda: pc.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=p.normal_radius,
+                                                                         max_nn=p.normal_neighbours))],
+        normal_rounds)
     on = np.asarray(pc.normals)
     v = nrm.valid
     cos = np.abs(np.einsum("ij,ij->i", on[v], nrm.normals[v].astype(np.float64)))
     ang = np.degrees(np.arccos(np.clip(cos, 0, 1)))
     print(f"normals:        SSS {t_ours_n:7.2f} s   Open3D {t_o3d_n:7.2f} s   ratio {t_o3d_n / t_ours_n:6.1f}x   "
           f"median angle {np.median(ang):.3f} deg (90th pct {np.percentile(ang, 90):.2f})")
+    print(f"                best of {normal_rounds} interleaved rounds; medians SSS {med_ours:.2f} s, "
+          f"Open3D {med_o3d:.2f} s, ratio {med_o3d / med_ours:.1f}x")
 
 
 def main(argv=None) -> None:
@@ -90,12 +98,12 @@ def main(argv=None) -> None:
     estimate_normals(scan.cloud.xyz[:2000])
     print(f"\n1. synthetic scan: {len(scan.cloud)} points from 3 scanners "
           f"(step {scan.model.angular_step_deg:.3f} deg) in {t_scan:.1f} s")
-    compare(scan.cloud.xyz, p, o3d, open3d_filter=not args.skip_open3d_filter)
+    compare(scan.cloud.xyz, p, o3d, open3d_filter=not args.skip_open3d_filter, normal_rounds=5)
     if args.surface_points:
         surf = surface_sample(scan.scene, args.surface_points, seed=0)
         print(f"\n2. surface sample: {len(surf)} points drawn uniformly by area from the same scene "
               f"(no occlusion, even density)")
-        compare(surf.xyz, p, o3d, open3d_filter=True)
+        compare(surf.xyz, p, o3d, open3d_filter=True, normal_rounds=3)
         del surf
     del scan
 

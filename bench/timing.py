@@ -11,3 +11,17 @@ def best_of(fn, repeat: int = 1):
         out = fn()
         best = min(best, time.perf_counter() - t)
     return best, out
+
+
+def interleaved(fns, repeat: int):
+    """Run each of ``fns`` in turn, ``repeat`` rounds, so that a slow spell of the machine (the
+    VM's neighbours, memory compaction) falls on every side alike. Per function: the best and
+    the median wall time, and its last result."""
+    times = [[] for _ in fns]
+    outs = [None] * len(fns)
+    for _ in range(repeat):
+        for k, fn in enumerate(fns):
+            t = time.perf_counter()
+            outs[k] = fn()
+            times[k].append(time.perf_counter() - t)
+    return [(min(ts), sorted(ts)[len(ts) // 2], out) for ts, out in zip(times, outs)]

@@ -79,6 +79,21 @@ def bounds(xyz):
     return out_lo, out_hi
 
 
+@nb.njit(cache=True)
+def empty(shape, dtype):
+    """``np.empty`` from numba's allocator: numpy advises transparent huge pages for arrays of
+    4 MB and more, and where another program has fragmented memory the kernel compacts it on
+    their first touch (0.2 to 0.6 s of system time per normals call on this VM after Open3D
+    ran, against 0.1 to 0.2 s with plain pages; one-off)."""
+    return np.empty(shape, dtype)
+
+
+@nb.njit(cache=True)
+def zeros(shape, dtype):
+    """``np.zeros`` from numba's allocator (see :func:`empty`)."""
+    return np.zeros(shape, dtype)
+
+
 @nb.njit(cache=True, parallel=True)
 def gather_rows(src, idx):
     """``src[idx]`` for an (n, 3) array, as float64, in parallel (numpy's fancy indexing is serial)."""
@@ -443,7 +458,8 @@ def _gather_local(xyz, origin, fine, order, shift, bits):
 def _order_runs(shift, order, keys, points):
     """Put each run of equal ``keys >> shift`` (sorted by those high bits only, ties in input
     order) in full key order, ties in input order, in place: short runs (the usual few points)
-    by insertion, longer ones by a stable argsort."""
+    by insertion, longer ones by a stable argsort. ``points`` is (n, 3): rows, or the
+    transposed view of columns."""
     n = keys.shape[0]
     nchunk = 256
     step = (n + nchunk - 1) // nchunk
@@ -505,8 +521,8 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
     numpy sorts int64 values with SIMD several times faster than it argsorts
     them, so the point index goes into the values' low bits and as many of the
     keys' high bits as fit above it; the runs of equal high bits (a few points)
-    are then put in full key order. Local points come as columns (3, n). No array of unsorted keys is kept: fresh
-    memory costs page faults.
+    are then put in full key order. Local points come as columns (3, n). No array
+    of unsorted keys is kept: fresh memory costs page faults.
     """
     n = xyz.shape[0]
     bits = max(1, int(n - 1).bit_length())
@@ -516,7 +532,7 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
         pack_cells(xyz, origin, fine, 0, 0, keys)
         order = np.argsort(keys, kind="stable")
         return order, keys[order], gather_local(xyz, order, origin) if local else gather_rows(xyz, order)
-    order = np.empty(n, dtype=np.int64)
+    order = empty(n, np.int64)
     pack_cells(xyz, origin, fine, shift, bits, order)
     order.sort()
     keys, points = (_gather_local if local else _gather)(xyz, origin, fine, order, shift, bits)

@@ -23,7 +23,7 @@ from llvmlite import ir
 from numba.core import types
 from numba.extending import intrinsic
 
-from .grid import MortonGrid, block_cells, demorton, gather_rows, neighbour_cells
+from .grid import MortonGrid, block_cells, demorton, empty, gather_rows, neighbour_cells, zeros
 
 
 @dataclass(frozen=True)
@@ -783,7 +783,7 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
     near_level = np.empty_like(level_of_cell0)
     _neighbourhood_max(lvl0.cells, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, level_of_cell0, near_level)
     # each point starts at the level chosen for its level-0 cell
-    point_level = np.empty(n, dtype=np.int8)
+    point_level = empty(n, np.int8)
     _point_levels(lvl0.begin, lvl0.end, level_of_cell0, point_level)
     # points that start at each level or finer
     at_or_finer = np.cumsum(np.bincount(level_of_cell0, weights=lvl0.end - lvl0.begin,
@@ -797,9 +797,9 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
         if use_origins and (sc.min() < 0 or sc.max() >= len(o)):
             raise ValueError(f"scanner index out of range 0..{len(o) - 1}")
     o = o - grid.origin     # in the grid's frame, like its points
-    out = Normals(np.empty((n, 3), np.float32), np.empty(n, np.float32), np.empty(n, np.float32),
-                  np.empty(n, np.int32), np.empty(n, np.bool_))
-    resolved = np.zeros(n, dtype=np.bool_)
+    out = Normals(empty((n, 3), np.float32), empty(n, np.float32), empty(n, np.float32), empty(n, np.int32),
+                  empty(n, np.bool_))
+    resolved = zeros(n, np.bool_)
     done = 0
     # level 0 blocks reach past the radius, so every point resolves there at the latest
     for level in range(grid.depth, -1, -1):
