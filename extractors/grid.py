@@ -11,6 +11,7 @@ dozen distance computations per point.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numba as nb
@@ -92,6 +93,15 @@ def empty(shape, dtype):
 def zeros(shape, dtype):
     """``np.zeros`` from numba's allocator (see :func:`empty`)."""
     return np.zeros(shape, dtype)
+
+
+@nb.njit(cache=True, nogil=True)
+def _page_in(a, b):
+    """Write a byte on every 4 KB page of ``a`` and ``b``: the kernel maps them now."""
+    for i in range(0, a.shape[0], 4096):
+        a[i] = 0
+    for i in range(0, b.shape[0], 4096):
+        b[i] = 0
 
 
 @nb.njit(cache=True, parallel=True)
@@ -418,14 +428,13 @@ def _sorted_key(xyz, j, origin, inv, high, shift):
 
 
 @nb.njit(cache=True, parallel=True)
-def _gather(xyz, origin, fine, order, shift, bits):
+def _gather(xyz, origin, fine, order, shift, bits, keys, points):
     """Turn ``order`` (indices in its low ``bits`` under the keys' high bits, as packed by
-    :func:`_pack_cells`) into plain indices, with the points and their keys."""
+    :func:`_pack_cells`) into plain indices, writing the sorted points and their keys into
+    ``points`` and ``keys``."""
     inv = 1.0 / fine
     mask = (np.int64(1) << bits) - 1
     n = order.shape[0]
-    keys = np.empty(n, dtype=np.int64)
-    points = np.empty((n, 3), dtype=np.float64)
     for t in nb.prange(n):
         j = order[t] & mask
         keys[t] = _sorted_key(xyz, j, origin, inv, order[t] >> bits, shift)
@@ -433,17 +442,14 @@ def _gather(xyz, origin, fine, order, shift, bits):
         points[t, 0] = xyz[j, 0]
         points[t, 1] = xyz[j, 1]
         points[t, 2] = xyz[j, 2]
-    return keys, points
 
 
 @nb.njit(cache=True, parallel=True)
-def _gather_local(xyz, origin, fine, order, shift, bits):
+def _gather_local(xyz, origin, fine, order, shift, bits, keys, local):
     """:func:`_gather` with the points as float32 offsets from ``origin``, in columns (3, n)."""
     inv = 1.0 / fine
     mask = (np.int64(1) << bits) - 1
     n = order.shape[0]
-    keys = np.empty(n, dtype=np.int64)
-    local = np.empty((3, n), dtype=np.float32)
     for t in nb.prange(n):
         j = order[t] & mask
         keys[t] = _sorted_key(xyz, j, origin, inv, order[t] >> bits, shift)
@@ -451,7 +457,6 @@ def _gather_local(xyz, origin, fine, order, shift, bits):
         local[0, t] = xyz[j, 0] - origin[0]
         local[1, t] = xyz[j, 1] - origin[1]
         local[2, t] = xyz[j, 2] - origin[2]
-    return keys, local
 
 
 @nb.njit(cache=True, parallel=True)
@@ -509,6 +514,9 @@ def _order_runs(shift, order, keys, points):
             r0 = r1
 
 
+# Clouds from this size on page in the gather's arrays during the sort.
+PAGE_IN_POINTS = 1 << 20
+
 # Key bits left out of the value sort at most (each run of up to 2**9 cells is ordered after
 # it); more, and the grid takes a stable argsort of the keys.
 MAX_RUN_BITS = 9
@@ -534,8 +542,19 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
         return order, keys[order], gather_local(xyz, order, origin) if local else gather_rows(xyz, order)
     order = empty(n, np.int64)
     pack_cells(xyz, origin, fine, shift, bits, order)
-    order.sort()
-    keys, points = (_gather_local if local else _gather)(xyz, origin, fine, order, shift, bits)
+    keys = empty(n, np.int64)
+    points = empty((3, n), np.float32) if local else empty((n, 3), np.float64)
+    if n >= PAGE_IN_POINTS:
+        # numpy's sort runs on one core: the other maps the gather's arrays meanwhile (every fresh
+        # page costs a fault; one-off, right after an Open3D run: 1.08-1.13 -> 1.01-1.07 s per
+        # normals call on the 5M scan)
+        with ThreadPoolExecutor(1) as pool:
+            paged = pool.submit(_page_in, keys.view(np.uint8), points.reshape(-1).view(np.uint8))
+            order.sort()
+            paged.result()
+    else:
+        order.sort()
+    (_gather_local if local else _gather)(xyz, origin, fine, order, shift, bits, keys, points)
     if shift:
         _order_runs(shift, order, keys, points.T if local else points)
     return order, keys, points

@@ -288,6 +288,20 @@ def test_both_ways_of_packing_cell_keys_agree(seed, n, extent, shift):
         assert np.array_equal(deposit, portable)
 
 
+def test_grid_pages_in_its_arrays_during_the_sort_without_changing_them(monkeypatch):
+    import extractors.grid as grid_module
+    from extractors.grid import MortonGrid
+
+    rng = np.random.default_rng(5)
+    xyz = rng.uniform(0, 300, (20000, 3))
+    plain = MortonGrid(xyz, 1.0, depth=6, local=True)
+    monkeypatch.setattr(grid_module, "PAGE_IN_POINTS", 1)      # the path big clouds take
+    paged = MortonGrid(xyz, 1.0, depth=6, local=True)
+    assert np.array_equal(paged.order, plain.order) and np.array_equal(paged.keys, plain.keys)
+    assert np.array_equal(paged.local, plain.local)
+    assert np.array_equal(MortonGrid(xyz, 1.0, depth=6).points, xyz[plain.order])
+
+
 def test_grid_orders_a_long_run_of_shared_high_key_bits():
     from extractors.grid import MortonGrid, morton
 
