@@ -105,26 +105,20 @@ def _page_in(a, b):
 
 
 @nb.njit(cache=True, parallel=True)
+def _take_rows(src, idx, sub, out):
+    """``out[:] = src[idx] - sub`` for (n, 3) arrays (``out`` may be a transposed view of columns)."""
+    for t in nb.prange(idx.shape[0]):
+        j = idx[t]
+        out[t, 0] = src[j, 0] - sub[0]
+        out[t, 1] = src[j, 1] - sub[1]
+        out[t, 2] = src[j, 2] - sub[2]
+
+
+@nb.njit(cache=True)
 def gather_rows(src, idx):
     """``src[idx]`` for an (n, 3) array, as float64, in parallel (numpy's fancy indexing is serial)."""
     out = np.empty((idx.shape[0], 3), dtype=np.float64)
-    for t in nb.prange(idx.shape[0]):
-        j = idx[t]
-        out[t, 0] = src[j, 0]
-        out[t, 1] = src[j, 1]
-        out[t, 2] = src[j, 2]
-    return out
-
-
-@nb.njit(cache=True, parallel=True)
-def gather_local(src, idx, origin):
-    """``(src[idx] - origin).T`` for an (n, 3) array, as float32 columns (3, n), in parallel."""
-    out = np.empty((3, idx.shape[0]), dtype=np.float32)
-    for t in nb.prange(idx.shape[0]):
-        j = idx[t]
-        out[0, t] = src[j, 0] - origin[0]
-        out[1, t] = src[j, 1] - origin[1]
-        out[2, t] = src[j, 2] - origin[2]
+    _take_rows(src, idx, np.zeros(3), out)
     return out
 
 
@@ -396,7 +390,7 @@ _AXIS_BITS = 0x1249249249249249     # every third bit: where one axis goes in a 
 
 @nb.njit(cache=True, parallel=True)
 def _pack_cells_pdep(xyz, origin, fine, shift, bits, out):
-    """:func:`_pack_cells` with the Morton key from three bit deposits (5M points: ~0.06 -> ~0.02 s)."""
+    """:func:`_pack_cells` with the Morton key from three bit deposits (one instruction an axis)."""
     inv = 1.0 / fine
     m = np.int64(_AXIS_BITS)
     for i in nb.prange(xyz.shape[0]):
@@ -428,35 +422,20 @@ def _sorted_key(xyz, j, origin, inv, high, shift):
 
 
 @nb.njit(cache=True, parallel=True)
-def _gather(xyz, origin, fine, order, shift, bits, keys, points):
+def _gather(xyz, origin, fine, order, shift, bits, keys, rows, sub):
     """Turn ``order`` (indices in its low ``bits`` under the keys' high bits, as packed by
-    :func:`_pack_cells`) into plain indices, writing the sorted points and their keys into
-    ``points`` and ``keys``."""
+    :func:`_pack_cells`) into plain indices, writing the sorted keys into ``keys`` and the sorted
+    points less ``sub`` into ``rows`` ((n, 3): float64 rows, or the transposed view of float32
+    columns)."""
     inv = 1.0 / fine
     mask = (np.int64(1) << bits) - 1
-    n = order.shape[0]
-    for t in nb.prange(n):
+    for t in nb.prange(order.shape[0]):
         j = order[t] & mask
         keys[t] = _sorted_key(xyz, j, origin, inv, order[t] >> bits, shift)
         order[t] = j
-        points[t, 0] = xyz[j, 0]
-        points[t, 1] = xyz[j, 1]
-        points[t, 2] = xyz[j, 2]
-
-
-@nb.njit(cache=True, parallel=True)
-def _gather_local(xyz, origin, fine, order, shift, bits, keys, local):
-    """:func:`_gather` with the points as float32 offsets from ``origin``, in columns (3, n)."""
-    inv = 1.0 / fine
-    mask = (np.int64(1) << bits) - 1
-    n = order.shape[0]
-    for t in nb.prange(n):
-        j = order[t] & mask
-        keys[t] = _sorted_key(xyz, j, origin, inv, order[t] >> bits, shift)
-        order[t] = j
-        local[0, t] = xyz[j, 0] - origin[0]
-        local[1, t] = xyz[j, 1] - origin[1]
-        local[2, t] = xyz[j, 2] - origin[2]
+        rows[t, 0] = xyz[j, 0] - sub[0]
+        rows[t, 1] = xyz[j, 1] - sub[1]
+        rows[t, 2] = xyz[j, 2] - sub[2]
 
 
 @nb.njit(cache=True, parallel=True)
@@ -539,7 +518,11 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
         keys = np.empty(n, dtype=np.int64)
         pack_cells(xyz, origin, fine, 0, 0, keys)
         order = np.argsort(keys, kind="stable")
-        return order, keys[order], gather_local(xyz, order, origin) if local else gather_rows(xyz, order)
+        if not local:
+            return order, keys[order], gather_rows(xyz, order)
+        points = empty((3, n), np.float32)
+        _take_rows(xyz, order, origin, points.T)
+        return order, keys[order], points
     order = empty(n, np.int64)
     pack_cells(xyz, origin, fine, shift, bits, order)
     keys = empty(n, np.int64)
@@ -554,7 +537,8 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
             paged.result()
     else:
         order.sort()
-    (_gather_local if local else _gather)(xyz, origin, fine, order, shift, bits, keys, points)
+    _gather(xyz, origin, fine, order, shift, bits, keys, points.T if local else points,
+            origin if local else np.zeros(3))
     if shift:
         _order_runs(shift, order, keys, points.T if local else points)
     return order, keys, points
