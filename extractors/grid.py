@@ -122,28 +122,31 @@ def gather_rows(src, idx):
     return out
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def sorted_runs(keys, shift):
     """Start of each run of equal ``keys >> shift`` in a sorted key array (plus the end)."""
     n = keys.shape[0]
-    count = 1 if n else 0
-    for i in range(1, n):
-        if (keys[i] >> shift) != (keys[i - 1] >> shift):
-            count += 1
+    nchunk = max(1, min(64, n // 4096))
+    step = (n + nchunk - 1) // nchunk
+    per = np.zeros(nchunk + 1, dtype=np.int64)
+    for ch in nb.prange(nchunk):
+        a = ch * step
+        count = 0
+        for i in range(a, min(n, a + step)):
+            count += i == 0 or (keys[i] >> shift) != (keys[i - 1] >> shift)
+        per[ch + 1] = count
+    off = np.cumsum(per)
+    count = off[nchunk]
     starts = np.empty(count + 1, dtype=np.int64)
     cells = np.empty(count, dtype=np.int64)
-    if n == 0:
-        starts[0] = 0
-        return cells, starts
-    c = 0
-    starts[0] = 0
-    cells[0] = keys[0] >> shift
-    for i in range(1, n):
-        k = keys[i] >> shift
-        if k != (keys[i - 1] >> shift):
-            c += 1
-            starts[c] = i
-            cells[c] = k
+    for ch in nb.prange(nchunk):
+        a = ch * step
+        r = off[ch]
+        for i in range(a, min(n, a + step)):
+            if i == 0 or (keys[i] >> shift) != (keys[i - 1] >> shift):
+                starts[r] = i
+                cells[r] = keys[i] >> shift
+                r += 1
     starts[count] = n
     return cells, starts
 
@@ -438,36 +441,69 @@ def _gather(xyz, origin, fine, order, shift, bits, keys, rows, sub):
         rows[t, 2] = xyz[j, 2] - sub[2]
 
 
-@nb.njit(cache=True, parallel=True)
-def _order_runs(shift, order, keys, points):
-    """Put each run of equal ``keys >> shift`` (sorted by those high bits only, ties in input
-    order) in full key order, ties in input order, in place: short runs (the usual few points)
-    by insertion, longer ones by a stable argsort. ``points`` is (n, 3): rows, or the
-    transposed view of columns."""
+@nb.njit(cache=True)
+def _sort_run(r0, r1, low, order, keys, points):
+    """Sort one long run by its low key bits packed over the positions in the run."""
+    m = r1 - r0
+    packed = np.empty(m, dtype=np.int64)
+    for u in range(m):
+        packed[u] = ((keys[r0 + u] & low) << 32) | u     # runs hold < 2**32 points
+    packed.sort()
+    tk = np.empty(m, dtype=np.int64)
+    to = np.empty(m, dtype=np.int64)
+    tp = np.empty((m, 3), dtype=points.dtype)
+    for u in range(m):
+        v = r0 + (packed[u] & 0xFFFFFFFF)
+        tk[u] = keys[v]
+        to[u] = order[v]
+        tp[u, 0] = points[v, 0]
+        tp[u, 1] = points[v, 1]
+        tp[u, 2] = points[v, 2]
+    for u in range(m):
+        keys[r0 + u] = tk[u]
+        order[r0 + u] = to[u]
+        points[r0 + u, 0] = tp[u, 0]
+        points[r0 + u, 1] = tp[u, 1]
+        points[r0 + u, 2] = tp[u, 2]
+
+
+@nb.njit(cache=True)
+def _run_chunks(keys, shift, nchunk):
+    """``nchunk`` ranges [begin, end) covering ``keys`` that start and end at runs of equal
+    ``keys >> shift``."""
     n = keys.shape[0]
-    nchunk = 256
     step = (n + nchunk - 1) // nchunk
-    for ch in nb.prange(nchunk):
-        # a chunk owns the runs that start inside it
-        a = min(n, ch * step)
-        b = min(n, (ch + 1) * step)
-        while 0 < a < n and (keys[a] >> shift) == (keys[a - 1] >> shift):
-            a += 1
-        while b < n and (keys[b] >> shift) == (keys[b - 1] >> shift):
-            b += 1
-        r0 = a
+    begin = np.empty(nchunk, dtype=np.int64)
+    end = np.empty(nchunk, dtype=np.int64)
+    for ch in range(nchunk):
+        for side in range(2):
+            a = min(n, (ch + side) * step)
+            while 0 < a < n and (keys[a] >> shift) == (keys[a - 1] >> shift):
+                a += 1
+            if side == 0:
+                begin[ch] = a
+            else:
+                end[ch] = a
+    return begin, end
+
+
+@nb.njit(cache=True, parallel=True)
+def _order_runs(shift, order, keys, points, begin, end):
+    """Put each run of equal ``keys >> shift`` (sorted by those high bits only, ties in input
+    order) inside the ranges [begin, end) (whole runs) in full key order, ties in input order,
+    in place: short runs (the usual few points) by insertion, longer ones by sorting their low
+    key bits packed over their positions in the run. ``points`` is (n, 3): rows, or the
+    transposed view of columns."""
+    low = (np.int64(1) << shift) - 1
+    for ch in nb.prange(begin.shape[0]):
+        b = end[ch]
+        r0 = begin[ch]
         while r0 < b:
             r1 = r0 + 1
-            while r1 < n and (keys[r1] >> shift) == (keys[r0] >> shift):
+            while r1 < b and (keys[r1] >> shift) == (keys[r0] >> shift):
                 r1 += 1
             if r1 - r0 > 32:
-                perm = np.argsort(keys[r0:r1], kind="mergesort") + r0
-                k = keys[perm]
-                o = order[perm]
-                p = points[perm]
-                keys[r0:r1] = k
-                order[r0:r1] = o
-                points[r0:r1] = p
+                _sort_run(r0, r1, low, order, keys, points)
             else:
                 for t in range(r0 + 1, r1):
                     k = keys[t]
@@ -501,15 +537,17 @@ PAGE_IN_POINTS = 1 << 20
 MAX_RUN_BITS = 9
 
 
-def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: int, local: bool = False):
+def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: int, local: bool = False,
+                   lazy: bool = False):
     """The points in Morton order of their cells of edge ``fine``: ``order`` (a stable argsort
     of the keys), the sorted keys and points (float32 offsets from ``origin`` when ``local``).
 
     numpy sorts int64 values with SIMD several times faster than it argsorts
     them, so the point index goes into the values' low bits and as many of the
     keys' high bits as fit above it; the runs of equal high bits (a few points)
-    are then put in full key order. Local points come as columns (3, n). No array
-    of unsorted keys is kept: fresh memory costs page faults.
+    are then put in full key order, unless ``lazy``. Local points come as columns (3, n). No
+    array of unsorted keys is kept: fresh memory costs page faults. Also returns the key bits
+    left out of the value sort (0: the order is exact).
     """
     n = xyz.shape[0]
     bits = max(1, int(n - 1).bit_length())
@@ -519,10 +557,10 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
         pack_cells(xyz, origin, fine, 0, 0, keys)
         order = np.argsort(keys, kind="stable")
         if not local:
-            return order, keys[order], gather_rows(xyz, order)
+            return order, keys[order], gather_rows(xyz, order), 0
         points = empty((3, n), np.float32)
         _take_rows(xyz, order, origin, points.T)
-        return order, keys[order], points
+        return order, keys[order], points, 0
     order = empty(n, np.int64)
     pack_cells(xyz, origin, fine, shift, bits, order)
     keys = empty(n, np.int64)
@@ -539,9 +577,10 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
         order.sort()
     _gather(xyz, origin, fine, order, shift, bits, keys, points.T if local else points,
             origin if local else np.zeros(3))
-    if shift:
-        _order_runs(shift, order, keys, points.T if local else points)
-    return order, keys, points
+    if shift and not lazy:
+        _order_runs(shift, order, keys, points.T if local else points, *_run_chunks(keys, shift, 256))
+        shift = 0
+    return order, keys, points, shift
 
 
 @dataclass
@@ -576,16 +615,30 @@ class MortonGrid:
         (``local``, shape (3, n): half the memory, about 10 um of rounding over a
         150 m scene) instead of float64 coordinates (``points``). Searches that
         only need neighbour offsets read half the bytes, a vector at a time.
+    lazy : bool
+        Leave the finest levels' order to :meth:`refine`: when the key and the
+        point index do not fit one sorted value together, the points are sorted
+        by the key's high bits only, which keeps the cells of level
+        ``exact_from - 1`` and coarser contiguous; the runs inside a level-0
+        cell are put in full key order when a finer level there is asked for.
+        A search that needs the fine levels in a few places only skips ordering
+        the rest (on the 5M-point scan, 73 % of its points).
+    box : (lo, hi), optional
+        The per-axis minimum and maximum of ``xyz`` (:func:`bounds`), when the
+        caller has them.
     """
 
-    def __init__(self, xyz: np.ndarray, cell_size: float, depth: int = 5, local: bool = False):
+    def __init__(self, xyz: np.ndarray, cell_size: float, depth: int = 5, local: bool = False, lazy: bool = False,
+                 box: tuple[np.ndarray, np.ndarray] | None = None):
         xyz = np.ascontiguousarray(xyz, dtype=np.float64)
         if xyz.ndim != 2 or xyz.shape[1] != 3:
             raise ValueError(f"points must be an (n, 3) array, got shape {xyz.shape}")
         if not cell_size > 0:
             raise ValueError(f"cell size must be positive, got {cell_size}")
         self.n = xyz.shape[0]
-        lo, hi = bounds(xyz) if self.n else (np.zeros(3), np.zeros(3))
+        if box is None:
+            box = bounds(xyz) if self.n else (np.zeros(3), np.zeros(3))
+        lo, hi = (np.asarray(b, dtype=np.float64) for b in box)
         # level-0 cells are aligned on a multiple of cell_size so grids of the same size agree
         self.origin = np.floor(lo / cell_size) * cell_size - cell_size
         extent = float((hi - self.origin).max()) + cell_size
@@ -597,15 +650,50 @@ class MortonGrid:
         self.depth = depth
         self.fine = self.cell_size / 2 ** depth
         key_bits = 3 * max(int(v).bit_length() for v in (hi - self.origin) / self.fine + 1)
-        self.order, self.keys, sorted_xyz = _sorted_points(xyz, self.origin, self.fine, key_bits, local)
+        self.order, self.keys, sorted_xyz, self._loose = _sorted_points(
+            xyz, self.origin, self.fine, key_bits, local, lazy)
         self.points = None if local else sorted_xyz
         self.local = sorted_xyz if local else None
         self._levels: dict[int, Level] = {}
+        self._refined = None
+        if self._loose > 3 * depth:     # level-0 cells split runs: order them all now
+            self._order_all()
+
+    @property
+    def exact_from(self) -> int:
+        """The coarsest level whose cells need :meth:`refine` (``depth + 1``: none)."""
+        return self.depth + 1 - -(-self._loose // 3)
+
+    def _order_all(self):
+        if self._loose:
+            _order_runs(self._loose, self.order, self.keys, self._sorted_view(),
+                        *_run_chunks(self.keys, self._loose, 256))
+            self._loose = 0
+
+    def _sorted_view(self):
+        return self.local.T if self.local is not None else self.points
+
+    def refine(self, chosen0: np.ndarray):
+        """Put the points of the chosen level-0 cells in full key order (on a ``lazy`` grid;
+        no-op otherwise). Points move only inside their level-0 cell, and only the first
+        time that cell is refined."""
+        if not self._loose:
+            return
+        lv0 = self.level(0)
+        if self._refined is None:
+            self._refined = np.zeros(len(lv0.cells), dtype=bool)
+        chosen0 = np.asarray(chosen0, np.int64)
+        todo = chosen0[~self._refined[chosen0]]
+        if len(todo):
+            _order_runs(self._loose, self.order, self.keys, self._sorted_view(), lv0.begin[todo], lv0.end[todo])
+            self._refined[todo] = True
 
     def level(self, level: int) -> Level:
         """Cells of edge ``cell_size / 2**level`` (level 0 is the coarsest)."""
         if not 0 <= level <= self.depth:
             raise ValueError(f"level {level} outside 0..{self.depth}")
+        if level >= self.exact_from:
+            self.refine(np.arange(len(self.level(0).cells)))
         if level not in self._levels:
             shift = 3 * (self.depth - level)
             cells, starts = sorted_runs(self.keys, shift)
@@ -620,6 +708,8 @@ class MortonGrid:
         not a table of every fine cell of the cloud.
         """
         lv0 = self.level(0)
+        if level >= self.exact_from:
+            self.refine(chosen0)
         shift = 3 * (self.depth - level)
         cells, begin, end = _runs_within(self.keys, shift, np.append(lv0.begin, self.n), np.asarray(chosen0, np.int64))
         return Level(self.cell_size / 2 ** level, shift, cells, begin, end, *_build_bricks(cells))

@@ -237,9 +237,9 @@ def test_median_cell_count_is_the_median_over_the_sampled_points(seed, n, step, 
 
     xyz = np.random.default_rng(seed).normal(0, 1, (n, 3)) ** 3     # dense core, sparse tails
     sub = xyz[::step]
-    ijk = np.floor((sub - sub.min(0)) / cell).astype(np.int64)
+    ijk = np.floor((sub - xyz.min(0)) / cell).astype(np.int64)
     _, inverse, counts = np.unique(ijk, axis=0, return_inverse=True, return_counts=True)
-    assert _median_cell_count(xyz, step, cell) == np.median(counts[inverse.ravel()])
+    assert _median_cell_count(xyz, step, cell, xyz.min(0), xyz.max(0)) == np.median(counts[inverse.ravel()])
 
 
 @settings(max_examples=80, deadline=None)
@@ -276,7 +276,8 @@ def test_both_ways_of_packing_cell_keys_agree(seed, n, extent, shift):
     assert _SPREAD3.tolist() == [_spread(v) for v in range(8)]
     rng = np.random.default_rng(seed)
     xyz = rng.uniform(0, extent, (n, 3))
-    origin, fine, bits = xyz.min(0) - 1.0, extent / 2 ** 15, 11
+    fine, bits = extent / 2 ** 15, 11
+    origin = xyz.min(0) - fine      # cells up to 2**15 + 1 an axis: 48 key bits, 59 with the index
     portable = np.empty(n, np.int64)
     _pack_cells(xyz, origin, fine, shift, bits, portable)
     ijk = ((xyz - origin) * (1.0 / fine)).astype(np.int64)
@@ -317,3 +318,45 @@ def test_grid_orders_a_long_run_of_shared_high_key_bits():
     assert np.array_equal(grid.points, xyz[grid.order])
     local = MortonGrid(xyz, 1.0, depth=6, local=True)
     assert np.array_equal(local.local, (grid.points - grid.origin).astype(np.float32).T)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2 ** 31), st.integers(0, 40000), st.integers(1, 5000), st.integers(0, 6))
+def test_sorted_runs_match_numpy(seed, n, spread, shift):
+    from extractors.grid import sorted_runs
+
+    # the runs are counted and written in parallel chunks: runs crossing a chunk's edge count once
+    keys = np.sort(np.random.default_rng(seed).integers(0, spread, n))
+    cells, starts = sorted_runs(keys, shift)
+    high = keys >> shift
+    first = np.flatnonzero(np.r_[True, high[1:] != high[:-1]]) if n else np.zeros(0, np.int64)
+    assert np.array_equal(starts, np.r_[first, n]) and np.array_equal(cells, high[first])
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2 ** 31), st.integers(0, 40))
+def test_lazy_grid_puts_fine_levels_in_order_where_refined(seed, every):
+    from extractors.grid import MortonGrid
+
+    # 2 km wide at 1/64 m: 54 key bits and 15 index bits, 6 bits out of the value sort; clusters
+    # give runs of shared high bits with several points and ties
+    rng = np.random.default_rng(seed)
+    xyz = rng.uniform(0, 2048, (400, 3))[rng.integers(0, 400, 20000)] + rng.normal(0, 2.0 ** -6, (20000, 3))
+    xyz = np.vstack([xyz, [[3000.0] * 3]])     # 18 bits an axis
+    eager = MortonGrid(xyz, 1.0, depth=6, local=True)
+    lazy = MortonGrid(xyz, 1.0, depth=6, local=True, lazy=True)
+    assert lazy.exact_from == 5 and eager.exact_from == 7
+    for level in range(lazy.exact_from):       # coarse cells are whole before any refining
+        a, b = lazy.level(level), eager.level(level)
+        assert np.array_equal(a.cells, b.cells) and np.array_equal(a.begin, b.begin)
+    lv0 = eager.level(0)
+    chosen = np.arange(0, len(lv0.cells), every + 1)
+    lazy.refine(chosen)
+    inside = np.concatenate([np.arange(lv0.begin[c], lv0.end[c]) for c in chosen])
+    assert np.array_equal(lazy.order[inside], eager.order[inside])
+    assert np.array_equal(lazy.keys[inside], eager.keys[inside])
+    assert np.array_equal(lazy.local[:, inside], eager.local[:, inside])
+    fine_lazy, fine_eager = lazy.level_within(6, chosen), eager.level_within(6, chosen)
+    assert np.array_equal(fine_lazy.cells, fine_eager.cells) and np.array_equal(fine_lazy.end, fine_eager.end)
+    lazy.level(6)                               # a whole fine level orders every cell
+    assert np.array_equal(lazy.order, eager.order) and np.array_equal(lazy.local, eager.local)
