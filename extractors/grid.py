@@ -131,9 +131,10 @@ def sorted_runs(keys, shift):
     per = np.zeros(nchunk + 1, dtype=np.int64)
     for ch in nb.prange(nchunk):
         a = ch * step
-        count = 0
-        for i in range(a, min(n, a + step)):
-            count += i == 0 or (keys[i] >> shift) != (keys[i - 1] >> shift)
+        b = min(n, a + step)
+        count = np.int64(a == 0 and b > 0)     # the first key starts a run
+        for i in range(max(a, 1), b):
+            count += (keys[i] >> shift) != (keys[i - 1] >> shift)
         per[ch + 1] = count
     off = np.cumsum(per)
     count = off[nchunk]
@@ -141,12 +142,20 @@ def sorted_runs(keys, shift):
     cells = np.empty(count, dtype=np.int64)
     for ch in nb.prange(nchunk):
         a = ch * step
+        b = min(n, a + step)
         r = off[ch]
-        for i in range(a, min(n, a + step)):
-            if i == 0 or (keys[i] >> shift) != (keys[i - 1] >> shift):
+        if a == 0 and b > 0:
+            starts[0] = 0
+            cells[0] = keys[0] >> shift
+            r = 1
+        prev = keys[max(a, 1) - 1] >> shift if b > a else 0
+        for i in range(max(a, 1), b):
+            cur = keys[i] >> shift
+            if cur != prev:     # the last key in a register: reading keys[i - 1] again is 2.6x slower
                 starts[r] = i
-                cells[r] = keys[i] >> shift
+                cells[r] = cur
                 r += 1
+            prev = cur
     starts[count] = n
     return cells, starts
 
@@ -258,13 +267,15 @@ def _runs_within(keys, shift, starts0, chosen):
         if b > a:
             cells[r] = keys[a] >> shift
             begin[r] = a
-        for i in range(a + 1, b):
-            if (keys[i] >> shift) != (keys[i - 1] >> shift):
-                end[r] = i
-                r += 1
-                cells[r] = keys[i] >> shift
-                begin[r] = i
-        if b > a:
+            prev = keys[a] >> shift
+            for i in range(a + 1, b):
+                cur = keys[i] >> shift
+                if cur != prev:
+                    end[r] = i
+                    r += 1
+                    cells[r] = cur
+                    begin[r] = i
+                prev = cur
             end[r] = b
     return cells, begin, end
 
@@ -442,23 +453,27 @@ def _gather(xyz, origin, fine, order, shift, bits, keys, rows, sub):
 
 
 @nb.njit(cache=True)
-def _sort_run(r0, r1, low, order, keys, points):
-    """Sort one long run by its low key bits packed over the positions in the run."""
+def _sort_run(r0, r1, shift, order, keys, points):
+    """Put one long run in order of its low ``shift`` key bits (the high ones are shared), ties
+    in place: a counting sort (stable, one pass to count and one to move)."""
     m = r1 - r0
-    packed = np.empty(m, dtype=np.int64)
-    for u in range(m):
-        packed[u] = ((keys[r0 + u] & low) << 32) | u     # runs hold < 2**32 points
-    packed.sort()
+    low = (np.int64(1) << shift) - 1
+    slot = np.zeros(low + 2, dtype=np.int64)
+    for u in range(r0, r1):
+        slot[(keys[u] & low) + 1] += 1
+    for v in range(1, low + 2):
+        slot[v] += slot[v - 1]
     tk = np.empty(m, dtype=np.int64)
     to = np.empty(m, dtype=np.int64)
     tp = np.empty((m, 3), dtype=points.dtype)
-    for u in range(m):
-        v = r0 + (packed[u] & 0xFFFFFFFF)
-        tk[u] = keys[v]
-        to[u] = order[v]
-        tp[u, 0] = points[v, 0]
-        tp[u, 1] = points[v, 1]
-        tp[u, 2] = points[v, 2]
+    for u in range(r0, r1):
+        v = slot[keys[u] & low]
+        slot[keys[u] & low] = v + 1
+        tk[v] = keys[u]
+        to[v] = order[u]
+        tp[v, 0] = points[u, 0]
+        tp[v, 1] = points[u, 1]
+        tp[v, 2] = points[u, 2]
     for u in range(m):
         keys[r0 + u] = tk[u]
         order[r0 + u] = to[u]
@@ -491,19 +506,21 @@ def _run_chunks(keys, shift, nchunk):
 def _order_runs(shift, order, keys, points, begin, end):
     """Put each run of equal ``keys >> shift`` (sorted by those high bits only, ties in input
     order) inside the ranges [begin, end) (whole runs) in full key order, ties in input order,
-    in place: short runs (the usual few points) by insertion, longer ones by sorting their low
-    key bits packed over their positions in the run. ``points`` is (n, 3): rows, or the
-    transposed view of columns."""
-    low = (np.int64(1) << shift) - 1
+    in place: short runs (the usual few points) by insertion, longer ones by a counting sort of
+    their low key bits (5M scan, one-off: refining 27 % of it 0.021 s with a comparison sort
+    for runs over 32 points, 0.008 s so). ``points`` is (n, 3): rows, or the transposed view
+    of columns."""
+    sort_from = max(8, (1 << shift) >> 2)     # the counting sort passes over 2**shift counters
     for ch in nb.prange(begin.shape[0]):
         b = end[ch]
         r0 = begin[ch]
         while r0 < b:
+            high = keys[r0] >> shift
             r1 = r0 + 1
-            while r1 < b and (keys[r1] >> shift) == (keys[r0] >> shift):
+            while r1 < b and (keys[r1] >> shift) == high:
                 r1 += 1
-            if r1 - r0 > 32:
-                _sort_run(r0, r1, low, order, keys, points)
+            if r1 - r0 > sort_from:
+                _sort_run(r0, r1, shift, order, keys, points)
             else:
                 for t in range(r0 + 1, r1):
                     k = keys[t]

@@ -603,16 +603,35 @@ def _choose_levels(cells, begin, end, brk, brv, brick_cells, cell_size, kmax, de
 
 
 @nb.njit(cache=True, parallel=True)
-def _neighbourhood_max(cells, brk, brv, brick_cells, values, out):
-    """For each cell, the largest value among it and its 26 neighbours."""
-    for c in nb.prange(cells.shape[0]):
-        nb_cells = np.empty(27, dtype=np.int64)
-        bricks = np.empty(27, dtype=np.int64)
-        m = neighbour_cells(cells[c], brk, brv, brick_cells, bricks, nb_cells)
-        best = values[c]
-        for b in range(m):
-            best = max(best, values[nb_cells[b]])
-        out[c] = best
+def _searched_cells(begin, end, level_of_cell, level, resolved):
+    """The level-0 cells holding a point that the search at ``level`` takes: one that starts at
+    this level, or an unresolved one that started finer."""
+    n = begin.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    for c in nb.prange(n):
+        if level_of_cell[c] == level:
+            out[c] = True
+        elif level_of_cell[c] > level:
+            for i in range(begin[c], end[c]):
+                if not resolved[i]:
+                    out[c] = True
+                    break
+    return out
+
+
+@nb.njit(cache=True, parallel=True)
+def _with_neighbours(cells, brk, brv, brick_cells, flags):
+    """The flagged cells and their 26 neighbours."""
+    n = cells.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    for c in nb.prange(n):
+        if flags[c]:
+            nb_cells = np.empty(27, dtype=np.int64)
+            bricks = np.empty(27, dtype=np.int64)
+            m = neighbour_cells(cells[c], brk, brv, brick_cells, bricks, nb_cells)
+            for b in range(m):
+                out[nb_cells[b]] = True     # threads may write the same True: no order matters
+    return out
 
 
 @nb.njit(cache=True, parallel=True)
@@ -778,12 +797,12 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
     level_of_cell0 = np.empty(len(lvl0.cells), dtype=np.int64)
     _choose_levels(lvl0.cells, lvl0.begin, lvl0.end, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, grid.cell_size,
                    int(max_neighbours), grid.depth, level_of_cell0)
-    # a fine cell's search block lies in its level-0 cell's block: tables of level l need only
-    # the level-0 cells near one that searches at level l or finer
-    near_level = np.empty_like(level_of_cell0)
-    _neighbourhood_max(lvl0.cells, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, level_of_cell0, near_level)
-    # the finest levels' cells are in key order only where searched (before any point resolves)
-    grid.refine(np.flatnonzero(near_level >= grid.exact_from))
+    # a fine cell's search block lies in its level-0 cell's block: a search at level l reads the
+    # level-0 cells it searches and their neighbours only. The finest levels' cells are put in
+    # key order only where a search may read them (before any point resolves).
+    def near(flags):
+        return np.flatnonzero(_with_neighbours(lvl0.cells, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, flags))
+    grid.refine(near(level_of_cell0 >= grid.exact_from))
     # each point starts at the level chosen for its level-0 cell
     point_level = empty(n, np.int8)
     _point_levels(lvl0.begin, lvl0.end, level_of_cell0, point_level)
@@ -807,7 +826,10 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
     for level in range(grid.depth, -1, -1):
         if at_or_finer[level] == done:
             continue    # every point that starts here or finer is resolved
-        lv = grid.level(0) if level == 0 else grid.level_within(level, np.flatnonzero(near_level >= level))
+        if level == 0:
+            lv = lvl0
+        else:
+            lv = grid.level_within(level, near(_searched_cells(lvl0.begin, lvl0.end, level_of_cell0, level, resolved)))
         todo = _cells_to_search(lv.begin, lv.end, point_level, level, resolved)
         _normals_at_level(grid.local, lv.cells, lv.begin, lv.end, lv.brick_keys, lv.brick_vals, lv.brick_cells, lv.size,
                           todo, float(radius), int(max_neighbours), level == 0, resolved, grid.order,
