@@ -436,16 +436,16 @@ def _sorted_key(xyz, j, origin, inv, high, shift):
 
 
 @nb.njit(cache=True, parallel=True)
-def _gather(xyz, origin, fine, order, shift, bits, keys, rows, sub):
-    """Turn ``order`` (indices in its low ``bits`` under the keys' high bits, as packed by
-    :func:`_pack_cells`) into plain indices, writing the sorted keys into ``keys`` and the sorted
-    points less ``sub`` into ``rows`` ((n, 3): float64 rows, or the transposed view of float32
-    columns)."""
+def _gather(xyz, origin, fine, packed, shift, bits, order, rows, sub):
+    """Split the sorted ``packed`` values (indices in their low ``bits`` under the keys' high
+    bits, as packed by :func:`_pack_cells`): the indices go to ``order``, the full sorted keys
+    replace the values, and the sorted points less ``sub`` go to ``rows`` ((n, 3): float64
+    rows, or the transposed view of float32 columns)."""
     inv = 1.0 / fine
     mask = (np.int64(1) << bits) - 1
-    for t in nb.prange(order.shape[0]):
-        j = order[t] & mask
-        keys[t] = _sorted_key(xyz, j, origin, inv, order[t] >> bits, shift)
+    for t in nb.prange(packed.shape[0]):
+        j = packed[t] & mask
+        packed[t] = _sorted_key(xyz, j, origin, inv, packed[t] >> bits, shift)
         order[t] = j
         rows[t, 0] = xyz[j, 0] - sub[0]
         rows[t, 1] = xyz[j, 1] - sub[1]
@@ -464,7 +464,7 @@ def _sort_run(r0, r1, shift, order, keys, points):
     for v in range(1, low + 2):
         slot[v] += slot[v - 1]
     tk = np.empty(m, dtype=np.int64)
-    to = np.empty(m, dtype=np.int64)
+    to = np.empty(m, dtype=order.dtype)
     tp = np.empty((m, 3), dtype=points.dtype)
     for u in range(r0, r1):
         v = slot[keys[u] & low]
@@ -557,7 +557,7 @@ MAX_RUN_BITS = 9
 def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: int, local: bool = False,
                    lazy: bool = False):
     """The points in Morton order of their cells of edge ``fine``: ``order`` (a stable argsort
-    of the keys), the sorted keys and points (float32 offsets from ``origin`` when ``local``).
+    of the keys; int32 below 2**31 points), the sorted keys and points (float32 offsets from ``origin`` when ``local``).
 
     numpy sorts int64 values with SIMD several times faster than it argsorts
     them, so the point index goes into the values' low bits and as many of the
@@ -569,30 +569,32 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
     n = xyz.shape[0]
     bits = max(1, int(n - 1).bit_length())
     shift = max(0, key_bits + bits - 63)
+    index = np.int32 if n < 2 ** 31 else np.int64
     if shift > MAX_RUN_BITS:
         keys = np.empty(n, dtype=np.int64)
         pack_cells(xyz, origin, fine, 0, 0, keys)
-        order = np.argsort(keys, kind="stable")
+        order = np.argsort(keys, kind="stable").astype(index)
         if not local:
             return order, keys[order], gather_rows(xyz, order), 0
         points = empty((3, n), np.float32)
         _take_rows(xyz, order, origin, points.T)
         return order, keys[order], points, 0
-    order = empty(n, np.int64)
-    pack_cells(xyz, origin, fine, shift, bits, order)
+    # the sorted values become the keys in place; the indices go to an array of half their width
     keys = empty(n, np.int64)
+    pack_cells(xyz, origin, fine, shift, bits, keys)
+    order = empty(n, index)
     points = empty((3, n), np.float32) if local else empty((n, 3), np.float64)
     if n >= PAGE_IN_POINTS:
         # numpy's sort runs on one core: the other maps the gather's arrays meanwhile (every fresh
         # page costs a fault; one-off, right after an Open3D run: 1.08-1.13 -> 1.01-1.07 s per
         # normals call on the 5M scan)
         with ThreadPoolExecutor(1) as pool:
-            paged = pool.submit(_page_in, keys.view(np.uint8), points.reshape(-1).view(np.uint8))
-            order.sort()
+            paged = pool.submit(_page_in, order.view(np.uint8), points.reshape(-1).view(np.uint8))
+            keys.sort()
             paged.result()
     else:
-        order.sort()
-    _gather(xyz, origin, fine, order, shift, bits, keys, points.T if local else points,
+        keys.sort()
+    _gather(xyz, origin, fine, keys, shift, bits, order, points.T if local else points,
             origin if local else np.zeros(3))
     if shift and not lazy:
         _order_runs(shift, order, keys, points.T if local else points, *_run_chunks(keys, shift, 256))

@@ -23,7 +23,7 @@ from llvmlite import ir
 from numba.core import types
 from numba.extending import intrinsic
 
-from .grid import MortonGrid, block_cells, bounds, demorton, empty, gather_rows, neighbour_cells, zeros
+from .grid import BRICK_BITS, MortonGrid, block_cells, bounds, demorton, empty, gather_rows, neighbour_cells, zeros
 
 
 @dataclass(frozen=True)
@@ -589,13 +589,22 @@ def _choose_levels(cells, begin, end, brk, brv, brick_cells, cell_size, kmax, de
     # a surface of density sigma crossing the 3x3x3 block around a cell leaves ~ 9 sigma size^2
     # points in it (the block, not the cell, so that a surface lying on a cell face counts whole),
     # and the k-th neighbour lies at ~ sqrt(k / (pi sigma))
-    for c in nb.prange(cells.shape[0]):
-        nb_cells = np.empty(27, dtype=np.int64)
-        bricks = np.empty(27, dtype=np.int64)
-        m = neighbour_cells(cells[c], brk, brv, brick_cells, bricks, nb_cells)
+    n = cells.shape[0]
+    for ch in nb.prange((n + 255) // 256):
+      # scratch for 256 cells: allocating it per cell costs more than the lookups
+      block = np.empty(27, dtype=np.int64)
+      bricks = np.empty(27, dtype=np.int64)
+      own = np.int64(-1)
+      for c in range(ch * 256, min(n, (ch + 1) * 256)):
+        cx, cy, cz = demorton(cells[c])
+        if (cells[c] >> BRICK_BITS) != own:     # consecutive cells mostly share their bricks
+            own = cells[c] >> BRICK_BITS
+            bricks[:] = -2
+        block_cells(cx, cy, cz, brk, brv, brick_cells, bricks, block)
         total = 0
-        for b in range(m):
-            total += end[nb_cells[b]] - begin[nb_cells[b]]
+        for b in range(27):
+            if block[b] >= 0:
+                total += end[block[b]] - begin[block[b]]
         sigma = total / (9.0 * cell_size * cell_size)
         dk = math.sqrt(kmax / (math.pi * sigma))
         lv = int(math.floor(math.log2(cell_size / (CELL_PER_KTH * dk)) + 0.5))
@@ -624,10 +633,11 @@ def _with_neighbours(cells, brk, brv, brick_cells, flags):
     """The flagged cells and their 26 neighbours."""
     n = cells.shape[0]
     out = np.zeros(n, dtype=np.bool_)
-    for c in nb.prange(n):
+    for ch in nb.prange((n + 255) // 256):
+      nb_cells = np.empty(27, dtype=np.int64)
+      bricks = np.empty(27, dtype=np.int64)
+      for c in range(ch * 256, min(n, (ch + 1) * 256)):
         if flags[c]:
-            nb_cells = np.empty(27, dtype=np.int64)
-            bricks = np.empty(27, dtype=np.int64)
             m = neighbour_cells(cells[c], brk, brv, brick_cells, bricks, nb_cells)
             for b in range(m):
                 out[nb_cells[b]] = True     # threads may write the same True: no order matters
