@@ -507,9 +507,9 @@ def _order_runs(shift, order, keys, points, begin, end):
     """Put each run of equal ``keys >> shift`` (sorted by those high bits only, ties in input
     order) inside the ranges [begin, end) (whole runs) in full key order, ties in input order,
     in place: short runs (the usual few points) by insertion, longer ones by a counting sort of
-    their low key bits (5M scan, one-off: refining 27 % of it 0.021 s with a comparison sort
-    for runs over 32 points, 0.008 s so). ``points`` is (n, 3): rows, or the transposed view
-    of columns."""
+    their low key bits (5M scan, one-off: 0.035-0.052 s with a comparison sort for runs over
+    32 points, 0.022-0.026 s so). ``points`` is (n, 3): rows, or the transposed view of
+    columns."""
     sort_from = max(8, (1 << shift) >> 2)     # the counting sort passes over 2**shift counters
     for ch in nb.prange(begin.shape[0]):
         b = end[ch]
@@ -554,17 +554,15 @@ PAGE_IN_POINTS = 1 << 20
 MAX_RUN_BITS = 9
 
 
-def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: int, local: bool = False,
-                   lazy: bool = False):
+def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: int, local: bool = False):
     """The points in Morton order of their cells of edge ``fine``: ``order`` (a stable argsort
     of the keys; int32 below 2**31 points), the sorted keys and points (float32 offsets from ``origin`` when ``local``).
 
     numpy sorts int64 values with SIMD several times faster than it argsorts
     them, so the point index goes into the values' low bits and as many of the
     keys' high bits as fit above it; the runs of equal high bits (a few points)
-    are then put in full key order, unless ``lazy``. Local points come as columns (3, n). No
-    array of unsorted keys is kept: fresh memory costs page faults. Also returns the key bits
-    left out of the value sort (0: the order is exact).
+    are then put in full key order. Local points come as columns (3, n). No array
+    of unsorted keys is kept: fresh memory costs page faults.
     """
     n = xyz.shape[0]
     bits = max(1, int(n - 1).bit_length())
@@ -575,10 +573,10 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
         pack_cells(xyz, origin, fine, 0, 0, keys)
         order = np.argsort(keys, kind="stable").astype(index)
         if not local:
-            return order, keys[order], gather_rows(xyz, order), 0
+            return order, keys[order], gather_rows(xyz, order)
         points = empty((3, n), np.float32)
         _take_rows(xyz, order, origin, points.T)
-        return order, keys[order], points, 0
+        return order, keys[order], points
     # the sorted values become the keys in place; the indices go to an array of half their width
     keys = empty(n, np.int64)
     pack_cells(xyz, origin, fine, shift, bits, keys)
@@ -596,10 +594,9 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
         keys.sort()
     _gather(xyz, origin, fine, keys, shift, bits, order, points.T if local else points,
             origin if local else np.zeros(3))
-    if shift and not lazy:
+    if shift:
         _order_runs(shift, order, keys, points.T if local else points, *_run_chunks(keys, shift, 256))
-        shift = 0
-    return order, keys, points, shift
+    return order, keys, points
 
 
 @dataclass
@@ -634,20 +631,12 @@ class MortonGrid:
         (``local``, shape (3, n): half the memory, about 10 um of rounding over a
         150 m scene) instead of float64 coordinates (``points``). Searches that
         only need neighbour offsets read half the bytes, a vector at a time.
-    lazy : bool
-        Leave the finest levels' order to :meth:`refine`: when the key and the
-        point index do not fit one sorted value together, the points are sorted
-        by the key's high bits only, which keeps the cells of level
-        ``exact_from - 1`` and coarser contiguous; the runs inside a level-0
-        cell are put in full key order when a finer level there is asked for.
-        A search that needs the fine levels in a few places only skips ordering
-        the rest (on the 5M-point scan, 73 % of its points).
     box : (lo, hi), optional
         The per-axis minimum and maximum of ``xyz`` (:func:`bounds`), when the
         caller has them.
     """
 
-    def __init__(self, xyz: np.ndarray, cell_size: float, depth: int = 5, local: bool = False, lazy: bool = False,
+    def __init__(self, xyz: np.ndarray, cell_size: float, depth: int = 5, local: bool = False,
                  box: tuple[np.ndarray, np.ndarray] | None = None):
         xyz = np.ascontiguousarray(xyz, dtype=np.float64)
         if xyz.ndim != 2 or xyz.shape[1] != 3:
@@ -669,50 +658,15 @@ class MortonGrid:
         self.depth = depth
         self.fine = self.cell_size / 2 ** depth
         key_bits = 3 * max(int(v).bit_length() for v in (hi - self.origin) / self.fine + 1)
-        self.order, self.keys, sorted_xyz, self._loose = _sorted_points(
-            xyz, self.origin, self.fine, key_bits, local, lazy)
+        self.order, self.keys, sorted_xyz = _sorted_points(xyz, self.origin, self.fine, key_bits, local)
         self.points = None if local else sorted_xyz
         self.local = sorted_xyz if local else None
         self._levels: dict[int, Level] = {}
-        self._refined = None
-        if self._loose > 3 * depth:     # level-0 cells split runs: order them all now
-            self._order_all()
-
-    @property
-    def exact_from(self) -> int:
-        """The coarsest level whose cells need :meth:`refine` (``depth + 1``: none)."""
-        return self.depth + 1 - -(-self._loose // 3)
-
-    def _order_all(self):
-        if self._loose:
-            _order_runs(self._loose, self.order, self.keys, self._sorted_view(),
-                        *_run_chunks(self.keys, self._loose, 256))
-            self._loose = 0
-
-    def _sorted_view(self):
-        return self.local.T if self.local is not None else self.points
-
-    def refine(self, chosen0: np.ndarray):
-        """Put the points of the chosen level-0 cells in full key order (on a ``lazy`` grid;
-        no-op otherwise). Points move only inside their level-0 cell, and only the first
-        time that cell is refined."""
-        if not self._loose:
-            return
-        lv0 = self.level(0)
-        if self._refined is None:
-            self._refined = np.zeros(len(lv0.cells), dtype=bool)
-        chosen0 = np.asarray(chosen0, np.int64)
-        todo = chosen0[~self._refined[chosen0]]
-        if len(todo):
-            _order_runs(self._loose, self.order, self.keys, self._sorted_view(), lv0.begin[todo], lv0.end[todo])
-            self._refined[todo] = True
 
     def level(self, level: int) -> Level:
         """Cells of edge ``cell_size / 2**level`` (level 0 is the coarsest)."""
         if not 0 <= level <= self.depth:
             raise ValueError(f"level {level} outside 0..{self.depth}")
-        if level >= self.exact_from:
-            self.refine(np.arange(len(self.level(0).cells)))
         if level not in self._levels:
             shift = 3 * (self.depth - level)
             cells, starts = sorted_runs(self.keys, shift)
@@ -727,8 +681,6 @@ class MortonGrid:
         not a table of every fine cell of the cloud.
         """
         lv0 = self.level(0)
-        if level >= self.exact_from:
-            self.refine(chosen0)
         shift = 3 * (self.depth - level)
         cells, begin, end = _runs_within(self.keys, shift, np.append(lv0.begin, self.n), np.asarray(chosen0, np.int64))
         return Level(self.cell_size / 2 ** level, shift, cells, begin, end, *_build_bricks(cells))

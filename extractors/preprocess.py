@@ -591,7 +591,7 @@ def _choose_levels(cells, begin, end, brk, brv, brick_cells, cell_size, kmax, de
     # and the k-th neighbour lies at ~ sqrt(k / (pi sigma))
     n = cells.shape[0]
     for ch in nb.prange((n + 255) // 256):
-      # scratch for 256 cells: allocating it per cell costs more than the lookups
+      # scratch for 256 cells, and the bricks next to the last cell's own (see block_cells)
       block = np.empty(27, dtype=np.int64)
       bricks = np.empty(27, dtype=np.int64)
       own = np.int64(-1)
@@ -802,17 +802,15 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
                        np.zeros(0, np.int32), np.zeros(0, bool))
     lo, hi = bounds(xyz)
     grid = MortonGrid(xyz, _tuned_cell_size(xyz, radius, max_neighbours, lo, hi), depth=depth, local=True,
-                      lazy=True, box=(lo, hi))
+                      box=(lo, hi))
     lvl0 = grid.level(0)
     level_of_cell0 = np.empty(len(lvl0.cells), dtype=np.int64)
     _choose_levels(lvl0.cells, lvl0.begin, lvl0.end, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, grid.cell_size,
                    int(max_neighbours), grid.depth, level_of_cell0)
     # a fine cell's search block lies in its level-0 cell's block: a search at level l reads the
-    # level-0 cells it searches and their neighbours only. The finest levels' cells are put in
-    # key order only where a search may read them (before any point resolves).
+    # level-0 cells it searches and their neighbours only
     def near(flags):
         return np.flatnonzero(_with_neighbours(lvl0.cells, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, flags))
-    grid.refine(near(level_of_cell0 >= grid.exact_from))
     # each point starts at the level chosen for its level-0 cell
     point_level = empty(n, np.int8)
     _point_levels(lvl0.begin, lvl0.end, level_of_cell0, point_level)

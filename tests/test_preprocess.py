@@ -331,32 +331,3 @@ def test_sorted_runs_match_numpy(seed, n, spread, shift):
     high = keys >> shift
     first = np.flatnonzero(np.r_[True, high[1:] != high[:-1]]) if n else np.zeros(0, np.int64)
     assert np.array_equal(starts, np.r_[first, n]) and np.array_equal(cells, high[first])
-
-
-@settings(max_examples=25, deadline=None)
-@given(st.integers(0, 2 ** 31), st.integers(0, 40))
-def test_lazy_grid_puts_fine_levels_in_order_where_refined(seed, every):
-    from extractors.grid import MortonGrid
-
-    # 2 km wide at 1/64 m: 54 key bits and 15 index bits, 6 bits out of the value sort; clusters
-    # give runs of shared high bits with several points and ties
-    rng = np.random.default_rng(seed)
-    xyz = rng.uniform(0, 2048, (400, 3))[rng.integers(0, 400, 20000)] + rng.normal(0, 2.0 ** -6, (20000, 3))
-    xyz = np.vstack([xyz, [[3000.0] * 3]])     # 18 bits an axis
-    eager = MortonGrid(xyz, 1.0, depth=6, local=True)
-    lazy = MortonGrid(xyz, 1.0, depth=6, local=True, lazy=True)
-    assert lazy.exact_from == 5 and eager.exact_from == 7
-    for level in range(lazy.exact_from):       # coarse cells are whole before any refining
-        a, b = lazy.level(level), eager.level(level)
-        assert np.array_equal(a.cells, b.cells) and np.array_equal(a.begin, b.begin)
-    lv0 = eager.level(0)
-    chosen = np.arange(0, len(lv0.cells), every + 1)
-    lazy.refine(chosen)
-    inside = np.concatenate([np.arange(lv0.begin[c], lv0.end[c]) for c in chosen])
-    assert np.array_equal(lazy.order[inside], eager.order[inside])
-    assert np.array_equal(lazy.keys[inside], eager.keys[inside])
-    assert np.array_equal(lazy.local[:, inside], eager.local[:, inside])
-    fine_lazy, fine_eager = lazy.level_within(6, chosen), eager.level_within(6, chosen)
-    assert np.array_equal(fine_lazy.cells, fine_eager.cells) and np.array_equal(fine_lazy.end, fine_eager.end)
-    lazy.level(6)                               # a whole fine level orders every cell
-    assert np.array_equal(lazy.order, eager.order) and np.array_equal(lazy.local, eager.local)
