@@ -631,22 +631,16 @@ class MortonGrid:
         (``local``, shape (3, n): half the memory, about 10 um of rounding over a
         150 m scene) instead of float64 coordinates (``points``). Searches that
         only need neighbour offsets read half the bytes, a vector at a time.
-    box : (lo, hi), optional
-        The per-axis minimum and maximum of ``xyz`` (:func:`bounds`), when the
-        caller has them.
     """
 
-    def __init__(self, xyz: np.ndarray, cell_size: float, depth: int = 5, local: bool = False,
-                 box: tuple[np.ndarray, np.ndarray] | None = None):
+    def __init__(self, xyz: np.ndarray, cell_size: float, depth: int = 5, local: bool = False):
         xyz = np.ascontiguousarray(xyz, dtype=np.float64)
         if xyz.ndim != 2 or xyz.shape[1] != 3:
             raise ValueError(f"points must be an (n, 3) array, got shape {xyz.shape}")
         if not cell_size > 0:
             raise ValueError(f"cell size must be positive, got {cell_size}")
         self.n = xyz.shape[0]
-        if box is None:
-            box = bounds(xyz) if self.n else (np.zeros(3), np.zeros(3))
-        lo, hi = (np.asarray(b, dtype=np.float64) for b in box)
+        lo, hi = bounds(xyz) if self.n else (np.zeros(3), np.zeros(3))
         # level-0 cells are aligned on a multiple of cell_size so grids of the same size agree
         self.origin = np.floor(lo / cell_size) * cell_size - cell_size
         extent = float((hi - self.origin).max()) + cell_size

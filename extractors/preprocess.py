@@ -23,7 +23,7 @@ from llvmlite import ir
 from numba.core import types
 from numba.extending import intrinsic
 
-from .grid import BRICK_BITS, MortonGrid, block_cells, bounds, demorton, empty, gather_rows, neighbour_cells, zeros
+from .grid import BRICK_BITS, MortonGrid, block_cells, demorton, empty, gather_rows, neighbour_cells, zeros
 
 
 @dataclass(frozen=True)
@@ -663,10 +663,24 @@ def _cells_to_search(begin, end, point_level, level, resolved):
 
 
 @nb.njit(cache=True, parallel=True)
-def _sample_cell_keys(xyz, step, cell, lo, hi):
-    """The cell (edge ``cell``, from corner ``lo``; ``hi`` bounds the points) of every ``step``-th
-    point, as one integer per point."""
+def _sample_cell_keys(xyz, step, cell):
+    """The cell (edge ``cell``, from the sample's lowest corner) of every ``step``-th point, as
+    one integer per point."""
     m = (xyz.shape[0] + step - 1) // step
+    nchunk = 64
+    per = (m + nchunk - 1) // nchunk
+    lo_c = np.full((nchunk, 3), np.inf)
+    hi_c = np.full((nchunk, 3), -np.inf)
+    for ch in nb.prange(nchunk):
+        for t in range(ch * per, min(m, (ch + 1) * per)):
+            for k in range(3):
+                lo_c[ch, k] = min(lo_c[ch, k], xyz[t * step, k])
+                hi_c[ch, k] = max(hi_c[ch, k], xyz[t * step, k])
+    lo = np.empty(3)
+    hi = np.empty(3)
+    for k in range(3):
+        lo[k] = lo_c[:, k].min()
+        hi[k] = hi_c[:, k].max()
     ny = np.int64((hi[1] - lo[1]) / cell) + 1
     nz = np.int64((hi[2] - lo[2]) / cell) + 1
     keys = np.empty(m, dtype=np.int64)
@@ -706,26 +720,23 @@ def _median_run_length(keys):
     return 0.5 * (a + b)
 
 
-def _median_cell_count(xyz: np.ndarray, step: int, cell: float, lo: np.ndarray, hi: np.ndarray) -> float:
-    """Median over every ``step``-th point of the number of those points in its cell (edge
-    ``cell``, from corner ``lo``; ``hi`` bounds the points)."""
-    keys = _sample_cell_keys(xyz, step, cell, lo, hi)
+def _median_cell_count(xyz: np.ndarray, step: int, cell: float) -> float:
+    """Median over every ``step``-th point of the number of those points in its cell (edge ``cell``)."""
+    keys = _sample_cell_keys(xyz, step, cell)
     keys.sort()     # numpy's SIMD sort, several times numba's
     return float(_median_run_length(keys))
 
 
-def _tuned_cell_size(xyz: np.ndarray, radius: float, kmax: int, lo: np.ndarray, hi: np.ndarray,
-                     sample: int = 16) -> float:
+def _tuned_cell_size(xyz: np.ndarray, radius: float, kmax: int, sample: int = 16) -> float:
     """Level-0 cell edge (>= radius) such that a grid level fits the typical density exactly.
 
     Levels halve the cell edge, so a fixed edge can miss the best size by up to
     a factor of 1.4; tuning the base edge on a sample (every ``sample``-th
-    point) puts the most common density right on a level. ``lo`` and ``hi``
-    bound the points.
+    point) puts the most common density right on a level.
     """
     if (len(xyz) + sample - 1) // sample < 64:
         return radius
-    sigma = _median_cell_count(xyz, sample, radius, lo, hi) * sample / (radius * radius)
+    sigma = _median_cell_count(xyz, sample, radius) * sample / (radius * radius)
     ideal = CELL_PER_KTH * math.sqrt(kmax / (math.pi * sigma))
     if ideal >= radius:
         return float(ideal)
@@ -800,9 +811,7 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
     if n == 0:
         return Normals(np.zeros((0, 3), np.float32), np.zeros(0, np.float32), np.zeros(0, np.float32),
                        np.zeros(0, np.int32), np.zeros(0, bool))
-    lo, hi = bounds(xyz)
-    grid = MortonGrid(xyz, _tuned_cell_size(xyz, radius, max_neighbours, lo, hi), depth=depth, local=True,
-                      box=(lo, hi))
+    grid = MortonGrid(xyz, _tuned_cell_size(xyz, radius, max_neighbours), depth=depth, local=True)
     lvl0 = grid.level(0)
     level_of_cell0 = np.empty(len(lvl0.cells), dtype=np.int64)
     _choose_levels(lvl0.cells, lvl0.begin, lvl0.end, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, grid.cell_size,

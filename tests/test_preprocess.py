@@ -237,9 +237,9 @@ def test_median_cell_count_is_the_median_over_the_sampled_points(seed, n, step, 
 
     xyz = np.random.default_rng(seed).normal(0, 1, (n, 3)) ** 3     # dense core, sparse tails
     sub = xyz[::step]
-    ijk = np.floor((sub - xyz.min(0)) / cell).astype(np.int64)
+    ijk = np.floor((sub - sub.min(0)) / cell).astype(np.int64)
     _, inverse, counts = np.unique(ijk, axis=0, return_inverse=True, return_counts=True)
-    assert _median_cell_count(xyz, step, cell, xyz.min(0), xyz.max(0)) == np.median(counts[inverse.ravel()])
+    assert _median_cell_count(xyz, step, cell) == np.median(counts[inverse.ravel()])
 
 
 @settings(max_examples=80, deadline=None)
