@@ -11,6 +11,8 @@ dozen distance computations per point.
 
 from __future__ import annotations
 
+import ctypes
+import mmap
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -96,12 +98,39 @@ def zeros(shape, dtype):
 
 
 @nb.njit(cache=True, nogil=True)
-def _page_in(a, b):
-    """Write a byte on every 4 KB page of ``a`` and ``b``: the kernel maps them now."""
+def _touch_pages(a):
+    """Write a byte on every 4 KB page of ``a``: the kernel maps them now."""
     for i in range(0, a.shape[0], 4096):
         a[i] = 0
-    for i in range(0, b.shape[0], 4096):
-        b[i] = 0
+
+
+# madvise(2) advice that maps a range for writing in one call (Linux 5.14 and later)
+MADV_POPULATE_WRITE = 23
+try:
+    _libc = ctypes.CDLL(None, use_errno=True)
+    _libc.madvise.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int]
+except (OSError, AttributeError):
+    _libc = None
+
+
+def map_now(arrays) -> None:
+    """Map every page of fresh arrays now, so that their first writes do not fault: one madvise
+    each where the kernel has MADV_POPULATE_WRITE (80 MB in 0.017-0.029 s against 0.029-0.044 s
+    for a write per page, one-off), else a write per page. Their contents are not kept (a byte
+    a page may be zeroed). The GIL is released throughout, so a thread can do it while numpy
+    sorts."""
+    page = mmap.PAGESIZE
+    for a in arrays:
+        flat = a.reshape(-1).view(np.uint8)
+        if flat.size == 0:
+            continue
+        start = -(-flat.ctypes.data // page) * page
+        stop = (flat.ctypes.data + flat.size) // page * page
+        if _libc is not None and stop > start and _libc.madvise(start, stop - start, MADV_POPULATE_WRITE) == 0:
+            if start > flat.ctypes.data:
+                flat[0] = 0     # the partial first page
+            continue
+        _touch_pages(flat)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -554,7 +583,8 @@ PAGE_IN_POINTS = 1 << 20
 MAX_RUN_BITS = 9
 
 
-def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: int, local: bool = False):
+def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: int, local: bool = False,
+                   warm=()):
     """The points in Morton order of their cells of edge ``fine``: ``order`` (a stable argsort
     of the keys; int32 below 2**31 points), the sorted keys and points (float32 offsets from ``origin`` when ``local``).
 
@@ -562,7 +592,8 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
     them, so the point index goes into the values' low bits and as many of the
     keys' high bits as fit above it; the runs of equal high bits (a few points)
     are then put in full key order. Local points come as columns (3, n). No array
-    of unsorted keys is kept: fresh memory costs page faults.
+    of unsorted keys is kept: fresh memory costs page faults. The gather's arrays, and the
+    caller's ``warm`` ones, are mapped while the sort runs.
     """
     n = xyz.shape[0]
     bits = max(1, int(n - 1).bit_length())
@@ -587,7 +618,7 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
         # page costs a fault; one-off, right after an Open3D run: 1.08-1.13 -> 1.01-1.07 s per
         # normals call on the 5M scan)
         with ThreadPoolExecutor(1) as pool:
-            paged = pool.submit(_page_in, order.view(np.uint8), points.reshape(-1).view(np.uint8))
+            paged = pool.submit(map_now, [order, points, *warm])
             keys.sort()
             paged.result()
     else:
@@ -631,9 +662,13 @@ class MortonGrid:
         (``local``, shape (3, n): half the memory, about 10 um of rounding over a
         150 m scene) instead of float64 coordinates (``points``). Searches that
         only need neighbour offsets read half the bytes, a vector at a time.
+    warm : sequence of arrays
+        Fresh arrays of the caller's to map while numpy sorts on one core
+        (clouds of ``PAGE_IN_POINTS`` and more): their first writes then do not
+        fault.
     """
 
-    def __init__(self, xyz: np.ndarray, cell_size: float, depth: int = 5, local: bool = False):
+    def __init__(self, xyz: np.ndarray, cell_size: float, depth: int = 5, local: bool = False, warm=()):
         xyz = np.ascontiguousarray(xyz, dtype=np.float64)
         if xyz.ndim != 2 or xyz.shape[1] != 3:
             raise ValueError(f"points must be an (n, 3) array, got shape {xyz.shape}")
@@ -652,7 +687,7 @@ class MortonGrid:
         self.depth = depth
         self.fine = self.cell_size / 2 ** depth
         key_bits = 3 * max(int(v).bit_length() for v in (hi - self.origin) / self.fine + 1)
-        self.order, self.keys, sorted_xyz = _sorted_points(xyz, self.origin, self.fine, key_bits, local)
+        self.order, self.keys, sorted_xyz = _sorted_points(xyz, self.origin, self.fine, key_bits, local, warm)
         self.points = None if local else sorted_xyz
         self.local = sorted_xyz if local else None
         self._levels: dict[int, Level] = {}

@@ -811,7 +811,10 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
     if n == 0:
         return Normals(np.zeros((0, 3), np.float32), np.zeros(0, np.float32), np.zeros(0, np.float32),
                        np.zeros(0, np.int32), np.zeros(0, bool))
-    grid = MortonGrid(xyz, _tuned_cell_size(xyz, radius, max_neighbours), depth=depth, local=True)
+    out = Normals(empty((n, 3), np.float32), empty(n, np.float32), empty(n, np.float32), empty(n, np.int32),
+                  empty(n, np.bool_))
+    grid = MortonGrid(xyz, _tuned_cell_size(xyz, radius, max_neighbours), depth=depth, local=True,
+                      warm=(out.normals, out.curvature, out.planarity, out.neighbours, out.valid))
     lvl0 = grid.level(0)
     level_of_cell0 = np.empty(len(lvl0.cells), dtype=np.int64)
     _choose_levels(lvl0.cells, lvl0.begin, lvl0.end, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, grid.cell_size,
@@ -835,8 +838,6 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
         if use_origins and (sc.min() < 0 or sc.max() >= len(o)):
             raise ValueError(f"scanner index out of range 0..{len(o) - 1}")
     o = o - grid.origin     # in the grid's frame, like its points
-    out = Normals(empty((n, 3), np.float32), empty(n, np.float32), empty(n, np.float32), empty(n, np.int32),
-                  empty(n, np.bool_))
     resolved = zeros(n, np.bool_)
     done = 0
     # level 0 blocks reach past the radius, so every point resolves there at the latest

@@ -301,6 +301,18 @@ def test_grid_pages_in_its_arrays_during_the_sort_without_changing_them(monkeypa
     assert np.array_equal(paged.order, plain.order) and np.array_equal(paged.keys, plain.keys)
     assert np.array_equal(paged.local, plain.local)
     assert np.array_equal(MortonGrid(xyz, 1.0, depth=6).points, xyz[plain.order])
+    # the caller's arrays are mapped too, by madvise or, without it, a write per page
+    warm = [np.empty(30000, np.float32), np.empty((20000, 3), np.float32)]
+    for libc in (grid_module._libc, None):
+        monkeypatch.setattr(grid_module, "_libc", libc)
+        again = MortonGrid(xyz, 1.0, depth=6, local=True, warm=warm)
+        assert np.array_equal(again.order, plain.order) and np.array_equal(again.local, plain.local)
+    # and the normals written into warmed outputs are the same
+    ref = estimate_normals(xyz[:5000] * 0.01)
+    monkeypatch.setattr(grid_module, "PAGE_IN_POINTS", 10 ** 9)
+    cold = estimate_normals(xyz[:5000] * 0.01)
+    assert np.array_equal(ref.normals, cold.normals) and np.array_equal(ref.valid, cold.valid)
+    assert np.array_equal(ref.neighbours, cold.neighbours) and np.array_equal(ref.curvature, cold.curvature)
 
 
 def test_grid_orders_a_long_run_of_shared_high_key_bits():
