@@ -117,10 +117,12 @@ def map_now(arrays) -> None:
     """Map every page of fresh arrays now, so that their first writes do not fault: one madvise
     each where the kernel has MADV_POPULATE_WRITE (80 MB in 0.017-0.029 s against 0.029-0.044 s
     for a write per page, one-off), else a write per page. Their contents are not kept (a byte
-    a page may be zeroed). The GIL is released throughout, so a thread can do it while numpy
-    sorts."""
+    a page may be zeroed). The mapping itself runs without the GIL, so a thread can do it while
+    numpy sorts."""
     page = mmap.PAGESIZE
     for a in arrays:
+        if not a.flags.c_contiguous:
+            raise ValueError("only contiguous arrays can be mapped in place")
         flat = a.reshape(-1).view(np.uint8)
         if flat.size == 0:
             continue
