@@ -337,7 +337,7 @@ NEWTON_STEPS = 8
 @nb.njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
 def _normals_at_level(local, cells, begin, end, brk, brv, brick_cells, size, todo_cells, radius, kmax,
                       final, resolved, order, min_nn, degenerate_ratio, origins, scanner, use_origins,
-                      out_n, out_curv, out_plan, out_nn, out_valid):
+                      out_n, out_curv, out_plan, out_nn, out_valid, point_level, level, max_candidates):
     """Normals for the points not yet ``resolved`` of the given level cells.
 
     ``local`` holds the sorted points as float32 offsets from the grid origin
@@ -349,7 +349,9 @@ def _normals_at_level(local, cells, begin, end, brk, brv, brick_cells, size, tod
     candidate within the radius that holds about ``kmax`` points, found by one
     interpolation step from the radius of the last point resolved before its
     pair (on a surface the count grows with the squared radius), capped at
-    ``radius``. A point is resolved
+    ``radius``; a block of more than ``max_candidates`` points, searched at
+    the level chosen for its points (``point_level``), offers every stride-th
+    of them only. A point is resolved
     when that neighbourhood cannot reach past the block; the rest wait for a
     coarser level (``final``: there is none, and the block holds the radius). The
     covariances of a chunk of cells are solved together by
@@ -420,6 +422,13 @@ def _normals_at_level(local, cells, begin, end, brk, brv, brick_cells, size, tod
                 re[m] = end[j]
                 total += end[j] - begin[j]
                 m += 1
+        # a block far denser than any scan (points piled on one spot) keeps every stride-th
+        # candidate: the search stays linear where it would be quadratic in the pile
+        stride = 1
+        if total > max_candidates and point_level[s0] == level:
+            stride = (total + max_candidates - 1) // max_candidates
+        if stride > 1:
+            total = (total + stride - 1) // stride
         padded = (total + 15) & ~15
         if padded + 8 > cap:
             cap = 2 * padded + 8
@@ -432,6 +441,17 @@ def _normals_at_level(local, cells, begin, end, brk, brv, brick_cells, size, tod
         oy = np.float32((cy + 0.5) * size)
         oz = np.float32((cz + 0.5) * size)
         t = 0
+        if stride > 1:
+            seen = 0
+            for b in range(m):
+                for q in range(rs[b], re[b]):
+                    if seen % stride == 0:
+                        qx[t] = local[0, q] - ox
+                        qy[t] = local[1, q] - oy
+                        qz[t] = local[2, q] - oz
+                        t += 1
+                    seen += 1
+            m = 0       # copied
         for b in range(m):
             q0 = rs[b]
             run = re[b] - q0
@@ -577,6 +597,14 @@ def _normals_at_level(local, cells, begin, end, brk, brv, brick_cells, size, tod
 
 # Cells per parallel work item.
 CHUNK = 32
+
+# Candidates a block offers each point at most at the level chosen for the point; beyond it every
+# stride-th one is kept. Levels are chosen for about 135 a block, so only a pile of points on
+# one spot gets there (the 5M scan's and surface sample's normals are the same with it); 1.2M
+# points on two spots took over 10 min without it, 1.7 s with it. The few points left over for a
+# coarser level keep every candidate: its blocks hold thousands in dense parts, and a subsample
+# would change their neighbourhoods.
+MAX_CANDIDATES = 4096
 
 # A grid cell this many times the k-th neighbour distance holds the neighbourhood of
 # nearly every point of the cell in the 3x3x3 block around it (measured: 1.0 leaves ~20 %
@@ -852,7 +880,8 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
         _normals_at_level(grid.local, lv.cells, lv.begin, lv.end, lv.brick_keys, lv.brick_vals, lv.brick_cells, lv.size,
                           todo, float(radius), int(max_neighbours), level == 0, resolved, grid.order,
                           int(min_neighbours), float(degenerate_ratio), o, sc, use_origins,
-                          out.normals, out.curvature, out.planarity, out.neighbours, out.valid)
+                          out.normals, out.curvature, out.planarity, out.neighbours, out.valid,
+                          point_level, level, MAX_CANDIDATES)
         done = int(np.count_nonzero(resolved))
     return out
 

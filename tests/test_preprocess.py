@@ -343,3 +343,16 @@ def test_sorted_runs_match_numpy(seed, n, spread, shift):
     high = keys >> shift
     first = np.flatnonzero(np.r_[True, high[1:] != high[:-1]]) if n else np.zeros(0, np.int64)
     assert np.array_equal(starts, np.r_[first, n]) and np.array_equal(cells, high[first])
+
+
+def test_a_pile_of_points_on_one_spot_is_searched_through_a_subsample():
+    from extractors.preprocess import MAX_CANDIDATES
+
+    # 20,000 returns on one spot (a scanner's zero-range pile) beside a plane: every pile point
+    # would sweep the whole pile; the finest level's blocks offer MAX_CANDIDATES of it at most
+    rng = np.random.default_rng(2)
+    plane = np.c_[rng.uniform(0, 4, (40000, 2)), np.zeros(40000)]
+    pile = np.full((20000, 3), 10.0) + rng.normal(0, 1e-5, (20000, 3))
+    r = estimate_normals(np.vstack([plane, pile]))
+    assert r.neighbours[40000:].max() <= MAX_CANDIDATES + 16
+    assert r.valid[:40000].all() and np.allclose(np.abs(r.normals[:40000, 2]), 1, atol=1e-5)
