@@ -513,38 +513,25 @@ def _sort_run(r0, r1, shift, order, keys, points):
         points[r0 + u, 2] = tp[u, 2]
 
 
-@nb.njit(cache=True)
-def _run_chunks(keys, shift, nchunk):
-    """``nchunk`` ranges [begin, end) covering ``keys`` that start and end at runs of equal
-    ``keys >> shift``."""
-    n = keys.shape[0]
-    step = (n + nchunk - 1) // nchunk
-    begin = np.empty(nchunk, dtype=np.int64)
-    end = np.empty(nchunk, dtype=np.int64)
-    for ch in range(nchunk):
-        for side in range(2):
-            a = min(n, (ch + side) * step)
-            while 0 < a < n and (keys[a] >> shift) == (keys[a - 1] >> shift):
-                a += 1
-            if side == 0:
-                begin[ch] = a
-            else:
-                end[ch] = a
-    return begin, end
-
-
 @nb.njit(cache=True, parallel=True)
-def _order_runs(shift, order, keys, points, begin, end):
+def _order_runs(shift, order, keys, points):
     """Put each run of equal ``keys >> shift`` (sorted by those high bits only, ties in input
-    order) inside the ranges [begin, end) (whole runs) in full key order, ties in input order,
-    in place: short runs (the usual few points) by insertion, longer ones by a counting sort of
-    their low key bits (5M scan, one-off: 0.035-0.052 s with a comparison sort for runs over
-    32 points, 0.022-0.026 s so). ``points`` is (n, 3): rows, or the transposed view of
-    columns."""
+    order) in full key order, ties in input order, in place: short runs (the usual few points)
+    by insertion, longer ones by a counting sort of their low key bits (5M scan, one-off:
+    0.035-0.052 s with a comparison sort for runs over 32 points, 0.022-0.026 s so). ``points``
+    is (n, 3): rows, or the transposed view of columns."""
     sort_from = max(8, (1 << shift) >> 2)     # the counting sort passes over 2**shift counters
-    for ch in nb.prange(begin.shape[0]):
-        b = end[ch]
-        r0 = begin[ch]
+    n = keys.shape[0]
+    nchunk = 256
+    step = (n + nchunk - 1) // nchunk
+    for ch in nb.prange(nchunk):
+        # a chunk owns the runs that start inside it
+        r0 = min(n, ch * step)
+        b = min(n, (ch + 1) * step)
+        while 0 < r0 < n and (keys[r0] >> shift) == (keys[r0 - 1] >> shift):
+            r0 += 1
+        while b < n and (keys[b] >> shift) == (keys[b - 1] >> shift):
+            b += 1
         while r0 < b:
             high = keys[r0] >> shift
             r1 = r0 + 1
@@ -628,7 +615,7 @@ def _sorted_points(xyz: np.ndarray, origin: np.ndarray, fine: float, key_bits: i
     _gather(xyz, origin, fine, keys, shift, bits, order, points.T if local else points,
             origin if local else np.zeros(3))
     if shift:
-        _order_runs(shift, order, keys, points.T if local else points, *_run_chunks(keys, shift, 256))
+        _order_runs(shift, order, keys, points.T if local else points)
     return order, keys, points
 
 

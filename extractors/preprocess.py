@@ -23,7 +23,7 @@ from llvmlite import ir
 from numba.core import types
 from numba.extending import intrinsic
 
-from .grid import BRICK_BITS, MortonGrid, block_cells, demorton, empty, gather_rows, neighbour_cells, zeros
+from .grid import BRICK_BITS, MortonGrid, block_cells, bounds, demorton, empty, gather_rows, neighbour_cells, zeros
 
 
 @dataclass(frozen=True)
@@ -441,33 +441,32 @@ def _normals_at_level(local, cells, begin, end, brk, brv, brick_cells, size, tod
         oy = np.float32((cy + 0.5) * size)
         oz = np.float32((cz + 0.5) * size)
         t = 0
-        if stride > 1:
-            seen = 0
-            for b in range(m):
-                for q in range(rs[b], re[b]):
+        seen = 0
+        for b in range(m):
+            q0 = rs[b]
+            run = re[b] - q0
+            if stride > 1:
+                for q in range(q0, q0 + run):
                     if seen % stride == 0:
                         qx[t] = local[0, q] - ox
                         qy[t] = local[1, q] - oy
                         qz[t] = local[2, q] - oz
                         t += 1
                     seen += 1
-            m = 0       # copied
-        for b in range(m):
-            q0 = rs[b]
-            run = re[b] - q0
-            if q0 + run + 8 <= npts_all:
+            elif q0 + run + 8 <= npts_all:
                 # whole vectors of 8 read past the run's end; the next run (or the dummies)
                 # overwrites what lands past it
                 for c0 in range(0, run, 8):
                     _sub8(local, 0, q0 + c0, qx, t + c0, ox)
                     _sub8(local, 1, q0 + c0, qy, t + c0, oy)
                     _sub8(local, 2, q0 + c0, qz, t + c0, oz)
+                t += run
             else:
                 for u in range(run):
                     qx[t + u] = local[0, q0 + u] - ox
                     qy[t + u] = local[1, q0 + u] - oy
                     qz[t + u] = local[2, q0 + u] - oz
-            t += run
+                t += run
         for q in range(total):
             qq[q] = qx[q] * qx[q] + qy[q] * qy[q] + qz[q] * qz[q]
         # far dummies fill the last vector: no scalar tail in the sweeps
@@ -601,9 +600,9 @@ CHUNK = 32
 # Candidates a block offers each point at most at the level chosen for the point; beyond it every
 # stride-th one is kept. Levels are chosen for about 135 a block, so only a pile of points on
 # one spot gets there (the 5M scan's and surface sample's normals are the same with it); 1.2M
-# points on two spots took over 10 min without it, 1.7 s with it. The few points left over for a
-# coarser level keep every candidate: its blocks hold thousands in dense parts, and a subsample
-# would change their neighbourhoods.
+# points on two spots took over 10 min without it, 1.7-1.8 s with it (one-off). The few points
+# left over for a coarser level keep every candidate: its blocks hold thousands in dense parts,
+# and a subsample would change their neighbourhoods.
 MAX_CANDIDATES = 4096
 
 # A grid cell this many times the k-th neighbour distance holds the neighbourhood of
@@ -691,30 +690,14 @@ def _cells_to_search(begin, end, point_level, level, resolved):
 
 
 @nb.njit(cache=True, parallel=True)
-def _sample_cell_keys(xyz, step, cell):
-    """The cell (edge ``cell``, from the sample's lowest corner) of every ``step``-th point, as
+def _cell_keys(xyz, cell, lo, hi):
+    """The cell (edge ``cell``, from corner ``lo``; ``hi`` bounds the points) of every point, as
     one integer per point."""
-    m = (xyz.shape[0] + step - 1) // step
-    nchunk = 64
-    per = (m + nchunk - 1) // nchunk
-    lo_c = np.full((nchunk, 3), np.inf)
-    hi_c = np.full((nchunk, 3), -np.inf)
-    for ch in nb.prange(nchunk):
-        for t in range(ch * per, min(m, (ch + 1) * per)):
-            for k in range(3):
-                lo_c[ch, k] = min(lo_c[ch, k], xyz[t * step, k])
-                hi_c[ch, k] = max(hi_c[ch, k], xyz[t * step, k])
-    lo = np.empty(3)
-    hi = np.empty(3)
-    for k in range(3):
-        lo[k] = lo_c[:, k].min()
-        hi[k] = hi_c[:, k].max()
     ny = np.int64((hi[1] - lo[1]) / cell) + 1
     nz = np.int64((hi[2] - lo[2]) / cell) + 1
-    keys = np.empty(m, dtype=np.int64)
-    for t in nb.prange(m):
-        i = t * step
-        keys[t] = ((np.int64((xyz[i, 0] - lo[0]) / cell) * ny + np.int64((xyz[i, 1] - lo[1]) / cell)) * nz
+    keys = np.empty(xyz.shape[0], dtype=np.int64)
+    for i in nb.prange(xyz.shape[0]):
+        keys[i] = ((np.int64((xyz[i, 0] - lo[0]) / cell) * ny + np.int64((xyz[i, 1] - lo[1]) / cell)) * nz
                    + np.int64((xyz[i, 2] - lo[2]) / cell))
     return keys
 
@@ -750,7 +733,8 @@ def _median_run_length(keys):
 
 def _median_cell_count(xyz: np.ndarray, step: int, cell: float) -> float:
     """Median over every ``step``-th point of the number of those points in its cell (edge ``cell``)."""
-    keys = _sample_cell_keys(xyz, step, cell)
+    sample = xyz[::step]
+    keys = _cell_keys(sample, cell, *bounds(sample))     # cells from the sample's own corner
     keys.sort()     # numpy's SIMD sort, several times numba's
     return float(_median_run_length(keys))
 

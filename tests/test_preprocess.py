@@ -349,7 +349,7 @@ def test_a_pile_of_points_on_one_spot_is_searched_through_a_subsample():
     from extractors.preprocess import MAX_CANDIDATES
 
     # 20,000 returns on one spot (a scanner's zero-range pile) beside a plane: every pile point
-    # would sweep the whole pile; the finest level's blocks offer MAX_CANDIDATES of it at most
+    # would sweep the whole pile; a block searched at its points' own level offers MAX_CANDIDATES
     rng = np.random.default_rng(2)
     plane = np.c_[rng.uniform(0, 4, (40000, 2)), np.zeros(40000)]
     pile = np.full((20000, 3), 10.0) + rng.normal(0, 1e-5, (20000, 3))
