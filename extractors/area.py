@@ -40,133 +40,19 @@ pointing down is flipped) and as given for the direction groups.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 
-from .pointcloud import ASPRS_BUILDING, ASPRS_GROUND, ASPRS_OTHER, ASPRS_VEGETATION
 from .grid import bounds
 from .ground import connected_to, ground_seed, grow_ground, surface_ground
+from .params import AreaParams
+from .pointcloud import ASPRS_BUILDING, ASPRS_GROUND, ASPRS_OTHER, ASPRS_VEGETATION
 
 # cell classes, in this order on the cell grids
 C_NONE, C_GROUND, C_BUILDING, C_VEGETATION, C_OTHER = 0, 1, 2, 3, 4
 CELL_TO_ASPRS = np.array([ASPRS_OTHER, ASPRS_GROUND, ASPRS_BUILDING, ASPRS_VEGETATION, ASPRS_OTHER], dtype=np.uint8)
-
-
-@dataclass(frozen=True)
-class AreaParams:
-    """Parameters of :func:`classify_area`; A..E are the paper's.
-
-    Attributes
-    ----------
-    grid : str
-        "3d" (B x B x H cells, the paper's choice for its results) or "2d" (B x B columns).
-    ground_distance : float
-        A: largest distance (m) of a ground seed point from the RANSAC plane.
-    cell : float
-        B: grid cell edge, m.
-    cell_height : float
-        H: 3D grid cell height, m.
-    major_fraction : float or None
-        C: lower bound of a "major" group; None means 0.2 on the 2D grid and 0.3 on the 3D grid.
-    vegetation_groups : int
-        D: more direction groups than this means vegetation.
-    extension_deg : float
-        E: normal difference (degrees) for ground seed, growth and extension.
-    ground_extension : bool
-        Run the paper's ground extension step (phase 4).
-    min_cell_points : int
-        Only cells with at least this many points are checked.
-    bin_deg : float
-        Width of a direction group (histogram bin), degrees.
-    min_group_points : int
-        A bin counts as a group when it holds at least this many points.
-    ransac_iterations : int
-        RANSAC planes tried (ground seed, and per cell on the 2D grid).
-    ground_method : str
-        "growth": the seed plane, then ground growth (terrestrial scans, the
-        default); "plane": the paper's seed plane alone; "surface": the lowest
-        smooth surface (airborne scans, steep built-up slopes).
-    ground_voxel : float
-        Growth: voxel edge, m.
-    ground_link : float
-        Growth: largest distance between linked voxel centroids, m.
-    ground_step : float
-        Growth: largest offset of a voxel centroid from its neighbour's tangent plane, m.
-    ground_max_slope_deg : float
-        Growth: points whose normal is steeper than this are never ground.
-    surface_cell, surface_slope, surface_window, surface_threshold, surface_slope_scale : float
-        Lowest surface: grid cell (m), slope limit of the opening (m per m),
-        largest object (m), height above the surface still ground (m), and
-        the extra height allowed per unit of local slope (m per m).
-    surface_phases : int
-        Lowest surface: the mean of the surfaces on ``surface_phases`` squared
-        grids, shifted by fractions of a cell (1: one grid).
-    rough_planarity : float
-        With planarities given: a point is rough below this planarity
-        ((lambda_mid - lambda_min) / lambda_max; medians on the synthetic
-        scan, from ``bench/extract.py``: standing buildings 0.80, collapsed
-        0.79, trees 0.32, bushes 0.30).
-    rough_curvature : float
-        With only curvatures given: a point is rough above this surface
-        variation (lambda_min / sum; a plane with 2 mm noise is about 1e-3,
-        leaves 0.03 to 0.2).
-    vegetation_rough_fraction : float
-        With planarities or curvatures given: a cell with more than D groups is
-        vegetation only when at least this fraction of its points is rough;
-        otherwise it is a heap of planar slabs, i.e. rubble, and building.
-    seed : int
-        Random seed of the RANSAC searches.
-    """
-
-    grid: str = "3d"
-    ground_distance: float = 0.3
-    cell: float = 2.0
-    cell_height: float = 2.0
-    major_fraction: float | None = None
-    vegetation_groups: int = 10
-    extension_deg: float = 15.0
-    ground_extension: bool = True
-    min_cell_points: int = 100
-    bin_deg: float = 15.0
-    min_group_points: int = 2
-    ransac_iterations: int = 200
-    ground_method: str = "growth"
-    ground_voxel: float = 0.25
-    ground_link: float = 0.6
-    ground_step: float = 0.15
-    ground_max_slope_deg: float = 50.0
-    surface_cell: float = 1.0
-    surface_slope: float = 0.15
-    surface_window: float = 24.0
-    surface_threshold: float = 0.3
-    surface_slope_scale: float = 1.5
-    surface_phases: int = 3
-    rough_curvature: float = 0.02
-    rough_planarity: float = 0.3
-    vegetation_rough_fraction: float = 0.35
-    seed: int = 0
-
-    def __post_init__(self):
-        if self.ground_method not in ("growth", "plane", "surface"):
-            raise ValueError(f"ground_method must be 'growth', 'plane' or 'surface', got {self.ground_method!r}")
-        if self.grid not in ("2d", "3d"):
-            raise ValueError(f"grid must be '2d' or '3d', got {self.grid!r}")
-        for name in ("ground_distance", "cell", "cell_height", "bin_deg", "ground_voxel", "ground_link"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
-        if self.major_fraction is not None and not 0 < self.major_fraction <= 0.5:
-            raise ValueError(f"major_fraction C must be in (0, 0.5], got {self.major_fraction}")
-
-    @property
-    def major(self) -> float:
-        if self.major_fraction is not None:
-            return self.major_fraction
-        return 0.2 if self.grid == "2d" else 0.3
-
-    def to_dict(self) -> dict:
-        return {**asdict(self), "major_fraction": self.major}
 
 
 # ---------------------------------------------------------------------------
@@ -595,7 +481,7 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     # cells too sparse to check, with no checked neighbour either (far from the scanner): the
     # same tests on cells twice and four times as large
     coarse = []
-    for cflat, cshape in zip(flats[1:], shapes[1:]):
+    for cflat, cshape in zip(flats[1:], shapes[1:], strict=True):
         ccls, cchecked, _ = _classify_cells(p, xyz, normals, bins, bins2, nbins, rough, rest, cflat,
                                             int(np.prod(cshape)))
         coarse.append((cflat, np.where(cchecked, ccls, C_NONE)))

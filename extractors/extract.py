@@ -7,80 +7,21 @@ records the parameters and timings, and builds the :class:`SemanticModel`.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass
 
 import numpy as np
 
-from .area import AreaParams, AreaResult, classify_area
-from .model import SemanticModel, SemanticObject, SpaceCell
-from .pointcloud import AREA_CODES, PointCloud
-from .preprocess import PreprocessParams, PreprocessResult, preprocess
+from .area import AreaResult, classify_area
 from .grid import gather_rows
-from .segment import SegmentParams, Segments, segment
-from .space import STATUS_NAMES, SpaceGrid, SpaceParams, classify_space
+from .model import SemanticModel, SemanticObject, SpaceCell
+from .params import PROFILES, STAGES, ExtractParams
+from .pointcloud import AREA_CODES, PointCloud
+from .preprocess import PreprocessResult, preprocess
+from .segment import Segments, segment
+from .space import STATUS_NAMES, SpaceGrid, classify_space
 
 CODE_TO_CLASS = {code: name for name, code in AREA_CODES.items()}
-
-# Parameter sets for the two kinds of scan. The defaults (the paper's values) suit a terrestrial
-# scanner: millimetre noise, a few cm between points. An airborne scan has a point or two per
-# square metre, so the radii and cells grow, and its ground is found as the lowest surface.
-PROFILES = {
-    "terrestrial": {},
-    "airborne": {
-        "preprocess.filter_radius": 3.0, "preprocess.min_neighbours": 1, "preprocess.normal_radius": 3.0,
-        "area.cell": 8.0, "area.cell_height": 8.0, "area.min_cell_points": 30,
-        "area.ground_method": "surface", "area.ground_extension": False, "area.ground_link": 4.0,
-        "segment.distance": 1.5, "segment.merge_gap": 1.0,
-    },
-}
-STAGES = ("preprocess", "space", "area", "segment", "model")
-
-
-@dataclass(frozen=True)
-class ExtractParams:
-    """All parameters of the pipeline, one group per stage."""
-
-    preprocess: PreprocessParams = field(default_factory=PreprocessParams)
-    space: SpaceParams = field(default_factory=SpaceParams)
-    area: AreaParams = field(default_factory=AreaParams)
-    segment: SegmentParams = field(default_factory=SegmentParams)
-
-    def to_dict(self) -> dict:
-        return {f.name: getattr(self, f.name).to_dict() for f in fields(self)}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> ExtractParams:
-        groups = {f.name: f.default_factory for f in fields(cls)}
-        unknown = set(d) - set(groups)
-        if unknown:
-            raise ValueError(f"unknown parameter group(s): {', '.join(sorted(unknown))}")
-        out = {}
-        for name, factory in groups.items():
-            base = factory()
-            given = dict(d.get(name, {}))
-            valid = {f.name for f in fields(base)}
-            bad = set(given) - valid
-            if bad:
-                raise ValueError(f"unknown {name} parameter(s): {', '.join(sorted(bad))}")
-            out[name] = replace(base, **given)
-        return cls(**out)
-
-    @classmethod
-    def profile(cls, name: str) -> ExtractParams:
-        """The parameters of a named profile (see :data:`PROFILES`)."""
-        if name not in PROFILES:
-            raise ValueError(f"unknown profile {name!r}; expected one of {', '.join(PROFILES)}")
-        return cls().with_overrides(PROFILES[name])
-
-    def with_overrides(self, overrides: dict) -> ExtractParams:
-        """A copy with ``{"group.name": value}`` overrides applied."""
-        groups = {f.name: getattr(self, f.name) for f in fields(self)}
-        for key, value in overrides.items():
-            group, _, name = key.partition(".")
-            if group not in groups or name not in {f.name for f in fields(groups[group])}:
-                raise ValueError(f"unknown parameter {key!r}")
-            groups[group] = replace(groups[group], **{name: value})
-        return ExtractParams(**groups)
+__all__ = ["PROFILES", "STAGES", "ExtractParams", "Extraction", "build_model", "extract"]
 
 
 @dataclass
@@ -98,6 +39,14 @@ class Extraction:
     area: AreaResult
     segments: Segments
     params: ExtractParams
+
+    def labelled_cloud(self, cloud: PointCloud) -> PointCloud:
+        """The kept points of ``cloud`` with their ASPRS class, object (1-based; 0 for none) and normal."""
+        kept = cloud.subset(self.keep)
+        kept.classification = self.codes.astype(np.uint8)
+        kept.instance = (self.segment_ids + 1).astype(np.uint32)
+        kept.normals = self.normals
+        return kept
 
 
 def extract(cloud: PointCloud, params: ExtractParams | None = None, progress=None) -> Extraction:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numba as nb
 import numpy as np
@@ -24,50 +24,7 @@ from numba.core import types
 from numba.extending import intrinsic
 
 from .grid import BRICK_BITS, MortonGrid, block_cells, bounds, demorton, empty, gather_rows, neighbour_cells, zeros
-
-
-@dataclass(frozen=True)
-class PreprocessParams:
-    """Parameters of :func:`preprocess`; the defaults are the values SSS uses.
-
-    Attributes
-    ----------
-    filter_radius : float
-        Radius filter: the radius (m) within which neighbours are counted.
-    min_neighbours : int
-        Radius filter: a point with fewer than this many other points within
-        ``filter_radius`` is dropped (Open3D's ``remove_radius_outlier(nb_points)``
-        keeps exactly the same points).
-    normal_radius : float
-        PCA normals: the largest distance (m) of a neighbour.
-    normal_neighbours : int
-        PCA normals: at most this many nearest neighbours (the point itself included).
-    min_normal_neighbours : int
-        A point with fewer neighbours than this gets no normal and is dropped.
-    degenerate_ratio : float
-        A neighbourhood whose middle eigenvalue is below this fraction of the
-        largest (the points lie on a line) gets no normal and is dropped.
-    """
-
-    filter_radius: float = 0.3
-    min_neighbours: int = 5
-    normal_radius: float = 0.3
-    normal_neighbours: int = 30
-    min_normal_neighbours: int = 3
-    degenerate_ratio: float = 1e-6
-
-    def __post_init__(self):
-        for name in ("filter_radius", "normal_radius"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
-        if self.min_neighbours < 1 or self.normal_neighbours < 3 or self.min_normal_neighbours < 3:
-            raise ValueError("min_neighbours must be >= 1, normal_neighbours and min_normal_neighbours >= 3")
-        if self.min_normal_neighbours > self.normal_neighbours:
-            raise ValueError("min_normal_neighbours cannot exceed normal_neighbours")
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
+from .params import PreprocessParams
 
 # ---------------------------------------------------------------------------
 # Radius filter
@@ -80,7 +37,8 @@ def _radius_keep(points, cells, begin, end, brk, brv, brick_cells, radius, k, ke
     for c in nb.prange(ncell):
         nb_cells = np.empty(27, dtype=np.int64)
         bricks = np.empty(27, dtype=np.int64)
-        m = neighbour_cells(cells[c], brk, brv, brick_cells, bricks, nb_cells)   # own cell first: most points stop there
+        # own cell first: most points stop there
+        m = neighbour_cells(cells[c], brk, brv, brick_cells, bricks, nb_cells)
         rs = begin[nb_cells[:m]]
         re = end[nb_cells[:m]]
         for i in range(begin[c], end[c]):
@@ -123,7 +81,8 @@ def radius_filter(xyz: np.ndarray, *, radius: float = 0.3, min_neighbours: int =
     lvl = grid.level(0)
     keep = np.zeros(grid.n, dtype=np.bool_)
     # the kernel counts the point itself, hence + 1
-    _radius_keep(grid.points, lvl.cells, lvl.begin, lvl.end, lvl.brick_keys, lvl.brick_vals, lvl.brick_cells, float(radius),
+    _radius_keep(grid.points, lvl.cells, lvl.begin, lvl.end, lvl.brick_keys, lvl.brick_vals, lvl.brick_cells,
+                 float(radius),
                  int(min_neighbours) + 1, keep)
     return grid.unsort(keep)
 
@@ -884,6 +843,13 @@ class PreprocessResult:
     planarity: np.ndarray            # (n_kept,)
     params: PreprocessParams
     stats: dict = field(default_factory=dict)
+
+    def kept_cloud(self, cloud):
+        """The points of ``cloud`` that survived, with their normals, curvature and planarity."""
+        kept = cloud.subset(self.keep)
+        kept.normals = self.normals
+        kept.extra = {**kept.extra, "curvature": self.curvature, "planarity": self.planarity}
+        return kept
 
 
 def preprocess(xyz: np.ndarray, params: PreprocessParams | None = None, *, origins=None,

@@ -16,85 +16,15 @@ oriented box (principal axes of the footprint, vertical z).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 from scipy import ndimage
 
 from .grid import bounds, gather_rows, sort_keys, sorted_runs
+from .params import SegmentParams
 from .pointcloud import AREA_CODES
-
-
-@dataclass(frozen=True)
-class SegmentParams:
-    """Parameters of :func:`segment`.
-
-    Attributes
-    ----------
-    distance : float
-        F: a point within this distance (m) of an object's point, with the same class, joins it.
-    min_points : int
-        Segments with fewer points are left out of the model (their points keep their class).
-    merge_gap, merge_gap_z : float or None, float
-        Segments of one class whose boxes come within ``merge_gap`` (m)
-        across and ``merge_gap_z`` vertically are merged: far from the scanner
-        a surface breaks into pieces farther apart than F (None: no merging,
-        the paper's rule alone).
-    wall_gap : float
-        A piece of wall (a building slab thinner than ``slab_max_thickness``)
-        joins the building pieces it meets when lengthened by this much (m)
-        at each end: a wall breaks at every door and window. 0: off.
-    heap_fraction : float
-        With a heap mask given (points in cells of many direction groups):
-        touching building and vegetation segments with more than this fraction
-        of heap points take the majority class (rubble or a crown).
-    ground_cell, ground_clearance : float
-        Building points less than ``ground_clearance`` (m) above the lowest
-        ground point of their ``ground_cell`` (m) column do not count in the
-        boxes that merge and join pieces.
-    foliage_rough_fraction : float
-        With a rough mask given (foliage-like neighbourhoods): a vegetation
-        segment with at least this fraction of rough points stays vegetation
-        even when the heap it touches is mostly building (a tree beside rubble).
-    building_min_height, building_min_footprint, slab_max_thickness : float
-        A building segment lower (m) and smaller in footprint (m2) than these,
-        and thicker than a wall (m), is a car, a container or a loose block:
-        it becomes "other".
-    pillar_max_width : float
-        A building segment narrower than this (m) is a trunk (touching
-        vegetation: vegetation) or a pole (other).
-    fragment_reach : float
-        A segment of fewer than ``min_points`` points (a far surface breaks into
-        fragments wider apart than F) joins the nearest segment of its class whose
-        box comes within this distance (m); otherwise its points stay without an
-        object. 0: off.
-    """
-
-    distance: float = 0.2
-    min_points: int = 30
-    merge_gap: float | None = 1.0
-    merge_gap_z: float = 3.0
-    wall_gap: float = 3.0
-    heap_fraction: float = 0.5
-    ground_cell: float = 2.0
-    ground_clearance: float = 0.3
-    foliage_rough_fraction: float = 0.35
-    building_min_height: float = 2.5
-    building_min_footprint: float = 15.0
-    slab_max_thickness: float = 0.6
-    pillar_max_width: float = 1.5
-    fragment_reach: float = 2.0
-
-    def __post_init__(self):
-        if not self.distance > 0:
-            raise ValueError(f"segment distance F must be positive, got {self.distance}")
-        if self.min_points < 1:
-            raise ValueError("min_points must be at least 1")
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
 
 # forward neighbour rows (dx, dy) of a voxel in lexicographic (x, y, z) key order, with their dz range
 _ROWS = np.array([(0, 0, 1)] + [(0, dy, -2) for dy in (1, 2)] + [(dx, dy, -2) for dx in (1, 2) for dy in range(-2, 3)],
@@ -233,11 +163,11 @@ def _first_appearance(labels):
     out = np.empty_like(labels)
     m = 0
     for i in range(labels.shape[0]):
-        l = labels[i]
-        if new[l] < 0:
-            new[l] = m
+        lab = labels[i]
+        if new[lab] < 0:
+            new[lab] = m
             m += 1
-        out[i] = new[l]
+        out[i] = new[lab]
     return out
 
 
@@ -534,7 +464,7 @@ def _standing_in_rubble(xyz, raw, seg, cls, heaped, count, p):
     idx, point_seg = idx[order], point_seg[order]
     bounds_ = np.searchsorted(point_seg, cand)
     out = []
-    for a, b in zip(bounds_, np.r_[bounds_[1:], len(idx)]):
+    for a, b in zip(bounds_, np.r_[bounds_[1:], len(idx)], strict=True):
         m = idx[a:b]
         q = xyz[m]
         ij = np.floor((q[:, :2] - q[:, :2].min(axis=0)) / SPIKE_CELL).astype(np.int64)
@@ -572,7 +502,8 @@ def _piece_stats(xyz, raw, codes, nxt, heap, rough, p):
     cols = [s1, s2, cnt0[:, None]]
     for mask in (heap, rough if heap is not None else None):
         if mask is not None:
-            cols.append(np.bincount(raw[has], weights=np.asarray(mask, bool)[has].astype(float), minlength=nxt)[:, None])
+            weights = np.asarray(mask, bool)[has].astype(float)
+            cols.append(np.bincount(raw[has], weights=weights, minlength=nxt)[:, None])
     return bmin0, bmax0, rmin0, rmax0, np.hstack(cols)
 
 
@@ -616,7 +547,7 @@ def _hidden_on_line(s, o, cls, bmin, bmax, obb_c, obb_h, yaw, count, origins, p,
     zmeet = (bmin[o][None, :, 2] <= bmax[s][:, None, 2] + gz) & (bmin[s][:, None, 2] <= bmax[o][None, :, 2] + gz)
     cand = ((off.min(axis=2) <= WALL_LINE_OFFSET) & (off.max(axis=2) >= -WALL_LINE_OFFSET) & zmeet
             & (gap <= WALL_HIDDEN_GAP * p.wall_gap) & (np.maximum(tmin - h, -h - tmax) > p.wall_gap))
-    for i, j in zip(*np.nonzero(cand)):
+    for i, j in zip(*np.nonzero(cand), strict=True):
         a, k = s[i], o[j]
         q = points_of(k)
         ca, sa = math.cos(yaw[a]), math.sin(yaw[a])
@@ -681,7 +612,7 @@ def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p, count=None, origins=None,
             & (gap <= WALL_HIDDEN_GAP * p.wall_gap) & zmeet)
     hidden = []
     if origins is not None and count is not None:
-        for i, j in zip(*np.nonzero(np.triu(line, 1))):
+        for i, j in zip(*np.nonzero(np.triu(line, 1)), strict=True):
             h = obb_h[s[i], 0]
             ends = (h, along[i, j] - obb_h[s[j], 0]) if along[i, j] > 0 else (along[i, j] + obb_h[s[j], 0], -h)
             if _gap_hidden(s[i], s[j], *ends, cls, bmin, bmax, obb_c, yaw, count, origins, p):
@@ -691,7 +622,7 @@ def _join_walls(cls, bmin, bmax, obb_c, obb_h, yaw, p, count=None, origins=None,
                                       points_of)
     n = len(cls)
     parent = np.arange(n, dtype=np.int64)
-    for i, j in zip(*np.nonzero(meet | meet.T)):
+    for i, j in zip(*np.nonzero(meet | meet.T), strict=True):
         if i < j:
             _union(parent, b[i], b[j])
     for i, j in hidden:
@@ -780,7 +711,7 @@ def _settle_heaps(cls, count, heaped, rough_count, bmin, bmax, p):
     near = ((lo[:, None] <= hi[None] + g) & (lo[None] <= hi[:, None] + g)).all(axis=2)
     touch = near & (cls[cand][:, None] != cls[cand][None])
     parent = np.arange(n, dtype=np.int64)
-    for i, j in zip(*np.nonzero(np.triu(touch, 1))):
+    for i, j in zip(*np.nonzero(np.triu(touch, 1)), strict=True):
         _union(parent, cand[i], cand[j])
     root = _roots(parent)
     out = cls.copy()

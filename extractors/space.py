@@ -26,63 +26,16 @@ side, so every occupied cell has all six face neighbours.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 
 from .grid import bounds
+from .params import SpaceParams
 
 FREE, DANGEROUS, ATTENTION_NEEDED, UNKNOWN = 0, 1, 2, 3
 STATUS_NAMES = ("free", "dangerous", "attention_needed", "unknown")
-
-
-@dataclass(frozen=True)
-class SpaceParams:
-    """Parameters of :func:`classify_space`; defaults are the paper's.
-
-    Attributes
-    ----------
-    cell : float
-        Edge of the cubic space cells, m.
-    dangerous_points : int
-        A cell with more points than this is dangerous (unless attention needed).
-    attention_max_points : int
-        Attention needed: fewer points than this.
-    attention_max_fill : float
-        Attention needed: at most this fraction of the cell's sub-voxels hold points.
-    fill_divisions : int
-        Sub-voxels per cell edge for the fill measure.
-    max_range : float
-        The scanner's maximum range, m (Z+F Imager 5010: 187 m); empty cells
-        beyond half of it from every scanner are unknown.
-    points : str
-        Which points the pipeline classifies the space from: "raw", every
-        input point (a thin cable returns a handful of points, which the
-        radius filter removes, and a few stray points are worth attention),
-        or "filtered", the points that survive preprocessing.
-    """
-
-    cell: float = 10.0
-    dangerous_points: int = 0
-    attention_max_points: int = 2000
-    attention_max_fill: float = 0.05
-    fill_divisions: int = 10
-    max_range: float = 187.0
-    points: str = "raw"
-
-    def __post_init__(self):
-        if not self.cell > 0 or not self.max_range > 0:
-            raise ValueError("space cell edge and scanner range must be positive")
-        if not 1 <= self.fill_divisions <= 64:
-            raise ValueError(f"fill_divisions must be in 1..64, got {self.fill_divisions}")
-        if self.points not in ("raw", "filtered"):
-            raise ValueError(f"space points must be 'raw' or 'filtered', got {self.points!r}")
-        if not 0 <= self.attention_max_fill <= 1:
-            raise ValueError(f"attention_max_fill is a fraction, got {self.attention_max_fill}")
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 @dataclass
