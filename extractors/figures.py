@@ -124,7 +124,7 @@ def space_figure(path, space, xyz, view: str = "top", limit: int = 100_000) -> P
         X, Y, Z = np.meshgrid(gx, gy, gz, indexing="ij")
         ax.voxels(X, Y, Z, filled, facecolors=colours, edgecolor="#00000022")
         _equal_3d(ax, np.c_[[gx[0], gy[0], gz[0]], [gx[-1], gy[-1], gz[-1]]].T)
-    ax.set_title("space cells ({:g} m)".format(space.cell))
+    ax.set_title(f"space cells ({space.cell:g} m)")
     _legend(ax, [STATUS_COLOURS[k] for k in (DANGEROUS, ATTENTION_NEEDED, FREE)]
             + ([STATUS_COLOURS[UNKNOWN]] if view == "top" else []))
     return _save(plt, fig, path)
@@ -156,3 +156,21 @@ def write_figures(directory, extraction, codes_2d: np.ndarray, codes_3d: np.ndar
         written.append(class_figure(out / f"area_{view}.png", xyz, codes_2d, codes_3d, view))
         written.append(segment_figure(out / f"segments_{view}.png", xyz, extraction.segment_ids, view))
     return written
+
+
+def write_extraction_figures(directory, extraction) -> list[Path]:
+    """All figures of an extraction, with the area classes on the other grid computed for the comparison.
+
+    The paper's figure 4 sets the 2D grid beside the 3D grid, so the area
+    stage runs once more with the other grid (and the C that goes with it).
+    """
+    from dataclasses import replace
+
+    from .area import classify_area
+
+    params = extraction.params.area
+    other = replace(params, grid="2d" if params.grid == "3d" else "3d", major_fraction=None)
+    alt = classify_area(extraction.xyz, extraction.normals, other, curvature=extraction.prep.curvature,
+                        planarity=extraction.prep.planarity).codes
+    c2, c3 = (alt, extraction.area.codes) if params.grid == "3d" else (extraction.area.codes, alt)
+    return write_figures(directory, extraction, c2, c3)

@@ -51,7 +51,8 @@ def detect_format(path: str | os.PathLike, fmt: str | None = None) -> str:
             return fmt
         if "." + fmt in FORMATS:
             return FORMATS["." + fmt]
-        raise PointCloudError(f"unknown point cloud format {fmt!r}; use one of {', '.join(sorted(set(FORMATS.values())))}")
+        known = ", ".join(sorted(set(FORMATS.values())))
+        raise PointCloudError(f"unknown point cloud format {fmt!r}; use one of {known}")
     suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
         raise PointCloudError(f"{path}: unknown point cloud format {suffix or '(no extension)'!r}; "
@@ -290,7 +291,7 @@ def write_ply(cloud: PointCloud, path: str | os.PathLike, *, classification: np.
         fields.append(("intensity", "u2"))
         cols.append(cloud.intensity)
     data = np.empty(len(cloud), dtype=fields)
-    for (name, _), col in zip(fields, cols):
+    for (name, _), col in zip(fields, cols, strict=True):
         data[name] = col
     comments = ["sss_offset " + " ".join(repr(float(v)) for v in cloud.offset)]
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -396,7 +397,8 @@ def _read_e57(path: Path):
     if len(inten) == len(parts):
         i = np.concatenate(inten)
         top = i.max() if len(i) else 1.0
-        intensity = (i / (top if top > 0 else 1.0) * 65535).astype(np.uint16) if top > 1.0 else (i * 65535).astype(np.uint16)
+        scaled = i / (top if top > 0 else 1.0) if top > 1.0 else i
+        intensity = (scaled * 65535).astype(np.uint16)
     cloud = PointCloud(xyz, offset=offset, intensity=intensity, scanner_index=np.concatenate(scanner),
                        scanner_origins=np.vstack(origins) - offset)
     return cloud, 1.0
@@ -425,11 +427,15 @@ def write_e57(cloud: PointCloud, path: str | os.PathLike) -> Path:
     return path
 
 
-def write_cloud(cloud: PointCloud, path: str | os.PathLike, **kw) -> Path:
-    """Write by extension: .las/.laz or .ply."""
+def write_cloud(cloud: PointCloud, path: str | os.PathLike, *, processing: dict | None = None, **kw) -> Path:
+    """Write by extension: .las/.laz or .ply.
+
+    ``processing`` (the record of the stage that made the cloud) is kept in
+    a LAS VLR; a PLY file has no place for it, so it is left out there.
+    """
     kind = detect_format(path)
     if kind == "las":
-        return write_las(cloud, path, **kw)
+        return write_las(cloud, path, processing=processing, **kw)
     if kind == "ply":
         return write_ply(cloud, path, **kw)
     raise PointCloudError(f"{path}: writing {kind.upper()} is not supported; write .las, .laz or .ply")

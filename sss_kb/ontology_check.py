@@ -97,3 +97,20 @@ def check_ontology(data: Graph | None = None, *, reasoner: bool = True, profile:
             if not explanations:
                 report.findings.append(Finding("consistency", "inconsistent, and Pellet gave no explanation"))
     return report
+
+
+def data_graph_from_files(files) -> Graph:
+    """The individuals of several RDF files in one graph; a missing or broken file raises LoadError."""
+    import rdflib
+
+    from .store import LoadError
+
+    data = Graph()
+    for f in files:
+        try:
+            data.parse(f, format=rdflib.util.guess_format(str(f)) or "turtle")
+        except FileNotFoundError:
+            raise LoadError(f"{f}: no such file") from None
+        except Exception as exc:
+            raise LoadError(f"{f}: cannot parse: {exc}") from None
+    return data

@@ -79,7 +79,7 @@ def region_relations(regions: list[Region], *, eps: float = EPS, pairs=DEFAULT_P
     hi = np.array([r.bbox_max for r in regions], dtype=float)
     i, j, rel = box_relations(lo, hi, eps=eps)
     out = []
-    for a, b, r in zip(i.tolist(), j.tolist(), rel.tolist()):
+    for a, b, r in zip(i.tolist(), j.tolist(), rel.tolist(), strict=True):
         if frozenset((kinds[a], kinds[b])) in wanted:
             out.append((regions[a].iri, RCC8_NAMES[r], regions[b].iri))
     return out
@@ -144,4 +144,59 @@ def rcc8_triples_from_boxes(graph: Graph, *, eps: float = EPS) -> list[tuple[URI
     """RCC8 triples, both directions, for each pair of boxed individuals of ``graph`` that are not DC."""
     names, lo, hi = bounding_boxes(graph)
     i, j, rel = box_relations(lo, hi, eps=eps)
-    return relation_triples((str(names[a]), RCC8_NAMES[r], str(names[b])) for a, b, r in zip(i, j, rel))
+    return relation_triples((str(names[a]), RCC8_NAMES[r], str(names[b])) for a, b, r in zip(i, j, rel, strict=True))
+
+
+_KIND_RANK = {"robot": 0, "object": 1, "cell": 2}
+
+
+def relation_counts(regions: list[Region], relations) -> dict[tuple[str, str, str], int]:
+    """How many relations hold between each pair of region kinds, e.g. ``("object", "PO", "cell"): 471``.
+
+    Each relation is counted once, read from the kind that comes first among
+    robot, object and cell (a cell TPPi an object counts as object TPP cell).
+    """
+    from collections import Counter
+
+    kinds = {r.iri: r.kind for r in regions}
+    counts = Counter()
+    for s, rel, o in relations:
+        if _KIND_RANK[kinds[s]] <= _KIND_RANK[kinds[o]]:
+            counts[(kinds[s], rel, kinds[o])] += 1
+        else:
+            counts[(kinds[o], RCC8_CONVERSE[rel], kinds[s])] += 1
+    return dict(sorted(counts.items()))
+
+
+RDF_SUFFIXES = {".ttl": "turtle", ".nt": "nt", ".owl": "xml", ".rdf": "xml", ".jsonld": "json-ld"}
+
+
+def write_relations(path, regions: list[Region], relations, *, name: str = "", implied_dc: bool = True) -> str:
+    """Write relations as RDF triples (both directions) or, for a ``.csp`` path, as an RCC8 network.
+
+    A network goes with ``PATH.nodes.txt``, one line ``k IRI`` per node. With
+    ``implied_dc`` the network reads unrelated pairs as DC, else unconstrained.
+    Returns a sentence saying what was written.
+    """
+    from pathlib import Path
+
+    out = Path(path)
+    if out.suffix == ".csp":
+        from .qstrr.network import write_csp
+
+        net = relations_network(regions, relations, implied_dc=implied_dc)
+        net.name = f"#{name}"
+        write_csp([net], out)
+        nodes = out.with_suffix(".nodes.txt")
+        nodes.write_text("".join(f"{k} {r.iri}\n" for k, r in enumerate(regions)))
+        return f"wrote the network to {out} and its node IRIs to {nodes}"
+    fmt = RDF_SUFFIXES.get(out.suffix.lower())
+    if fmt is None:
+        raise ValueError(f"{out}: cannot tell what to write from the extension {out.suffix!r}; "
+                         f"use .csp or one of {', '.join(RDF_SUFFIXES)}")
+    g = Graph()
+    g.bind("sss", str(SSS))
+    for t in relation_triples(relations):
+        g.add(t)
+    g.serialize(out, format=fmt)
+    return f"wrote {len(g)} triples (each relation both ways) to {out}"

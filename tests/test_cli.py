@@ -4,7 +4,6 @@ import json
 
 import pytest
 import rdflib
-
 from conftest import run_sss
 
 GOOD = """@prefix sss: <https://w3id.org/sss/ontology#> .
@@ -13,13 +12,44 @@ data:b1 a sss:ResidentialBuilding ; sss:hasDamageLevel sss:HeavyDamage .
 """
 
 
-@pytest.mark.parametrize("args", [[], ["ontology"], ["ontology", "build"], ["ontology", "check"], ["kb"],
-                                  ["kb", "load"], ["kb", "graphs"], ["kb", "validate"], ["query"], ["update"], ["export"],
-                                  ["demo"], ["serve"], ["rcc8"], ["rcc8", "check"], ["rcc8", "relate"],
-                                  ["consistency"]])
+def _commands(parser, prefix=()):
+    """Every command path of the parser, the top level included: ``(), ("kb",), ("kb", "load"), ...``."""
+    import argparse
+
+    yield prefix
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _commands(sub, (*prefix, name))
+
+
+def _all_commands():
+    from sss_kb.cli import build_parser
+
+    return list(_commands(build_parser()))
+
+
+def test_help_covers_the_commands_of_the_readme():
+    names = {" ".join(c) for c in _all_commands()}
+    assert {"kb load", "query", "extract", "rcc8 relate", "consistency", "serve", "scene synth"} <= names
+
+
+@pytest.mark.parametrize("args", _all_commands(), ids=lambda c: " ".join(c) or "sss")
 def test_every_command_has_help(args):
     p = run_sss(*args, "--help")
     assert p.returncode == 0 and "usage: sss" in p.stdout
+
+
+def test_query_help_imports_no_numba():
+    """The knowledge-base commands start without compiling (or even importing) the point-cloud kernels."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from sss_kb.cli import main\n"
+            "try:\n    main(['query', '--help'])\nexcept SystemExit:\n    pass\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('numba', 'numpy', 'open3d')))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert p.stdout.strip().splitlines()[-1] == "[]"
 
 
 def test_load_query_export(tmp_path):

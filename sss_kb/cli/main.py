@@ -1,0 +1,48 @@
+"""The `sss` entry point: the parser from every command group, and errors as one line on standard error."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .. import __version__
+from . import demo, extract, kb, ontology, query, rcc8, serve
+
+# The order of `sss --help`.
+GROUPS = (ontology, kb, query, demo, extract, rcc8, serve)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="sss", description="Semantic Support System for USAR: a semantic model of a "
+                                "disaster area in an OWL knowledge base, from robots' laser scans.")
+    p.add_argument("--version", action="version", version=f"sss {__version__}")
+    p.add_argument("--data", metavar="DIR", help="knowledge base directory (default: $SSS_DATA or ./sss-data)")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for group in GROUPS:
+        group.register(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+
+    from extractors.pointcloud import PointCloudError
+
+    from ..ontology import OntologyError
+    from ..owl_tools import ReasonerError
+    from ..store import KnowledgeBaseError
+
+    try:
+        return args.func(args)
+    except (KnowledgeBaseError, OntologyError, ReasonerError, PointCloudError, ValueError) as exc:
+        print(f"sss: error: {exc}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # output piped into `head` and the like
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
