@@ -1,5 +1,8 @@
 """Namespaces and the IRIs of the knowledge base's named graphs."""
 
+import re
+from importlib import resources
+
 from rdflib import Namespace
 
 SSS = Namespace("https://w3id.org/sss/ontology#")
@@ -11,7 +14,18 @@ OBO = Namespace("http://purl.obolibrary.org/obo/")
 IAO_DEFINITION = OBO["IAO_0000115"]
 
 ONTOLOGY_IRI = "https://w3id.org/sss/ontology"
-VERSION = "2026-12-13"
+
+
+def _ontology_version() -> str:
+    """The release date that ``ontology/sss.ttl`` states as its ``owl:versionInfo``: one place to change it."""
+    text = (resources.files("sss_kb.ontology_files") / "sss.ttl").read_text(encoding="utf-8")
+    found = re.search(r'owl:versionInfo\s+"(\d{4}-\d{2}-\d{2})"', text)
+    if found is None:
+        raise RuntimeError("ontology/sss.ttl states no dated owl:versionInfo")
+    return found.group(1)
+
+
+VERSION = _ontology_version()
 VERSION_IRI = f"{ONTOLOGY_IRI}/{VERSION}"
 
 # Data (individuals) minted by SSS live under this base.

@@ -4,10 +4,10 @@
 import httpx
 import pytest
 import rdflib
-
 from conftest import BIN, free_port, run_sss, start_server, stop_server
+
 from sss_kb.demo import QUESTIONS
-from sss_kb.vocab import SPARQL_PREFIXES
+from sss_kb.vocab import SPARQL_PREFIXES, VERSION_IRI
 
 SCENE = """@prefix sss: <https://w3id.org/sss/ontology#> .
 @prefix data: <https://w3id.org/sss/data/> .
@@ -45,7 +45,7 @@ def bindings(resp):
 
 def test_health(server):
     h = httpx.get(server + "/health").json()
-    assert h["status"] == "ok" and h["ontology"].endswith("2026-12-13") and h["quads"] > 2000
+    assert h["status"] == "ok" and h["ontology"] == VERSION_IRI and h["quads"] > 2000
 
 
 def test_sparql_protocol_get_post_and_form(server):
@@ -89,7 +89,8 @@ def test_ingest_is_all_or_nothing_and_update_works(server):
     assert graph in listed["graphs"]
     assert any(i["g"] == graph and i["robot"].endswith("uav-1") for i in listed["ingests"])
     r = httpx.post(server + "/update", data={"update": SPARQL_PREFIXES +
-                   "DELETE { GRAPH ?g { data:b9 sss:isChecked false } } INSERT { GRAPH ?g { data:b9 sss:isChecked true } } "
+                   "DELETE { GRAPH ?g { data:b9 sss:isChecked false } } "
+                   "INSERT { GRAPH ?g { data:b9 sss:isChecked true } } "
                    "WHERE { GRAPH ?g { data:b9 sss:isChecked false } }"})
     assert r.status_code == 204
     got = bindings(httpx.get(server + "/sparql", params={"query": SPARQL_PREFIXES +
@@ -133,7 +134,8 @@ def test_consistency_endpoint_names_individuals(server):
 
 
 def test_rcc8_consistency_endpoint_names_the_conflicting_facts(server):
-    conflict = (SPARQL_PREFIXES + "INSERT DATA { GRAPH <https://example.org/manual> { data:area-a a sss:SpatialConcept . "
+    conflict = (SPARQL_PREFIXES + "INSERT DATA { GRAPH <https://example.org/manual> { "
+                "data:area-a a sss:SpatialConcept . "
                 "data:building-2 sss:DC data:area-a . data:victim-1 sss:TPP data:area-a } }")
     assert httpx.post(server + "/update", data={"update": conflict}).status_code == 204
     doc = httpx.get(server + "/consistency", params={"hermit": "false"}, timeout=120).json()
