@@ -5,7 +5,6 @@ import sys
 import zipfile
 
 import pytest
-
 from conftest import ROOT
 
 
@@ -27,6 +26,12 @@ def test_wheel_holds_the_data_files(wheel):
               "sss_kb/java/ProfileCheck.class"):
         assert f in names, f
     assert any(n.endswith("entry_points.txt") for n in names)
+
+
+def test_wheel_holds_every_module(wheel):
+    names = set(zipfile.ZipFile(wheel).namelist())
+    sources = {str(p.relative_to(ROOT)) for top in ("sss_kb", "extractors") for p in (ROOT / top).rglob("*.py")}
+    assert sources and sources <= names, sorted(sources - names)
 
 
 def test_installed_package_finds_its_files(wheel, tmp_path):
