@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 SSS    := $(VENV)/bin/sss
 STAMP  := $(VENV)/.installed
 
-.PHONY: install demo test bench serve ontology clean java
+.PHONY: install demo test lint bench serve ontology clean java
 
 install: $(STAMP)
 
@@ -36,6 +36,9 @@ demo: install
 
 test: install
 	$(PY) -m pytest -q
+
+lint: install
+	$(PY) -m ruff check .
 
 bench: $(VENV)/.bench-installed
 	$(PY) bench/run_all.py

@@ -157,7 +157,8 @@ def accuracy(points: int) -> None:
     for name, params in (("3D grid, ground growth (default)", ex.params.area),
                          ("2D grid, ground growth", replace(ex.params.area, grid="2d", major_fraction=None)),
                          ("3D grid, the paper's single ground plane", replace(ex.params.area, ground_method="plane"))):
-        codes = classify_area(ex.xyz, ex.normals, params, curvature=ex.prep.curvature, planarity=ex.prep.planarity).codes
+        codes = classify_area(ex.xyz, ex.normals, params, curvature=ex.prep.curvature,
+                              planarity=ex.prep.planarity).codes
         v = class_scores(truth, codes)
         variants.append([name, f"{v['overall_accuracy']:.4f}"] + [f"{v[c]['recall']:.3f}" for c in
                                                                    ("ground", "building", "vegetation", "other")])
@@ -212,8 +213,10 @@ def real_scans() -> None:
     rows = []
     for name, params in (("SSS, airborne profile (lowest surface, 3 x 3 grid phases)", air),
                          ("SSS, lowest surface on one grid", air.with_overrides({"area.surface_phases": 1})),
-                         ("SSS, ground growth", air.with_overrides({"area.ground_method": "growth", "area.ground_voxel": 1.0,
-                                                                     "area.ground_link": 2.0, "area.ground_step": 0.5})),
+                         ("SSS, ground growth", air.with_overrides({"area.ground_method": "growth",
+                                                                     "area.ground_voxel": 1.0,
+                                                                     "area.ground_link": 2.0,
+                                                                     "area.ground_step": 0.5})),
                          ("SSS, the paper's single plane", air.with_overrides({"area.ground_method": "plane"}))):
         rows.append(error_row(name, sss_ground_errors(c, truth, params)))
     baseline_rows, smrf_best = ground_baselines(c.xyz + c.offset, truth)
@@ -305,7 +308,7 @@ def ground_baselines(xyz: np.ndarray, truth: np.ndarray):
             return ground_errors(reference, np.asarray(r.is_ground, bool))
 
         rows.append(error_row("SMRF (pysmrf), its defaults", smrf()))
-        grid = [dict(zip(SMRF_GRID, v)) for v in itertools.product(*SMRF_GRID.values())]
+        grid = [dict(zip(SMRF_GRID, v, strict=True)) for v in itertools.product(*SMRF_GRID.values())]
         best = min(((smrf(**g), g) for g in grid), key=lambda eg: eg[0]["total"])
         rows.append(error_row(f"SMRF (pysmrf), best of {len(grid)} settings ({settings(best[1])})", best[0]))
 
@@ -329,7 +332,7 @@ def ground_baselines(xyz: np.ndarray, truth: np.ndarray):
             return ground_errors(truth, pred)
 
         rows.append(error_row("CSF (cloth-simulation-filter), its defaults", csf()))
-        grid = [dict(zip(CSF_GRID, v)) for v in itertools.product(*CSF_GRID.values())]
+        grid = [dict(zip(CSF_GRID, v, strict=True)) for v in itertools.product(*CSF_GRID.values())]
         best = min(((csf(**g), g) for g in grid), key=lambda eg: eg[0]["total"])
         rows.append(error_row(f"CSF, best of {len(grid)} settings ({settings(best[1])})", best[0]))
     return rows, smrf_best

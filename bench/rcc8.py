@@ -29,9 +29,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from sss_kb.qstrr import calculus as cal  # noqa: E402
 from sss_kb.qstrr.closure import algebraic_closure  # noqa: E402
 from sss_kb.qstrr.consistency import solve  # noqa: E402
-from sss_kb.qstrr import calculus as cal  # noqa: E402
 from sss_kb.qstrr.network import random_network  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -92,16 +92,16 @@ def main(argv=None) -> int:
         for _ in range(args.networks):
             net = random_network(n, DEGREE, LABEL, rng)
             m = net.matrix.copy()
-            t, ok = best_of(lambda: algebraic_closure(m))
+            t, ok = best_of(lambda m=m: algebraic_closure(m))
             tc.append(t)
             closed += ok
             if ok:
                 tcc.append(t)
-            t, (cons, _, _) = best_of(lambda: solve(net.matrix))
+            t, (cons, _, _) = best_of(lambda net=net: solve(net.matrix))
             ts.append(t)
             consistent += cons
             if n <= BASE_SPLIT_UP_TO:
-                t, (cons_b, _, _) = best_of(lambda: solve(net.matrix, split="base"))
+                t, (cons_b, _, _) = best_of(lambda net=net: solve(net.matrix, split="base"))
                 if cons_b != cons:
                     raise SystemExit(f"H8 and base-relation search disagree on a {n}-node network")
                 tb.append(t)
@@ -124,7 +124,7 @@ def main(argv=None) -> int:
         for _ in range(10):
             net = random_network(n, d, None, rng, labels=cal.OUTSIDE_H8)
             ok = algebraic_closure(net.matrix.copy())
-            t, (cons, _, visited) = best_of(lambda: solve(net.matrix))
+            t, (cons, _, visited) = best_of(lambda net=net: solve(net.matrix))
             closed += ok
             consistent += cons
             trap += ok and not cons

@@ -24,4 +24,4 @@ def interleaved(fns, repeat: int):
             t = time.perf_counter()
             outs[k] = fn()
             times[k].append(time.perf_counter() - t)
-    return [(min(ts), sorted(ts)[len(ts) // 2], out) for ts, out in zip(times, outs)]
+    return [(min(ts), sorted(ts)[len(ts) // 2], out) for ts, out in zip(times, outs, strict=True)]

@@ -20,7 +20,6 @@ import numpy as np
 from .grid import gather_rows
 from .segment import _link_voxels, _roots, point_components, voxelise
 
-
 # ---------------------------------------------------------------------------
 # Ground seed
 # ---------------------------------------------------------------------------

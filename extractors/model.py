@@ -87,7 +87,8 @@ class SemanticModel:
     @classmethod
     def from_json(cls, text_or_path) -> SemanticModel:
         text = text_or_path
-        if isinstance(text_or_path, Path) or (isinstance(text_or_path, str) and not text_or_path.lstrip().startswith("{")):
+        is_text = isinstance(text_or_path, str) and text_or_path.lstrip().startswith("{")
+        if isinstance(text_or_path, Path) or (isinstance(text_or_path, str) and not is_text):
             text = Path(text_or_path).read_text(encoding="utf-8")
         try:
             d = json.loads(text)

@@ -98,7 +98,7 @@ class PointCloud:
         """World coordinates (float64)."""
         return self.xyz + self.offset
 
-    def validate(self) -> "PointCloud":
+    def validate(self) -> PointCloud:
         """Refuse an empty cloud or non-finite coordinates, naming how many and the first."""
         if len(self) == 0:
             raise PointCloudError(f"{self._where()}the cloud is empty")
@@ -111,7 +111,7 @@ class PointCloud:
             raise PointCloudError(f"{self._where()}the coordinate offset is not finite: {self.offset.tolist()}")
         return self
 
-    def subset(self, index) -> "PointCloud":
+    def subset(self, index) -> PointCloud:
         """The points selected by a boolean mask or an index array, with all their attributes."""
         kw = {name: (None if getattr(self, name) is None else getattr(self, name)[index]) for name in self.PER_POINT}
         return replace(self, xyz=self.xyz[index], extra={k: v[index] for k, v in self.extra.items()}, **kw)

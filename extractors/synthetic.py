@@ -190,8 +190,8 @@ def _wall(builder, p0, p1, z0, height, thickness, openings, inst, rng, holes=0.0
     nrm = np.array([-u[1], u[0]])
     us = sorted({0.0, length, *[o[0] for o in openings], *[o[1] for o in openings]})
     vs = sorted({0.0, height, *[o[2] for o in openings], *[o[3] for o in openings]})
-    for a, b in zip(us[:-1], us[1:]):
-        for c, d in zip(vs[:-1], vs[1:]):
+    for a, b in zip(us[:-1], us[1:], strict=True):
+        for c, d in zip(vs[:-1], vs[1:], strict=True):
             mu, mv = (a + b) / 2, (c + d) / 2
             if any(o[0] <= mu <= o[1] and o[2] <= mv <= o[3] for o in openings):
                 continue
@@ -364,7 +364,8 @@ def build_scene(seed: int = 0, size: float = 150.0) -> Scene:
             return False
         if math.hypot((x0 + x1) / 2 - hill["x"], (y0 + y1) / 2 - hill["y"]) < 2.6 * hill["sigma"]:
             return False
-        return all(x1 + margin < a or x0 - margin > c or y1 + margin < bb or y0 - margin > d for a, bb, c, d in occupied)
+        return all(x1 + margin < a or x0 - margin > c or y1 + margin < bb or y0 - margin > d
+                   for a, bb, c, d in occupied)
 
     # buildings on a jittered block grid; damage levels cycle so every level appears
     damages = list(DAMAGE) + [str(d) for d in rng.choice(DAMAGE, 8)]
@@ -486,7 +487,8 @@ def _raycasting_scene(scene: Scene):
     import open3d as o3d
 
     rs = o3d.t.geometry.RaycastingScene()
-    rs.add_triangles(o3d.core.Tensor(scene.vertices.astype(np.float32)), o3d.core.Tensor(scene.triangles.astype(np.uint32)))
+    rs.add_triangles(o3d.core.Tensor(scene.vertices.astype(np.float32)),
+                     o3d.core.Tensor(scene.triangles.astype(np.uint32)))
     return rs
 
 

@@ -8,8 +8,8 @@ them are computed from the boxes, not written by hand.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import pyoxigraph as ox
 import rdflib

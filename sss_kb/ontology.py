@@ -132,7 +132,8 @@ def check_module_headers(modules: dict[str, Graph]) -> list[Finding]:
         onts = list(g.subjects(RDF.type, OWL.Ontology))
         iri = URIRef(module_iri(name))
         if onts != [iri]:
-            findings.append(Finding("header", f"{name}.ttl must declare exactly one owl:Ontology <{iri}>, found {onts}", [str(iri)]))
+            findings.append(Finding("header", f"{name}.ttl must declare exactly one owl:Ontology <{iri}>, "
+                                    f"found {onts}", [str(iri)]))
             continue
         version = g.value(iri, OWL.versionIRI)
         if version is None or VERSION not in str(version):
@@ -202,9 +203,10 @@ def properties_needing_simplicity(graph: Graph) -> set[URIRef]:
         if members is not None:
             needed |= set(Collection(graph, members))
     for r in graph.subjects(RDF.type, OWL.Restriction):
-        if any(graph.value(r, p) is not None for p in (OWL.cardinality, OWL.minCardinality, OWL.maxCardinality,
-                                                      OWL.qualifiedCardinality, OWL.minQualifiedCardinality,
-                                                      OWL.maxQualifiedCardinality)) or graph.value(r, OWL.hasSelf) is not None:
+        counted = any(graph.value(r, p) is not None for p in (OWL.cardinality, OWL.minCardinality,
+                                                             OWL.maxCardinality, OWL.qualifiedCardinality,
+                                                             OWL.minQualifiedCardinality, OWL.maxQualifiedCardinality))
+        if counted or graph.value(r, OWL.hasSelf) is not None:
             p = graph.value(r, OWL.onProperty)
             if p is not None:
                 needed.add(p)
@@ -222,8 +224,8 @@ def check_simple_properties(graph: Graph) -> list[Finding]:
     findings = []
     non_simple = non_simple_properties(graph)
     for p in sorted(rcc8_properties(graph) & non_simple):
-        findings.append(Finding("simple-property", f"RCC8 relation {p} is transitive or the target of a property chain; "
-                                "composition belongs to the RCC8 reasoner, not to OWL", [str(p)]))
+        findings.append(Finding("simple-property", f"RCC8 relation {p} is transitive or the target of a property "
+                                "chain; composition belongs to the RCC8 reasoner, not to OWL", [str(p)]))
     for p in sorted((properties_needing_simplicity(graph) & non_simple) - rcc8_properties(graph)):
         findings.append(Finding("simple-property", f"{p} is non-simple but used in a disjointness, irreflexivity, "
                                 "asymmetry, functionality or cardinality axiom (not OWL 2 DL)", [str(p)]))

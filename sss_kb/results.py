@@ -29,9 +29,9 @@ def shorten(term) -> str:
 def table(variables: list[str], rows: list[list]) -> str:
     cells = [[shorten(v) for v in row] for row in rows]
     widths = [max([len(h)] + [len(r[k]) for r in cells]) for k, h in enumerate(variables)]
-    line = "  ".join(h.ljust(w) for h, w in zip(variables, widths)).rstrip()
+    line = "  ".join(h.ljust(w) for h, w in zip(variables, widths, strict=True)).rstrip()
     out = [line, "  ".join("-" * w for w in widths)]
-    out += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in cells]
+    out += ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in cells]
     return "\n".join(out)
 
 

@@ -88,7 +88,7 @@ class IngestResult:
 
 
 def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
+    return _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat()
 
 
 def _literal_dt(value: str) -> ox.Literal:
@@ -124,7 +124,7 @@ class KnowledgeBase:
             self.store.flush()
         del self.store
 
-    def __enter__(self) -> "KnowledgeBase":
+    def __enter__(self) -> KnowledgeBase:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -173,7 +173,8 @@ class KnowledgeBase:
         except SyntaxError as exc:
             line = getattr(exc, "lineno", None)
             where = f"{path}:{line}" if line else str(path)
-            raise LoadError(f"{where}: syntax error: {exc.msg if hasattr(exc, 'msg') else exc}; nothing was loaded") from exc
+            msg = exc.msg if hasattr(exc, "msg") else exc
+            raise LoadError(f"{where}: syntax error: {msg}; nothing was loaded") from exc
         except (ValueError, UnicodeDecodeError) as exc:
             raise LoadError(f"{path}: cannot parse as {rdf_format.name}: {exc}; nothing was loaded") from exc
         return quads
@@ -248,7 +249,8 @@ class KnowledgeBase:
 
     def _check_target_graph(self, graph: str, replace: bool) -> None:
         if graph in (ONTOLOGY_GRAPH, INFERRED_GRAPH):
-            raise KnowledgeBaseError(f"<{graph}> is reserved for the {'ontology' if graph == ONTOLOGY_GRAPH else 'inferred facts'}")
+            what = "ontology" if graph == ONTOLOGY_GRAPH else "inferred facts"
+            raise KnowledgeBaseError(f"<{graph}> is reserved for the {what}")
         try:
             ox.NamedNode(graph)
         except ValueError as exc:
@@ -283,7 +285,8 @@ class KnowledgeBase:
         }} ORDER BY ?time"""
         out = []
         for row in self.store.query(q):
-            out.append({k: (row[k].value if row[k] is not None else None) for k in ("g", "source", "time", "robot", "n")})
+            out.append({k: (row[k].value if row[k] is not None else None)
+                        for k in ("g", "source", "time", "robot", "n")})
         return out
 
     def __len__(self) -> int:

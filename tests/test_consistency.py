@@ -4,15 +4,21 @@ import json
 
 import numpy as np
 import pytest
-
 from conftest import run_sss
+
 from extractors.model import SemanticModel, SemanticObject, SpaceCell
 from sss_kb.consistency import check_consistency, check_rcc8
 from sss_kb.demo import load_demo_scene
 from sss_kb.qstrr import calculus as cal
 from sss_kb.qstrr.network import Network
-from sss_kb.spatial_relations import (Robot, model_regions, model_relations, region_relations, relation_triples,
-                                      relations_network)
+from sss_kb.spatial_relations import (
+    Robot,
+    model_regions,
+    model_relations,
+    region_relations,
+    relation_triples,
+    relations_network,
+)
 from sss_kb.store import KnowledgeBase
 from sss_kb.vocab import DATA, RCC8_CONVERSE, RCC8_NAMES, SPARQL_PREFIXES
 
@@ -22,9 +28,13 @@ D = str(DATA)
 
 
 def small_model() -> SemanticModel:
-    obj = lambda i, cls, lo, hi: SemanticObject(i, cls, lo, hi, 100, [(a + b) / 2 for a, b in zip(lo, hi)])  # noqa
-    cell = lambda ijk, status: SpaceCell(list(ijk), [10.0 * k for k in ijk], [10.0 * k + 10 for k in ijk],
-                                         status, 0 if status == "free" else 500, 0.1)
+    def obj(i, cls, lo, hi):
+        return SemanticObject(i, cls, lo, hi, 100, [(a + b) / 2 for a, b in zip(lo, hi, strict=True)])
+
+    def cell(ijk, status):
+        return SpaceCell(list(ijk), [10.0 * k for k in ijk], [10.0 * k + 10 for k in ijk],
+                         status, 0 if status == "free" else 500, 0.1)
+
     return SemanticModel(
         source="test",
         objects=[obj(0, "ground", [0, 0, -1], [20, 10, 0]),
@@ -57,7 +67,8 @@ def test_model_relations_are_consistent_in_the_knowledge_base(extracted_scan):
     and the relations asserted both ways in a knowledge base pass the check."""
     _, ex = extracted_scan
     model = ex.model
-    robots = [Robot(f"{D}scanner-{k}", tuple(o), tuple(x + 0.5 for x in o)) for k, o in enumerate(model.scanner_origins)]
+    robots = [Robot(f"{D}scanner-{k}", tuple(o), tuple(x + 0.5 for x in o))
+              for k, o in enumerate(model.scanner_origins)]
     regions = model_regions(model, robots=robots)
     rels = model_relations(model, robots=robots)
     assert len(rels) > len(model.objects)
@@ -117,7 +128,8 @@ def test_implied_dc_turns_a_missing_relation_into_a_conflict(demo_kb_fresh):
 
 
 def test_owl_clash_goes_to_hermit_and_to_the_rcc8_check(demo_kb_fresh):
-    demo_kb_fresh.update(SPARQL_PREFIXES + "INSERT DATA { data:car-1 sss:PO data:tree-1 . data:car-1 sss:EC data:tree-1 . }")
+    demo_kb_fresh.update(SPARQL_PREFIXES
+                         + "INSERT DATA { data:car-1 sss:PO data:tree-1 . data:car-1 sss:EC data:tree-1 . }")
     report = check_consistency(demo_kb_fresh)
     assert report.hermit_consistent is False and not report.rcc8.consistent
     (conflict,) = report.rcc8.conflicts
@@ -132,7 +144,8 @@ def test_consistency_command(tmp_path):
     assert run_sss("update", "--prefixes", CONFLICT[len(SPARQL_PREFIXES):], data=data).returncode == 0
     p = run_sss("consistency", data=data)
     assert p.returncode == 1
-    assert "data:victim-1 TPP data:area-a" in p.stdout and "HermiT (owlready2) on ontology + data: consistent" in p.stdout
+    assert "data:victim-1 TPP data:area-a" in p.stdout
+    assert "HermiT (owlready2) on ontology + data: consistent" in p.stdout
     doc = json.loads(run_sss("consistency", "--no-hermit", "--json", data=data).stdout)
     assert doc["ok"] is False and len(doc["rcc8"]["conflicts"]) == 1
 

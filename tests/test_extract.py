@@ -9,8 +9,8 @@ import struct
 
 import numpy as np
 import pytest
-
 from conftest import SHARED_DATA, needs_data, run_sss
+
 from extractors.accuracy import best_iou, class_scores, ground_errors, reference_mask
 from extractors.extract import PROFILES, ExtractParams, extract
 from extractors.io import read_cloud
@@ -84,7 +84,7 @@ def test_model_round_trips_through_json(extracted_scan, tmp_path):
     assert ExtractParams.from_dict(back.params).to_dict() == back.params   # the saved values rerun the same way
     # world coordinates: the synthetic scan sits at a UTM-like offset
     b = max(back.objects, key=lambda o: o.points)
-    assert b.bbox_min[0] > 400000 and all(lo <= hi for lo, hi in zip(b.bbox_min, b.bbox_max))
+    assert b.bbox_min[0] > 400000 and all(lo <= hi for lo, hi in zip(b.bbox_min, b.bbox_max, strict=True))
     assert {c.status for c in back.space_cells} >= {"free", "dangerous"}
 
 

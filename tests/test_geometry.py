@@ -75,10 +75,10 @@ def test_relations_agree_with_sampled_points(bs):
     lo = np.array([b[:3] for b in bs], float)
     hi = lo + np.array([b[3:] for b in bs], float)
     grid = np.stack(np.meshgrid(*[np.arange(0, 11, 0.5)] * 3, indexing="ij"), -1).reshape(-1, 3)
-    inside = [((grid > l) & (grid < h)).all(1) for l, h in zip(lo, hi)]       # interiors
-    closed = [((grid >= l) & (grid <= h)).all(1) for l, h in zip(lo, hi)]
+    inside = [((grid > a) & (grid < b)).all(1) for a, b in zip(lo, hi, strict=True)]       # interiors
+    closed = [((grid >= a) & (grid <= b)).all(1) for a, b in zip(lo, hi, strict=True)]
     i, j, r = box_relations(lo, hi)
-    found = {(a, b): c for a, b, c in zip(i, j, r)}
+    found = {(a, b): c for a, b, c in zip(i, j, r, strict=True)}
     for a in range(len(bs)):
         for b in range(a + 1, len(bs)):
             c = found.get((a, b), DC)
@@ -103,7 +103,7 @@ def full_network(n, i, j, r):
     net = Network.from_constraints(n, [])
     net.matrix[:] = cal.BASE[DC]
     np.fill_diagonal(net.matrix, cal.BASE[EQ])
-    for a, b, c in zip(i, j, r):
+    for a, b, c in zip(i, j, r, strict=True):
         net.matrix[a, b] = 1 << int(c)
         net.matrix[b, a] = cal.CONVERSE[1 << int(c)]
     return net
@@ -141,7 +141,7 @@ def test_flat_wall_on_a_room_face_overlaps_and_inside_is_a_part():
     on_face = ([10, 2, 0], [10, 8, 3])
     inside = ([5, 2, 0.5], [5, 8, 2.5])
     i, j, r = box_relations([room[0], on_face[0], inside[0]], [room[1], on_face[1], inside[1]], eps=0.01)
-    got = {(a, b): c for a, b, c in zip(i, j, r)}
+    got = {(a, b): c for a, b, c in zip(i, j, r, strict=True)}
     assert got[(0, 1)] == PO and got[(0, 2)] == NTPPI and (1, 2) not in got
 
 
@@ -152,12 +152,12 @@ def test_many_boxes_use_the_sweep_not_all_pairs():
     i, j, r = box_relations(lo, hi, eps=0.01)
     ref_i, ref_j = np.triu_indices(200, 1)
     sub = box_pair_relations(lo[ref_i], hi[ref_i], lo[ref_j], hi[ref_j], eps=0)
-    mine = {(a, b): c for a, b, c in zip(i, j, r) if b < 200}
-    assert mine == {(a, b): c for a, b, c in zip(ref_i, ref_j, sub) if c != DC}
+    mine = {(a, b): c for a, b, c in zip(i, j, r, strict=True) if b < 200}
+    assert mine == {(a, b): c for a, b, c in zip(ref_i, ref_j, sub, strict=True) if c != DC}
 
 
 def voxel_box(lo, size):
-    g = np.stack(np.meshgrid(*[np.arange(l, l + s) for l, s in zip(lo, size)], indexing="ij"), -1)
+    g = np.stack(np.meshgrid(*[np.arange(a, a + s) for a, s in zip(lo, size, strict=True)], indexing="ij"), -1)
     return g.reshape(-1, 3)
 
 
@@ -169,9 +169,9 @@ def test_voxel_regions_that_are_boxes_relate_as_the_boxes(bs):
 
     lo = np.array([b[:3] for b in bs])
     size = np.array([b[3:] for b in bs])
-    vi, vj, vr = voxel_relations([voxel_box(l, s) for l, s in zip(lo, size)])
+    vi, vj, vr = voxel_relations([voxel_box(a, s) for a, s in zip(lo, size, strict=True)])
     bi, bj, br = box_relations(lo.astype(float), (lo + size).astype(float), eps=0.01)
-    assert list(zip(vi, vj, vr)) == list(zip(bi, bj, br))
+    assert list(zip(vi, vj, vr, strict=True)) == list(zip(bi, bj, br, strict=True))
 
 
 def test_voxel_relations_of_shapes_boxes_cannot_tell_apart():

@@ -93,7 +93,7 @@ def test_damage_levels_are_ordered(merged):
 
 def test_rcc8_axioms(merged):
     props = [SSS[n] for n in RCC8_NAMES]
-    for name, p in zip(RCC8_NAMES, props):
+    for name, p in zip(RCC8_NAMES, props, strict=True):
         assert (p, RDF.type, OWL.ObjectProperty) in merged
         assert (p, RDFS.subPropertyOf, GEO["rcc8" + name.lower()]) in merged
         assert ((p, RDF.type, OWL.SymmetricProperty) in merged) == (name in ("DC", "EC", "PO", "EQ"))

@@ -2,18 +2,17 @@
 
 import numpy as np
 import pytest
-
 from conftest import SHARED_DATA, needs_data
+
 from extractors.io import read_cloud, write_e57, write_las, write_ply
 from extractors.pointcloud import PointCloud, PointCloudError
-
 
 
 @needs_data
 def test_las_sample_c_with_classes():
     c = read_cloud(SHARED_DATA / "sample_c.las")
     assert len(c) == 14408
-    counts = dict(zip(*np.unique(c.classification, return_counts=True)))
+    counts = dict(zip(*np.unique(c.classification, return_counts=True), strict=True))
     assert counts[2] == 1368 and counts[6] == 12525
     lo, hi = c.bounds()
     assert np.allclose(hi - lo, [83.4, 74.88, 28.7], atol=0.1)
@@ -28,7 +27,7 @@ def test_laz_in_feet_is_converted_to_metres():
     lo, hi = c.bounds()
     assert np.allclose(hi - lo, np.array([1177.46, 562.70, 114.25]) * 0.3048, atol=0.05)
     assert c.crs_wkt and "Lambert" in c.crs_wkt
-    assert dict(zip(*np.unique(c.classification, return_counts=True))) == {1: 83893, 2: 26107}
+    assert dict(zip(*np.unique(c.classification, return_counts=True), strict=True)) == {1: 83893, 2: 26107}
     forced = read_cloud(SHARED_DATA / "autzen_trim.laz", units="m")
     assert np.allclose(forced.bounds()[1] - forced.bounds()[0], np.array([1177.46, 562.70, 114.25]), atol=0.05)
 

@@ -243,7 +243,8 @@ def test_median_cell_count_is_the_median_over_the_sampled_points(seed, n, step, 
 
 
 @settings(max_examples=80, deadline=None)
-@given(st.integers(0, 2 ** 31), st.integers(2, 3000), st.sampled_from([2.0 ** -4, 2.0 ** 9, 2.0 ** 13, 2.0 ** 14, 2.0 ** 16]),
+@given(st.integers(0, 2 ** 31), st.integers(2, 3000),
+       st.sampled_from([2.0 ** -4, 2.0 ** 9, 2.0 ** 13, 2.0 ** 14, 2.0 ** 16]),
        st.booleans())
 def test_grid_points_are_in_stable_key_order(seed, n, extent, clustered):
     from extractors.grid import MortonGrid, morton
@@ -271,7 +272,7 @@ def test_grid_points_are_in_stable_key_order(seed, n, extent, clustered):
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 2 ** 31), st.integers(1, 2000), st.floats(2.0 ** -6, 2.0 ** 14), st.integers(0, 9))
 def test_both_ways_of_packing_cell_keys_agree(seed, n, extent, shift):
-    from extractors.grid import FAST_PDEP, _SPREAD3, _pack_cells, _pack_cells_pdep, _spread, morton
+    from extractors.grid import _SPREAD3, FAST_PDEP, _pack_cells, _pack_cells_pdep, _spread, morton
 
     assert _SPREAD3.tolist() == [_spread(v) for v in range(8)]
     rng = np.random.default_rng(seed)

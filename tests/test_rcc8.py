@@ -4,10 +4,10 @@ import itertools
 
 import numpy as np
 import pytest
+from conftest import run_sss
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import run_sss
 from sss_kb.qstrr import calculus as cal
 from sss_kb.qstrr.closure import algebraic_closure
 from sss_kb.qstrr.consistency import solve
@@ -204,7 +204,7 @@ def test_csp_round_trip_and_several_networks():
     nets = [random_network(12, 5, 3, rng, name=f"#r{k}") for k in range(3)]
     back = parse_csp(write_csp(nets))
     assert [b.name for b in back] == ["#r0", "#r1", "#r2"]
-    assert all((a.matrix == b.matrix).all() for a, b in zip(nets, back))
+    assert all((a.matrix == b.matrix).all() for a, b in zip(nets, back, strict=True))
 
 
 @pytest.mark.parametrize("text,message", [

@@ -15,7 +15,10 @@ def brute_components(xyz, d):
         dist = np.linalg.norm(xyz[pairs[:, 0]] - xyz[pairs[:, 1]], axis=1)
         pairs = pairs[dist < d]
     n = len(xyz)
-    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)) if len(pairs) else coo_matrix((n, n))
+    if len(pairs):
+        g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    else:
+        g = coo_matrix((n, n))
     return connected_components(g, directed=False)[1]
 
 

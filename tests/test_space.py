@@ -14,7 +14,10 @@ def test_paper_rules_on_a_wall_a_cable_and_far_air():
     cable = np.c_[t, np.full(600, 35.0), np.full(600, 25.0)]
     xyz = np.vstack([ground, wall, cable])
     g = classify_space(xyz, origins=np.array([[30.0, 30.0, 1.5]]), params=SpaceParams(max_range=100.0))
-    ijk = lambda p: tuple(np.floor((np.asarray(p) - g.origin) / g.cell).astype(int))
+
+    def ijk(p):
+        return tuple(np.floor((np.asarray(p) - g.origin) / g.cell).astype(int))
+
     assert g.status[ijk([15, 15, 5])] == DANGEROUS            # the wall: thousands of points filling the cell
     assert g.status[ijk([35, 35, 25])] == ATTENTION_NEEDED     # the cable: few points, little volume, free around
     assert g.status[ijk([35, 45, 25])] == FREE                 # air next to it, within half the range

@@ -71,7 +71,8 @@ def test_a_file_with_an_error_is_refused_with_its_line_and_nothing_is_added(kb, 
 
 @pytest.mark.parametrize("text,fmt", [
     ("<http://a> <http://b> <http://c> .\n<http://a> <http://b> \n", "nt"),
-    ("<?xml version='1.0'?>\n<rdf:RDF xmlns:rdf='http://www.w3.org/1999/02/22-rdf-syntax-ns#'>\n<rdf:Description>\n", "owl"),
+    ("<?xml version='1.0'?>\n<rdf:RDF xmlns:rdf='http://www.w3.org/1999/02/22-rdf-syntax-ns#'>\n"
+     "<rdf:Description>\n", "owl"),
     ('{"@id": "http://a", "http://b": ', "jsonld"),
 ])
 def test_truncated_files_in_other_formats_are_refused(kb, tmp_path, text, fmt):
@@ -151,7 +152,8 @@ def test_result_formats(kb, tmp_path):
     tab = serialize_result(kb.query(q), "table")
     assert "data:b1" in tab and "sss:HeavyDamage" in tab
     assert serialize_result(kb.query("ASK { ?s ?p ?o }"), "table") == "true"
-    construct = serialize_result(kb.query(SPARQL_PREFIXES + "CONSTRUCT { ?b a sss:Building } WHERE { ?b sss:hasDamageLevel ?d }"), "json")
+    construct = serialize_result(kb.query(SPARQL_PREFIXES + "CONSTRUCT { ?b a sss:Building } "
+                                          "WHERE { ?b sss:hasDamageLevel ?d }"), "json")
     assert len(rdflib.Graph().parse(data=construct, format="turtle")) == 2
 
 

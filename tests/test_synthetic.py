@@ -3,8 +3,8 @@
 import json
 
 import numpy as np
-
 from conftest import run_sss
+
 from extractors.io import read_cloud, write_las
 from extractors.synthetic import build_scene, hill_slope_deg, surface_sample, synthetic_scan
 

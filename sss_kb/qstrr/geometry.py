@@ -35,7 +35,8 @@ def _check_boxes(mins, maxs) -> tuple[np.ndarray, np.ndarray]:
         mins = mins.reshape(0, mins.shape[1] or 3)
         maxs = maxs.reshape(mins.shape)
     if mins.shape != maxs.shape or mins.ndim != 2 or mins.shape[1] not in (2, 3):
-        raise ValueError(f"boxes must be (n, 2) or (n, 3) arrays of minima and maxima, got {mins.shape} and {maxs.shape}")
+        raise ValueError(f"boxes must be (n, 2) or (n, 3) arrays of minima and maxima, "
+                         f"got {mins.shape} and {maxs.shape}")
     if not (np.isfinite(mins).all() and np.isfinite(maxs).all()):
         raise ValueError("box coordinates must be finite (found NaN or infinity)")
     if (maxs < mins).any():
@@ -226,9 +227,9 @@ def voxel_relations(voxel_sets):
     lo = np.array([v.min(0) for v in sets], dtype=float)
     hi = np.array([v.max(0) + 1 for v in sets], dtype=float)
     ci, cj = _candidate_pairs(lo, hi)
-    out = [(int(i), int(j), voxel_relation(sets[i], sets[j])) for i, j in zip(ci, cj)]
+    out = [(int(i), int(j), voxel_relation(sets[i], sets[j])) for i, j in zip(ci, cj, strict=True)]
     out = sorted(t for t in out if t[2] != DC)
     if not out:
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.uint8)
-    i, j, r = map(np.array, zip(*out))
+    i, j, r = map(np.array, zip(*out, strict=True))
     return i.astype(np.int64), j.astype(np.int64), r.astype(np.uint8)

@@ -38,7 +38,7 @@ class Network:
     nodes: list = field(default_factory=list)   # optional labels (IRIs, names) per node index
 
     @classmethod
-    def universal(cls, n: int, name: str = "", nodes=None) -> "Network":
+    def universal(cls, n: int, name: str = "", nodes=None) -> Network:
         if n < 0:
             raise ValueError(f"a network needs a non-negative node count, got {n}")
         m = np.full((n, n), cal.UNIVERSAL, dtype=np.uint8)
@@ -46,7 +46,7 @@ class Network:
         return cls(m, name, list(nodes) if nodes is not None else [])
 
     @classmethod
-    def from_constraints(cls, n: int, constraints, name: str = "", nodes=None) -> "Network":
+    def from_constraints(cls, n: int, constraints, name: str = "", nodes=None) -> Network:
         """A network with each ``(i, j, mask)`` intersected into its pair (and the converse into ``(j, i)``)."""
         net = cls.universal(n, name, nodes)
         for i, j, r in constraints:
@@ -72,15 +72,15 @@ class Network:
     def constraints(self) -> list[tuple[int, int, int]]:
         """The pairs ``i < j`` that are not universal, with their relation."""
         ii, jj = np.nonzero(np.triu(self.matrix != cal.UNIVERSAL, 1))
-        return [(int(i), int(j), int(self.matrix[i, j])) for i, j in zip(ii, jj)]
+        return [(int(i), int(j), int(self.matrix[i, j])) for i, j in zip(ii, jj, strict=True)]
 
-    def closure(self) -> tuple[bool, "Network"]:
+    def closure(self) -> tuple[bool, Network]:
         """(closed without an empty relation, the closed network)."""
         m = self.matrix.copy()
         ok = algebraic_closure(m)
         return ok, Network(m, self.name, self.nodes)
 
-    def solve(self, *, scenario: bool = False) -> tuple[bool, "Network | None"]:
+    def solve(self, *, scenario: bool = False) -> tuple[bool, Network | None]:
         """(consistent, a refinement in H8 or with ``scenario`` a solution)."""
         ok, m, _ = solve(self.matrix, scenario=scenario)
         return ok, (Network(m, self.name, self.nodes) if ok else None)
