@@ -4,7 +4,7 @@ FROM python:3.11-slim-bookworm
 RUN apt-get update && apt-get install -y --no-install-recommends libusb-1.0-0 libgomp1 \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /opt/sss
-COPY pyproject.toml README.md ./
+COPY pyproject.toml README.md LICENSE ./
 COPY sss_kb sss_kb
 COPY extractors extractors
 COPY ontology ontology
