@@ -1,0 +1,55 @@
+"""XYZ and PTS text: one point per line, comma or space separated."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..pointcloud import PointCloud, PointCloudError
+from .offset import split_offset
+
+
+def read_text(path: Path) -> tuple[PointCloud, float]:
+    """The XYZ and PTS reader behind :func:`~extractors.io.read_cloud`: the cloud (text carries no unit), 1.0.
+
+    XYZ is ``x y z [i] [r g b]`` per line; PTS is a line with the point
+    count, then ``x y z i r g b`` per line. Columns are split by commas or
+    spaces; lines starting with ``#`` are comments.
+    """
+    text = path.read_text(encoding="utf-8", errors="strict")
+    lines = text.splitlines()
+    body_start = 0
+    announced = None
+    first = lines[0].strip() if lines else ""
+    if path.suffix.lower() == ".pts" or (first.isdigit() and len(lines) > 1 and len(lines[1].split()) >= 3):
+        if not first.isdigit():
+            raise PointCloudError(f"{path}:1: a PTS file starts with the point count, found {first[:40]!r}")
+        announced = int(first)
+        body_start = 1
+    rows = [ln.replace(",", " ").split() for ln in lines[body_start:] if ln.strip() and not ln.lstrip().startswith("#")]
+    if not rows:
+        raise PointCloudError(f"{path}: the cloud is empty")
+    ncol = len(rows[0])
+    if ncol < 3:
+        raise PointCloudError(f"{path}:{body_start + 1}: need at least x y z, found {ncol} column(s)")
+    for k, r in enumerate(rows):
+        if len(r) != ncol:
+            raise PointCloudError(f"{path}: line {body_start + k + 1} has {len(r)} columns, the first point has {ncol} "
+                                  "(truncated or malformed file)")
+    try:
+        data = np.array(rows, dtype=np.float64)
+    except ValueError as exc:
+        raise PointCloudError(f"{path}: non-numeric value in the point data: {exc}") from None
+    if announced is not None and announced != len(data):
+        raise PointCloudError(f"{path}: truncated: the header announces {announced} points, the file holds {len(data)}")
+    xyz, offset = split_offset(data[:, :3])
+    inten = rgb = None
+    if ncol in (4, 7):
+        inten = data[:, 3]
+        if announced is not None:   # PTS intensity is -2048..2047
+            inten = inten + 2048
+        inten = np.clip(inten, 0, 65535).astype(np.uint16)
+    if ncol in (6, 7):
+        rgb = np.clip(data[:, ncol - 3:ncol], 0, 65535).astype(np.uint16)
+    return PointCloud(xyz, offset=offset, intensity=inten, rgb=rgb), 1.0
