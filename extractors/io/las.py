@@ -85,6 +85,34 @@ def read_las(path: Path) -> tuple[PointCloud, float]:
     return cloud, _las_unit_factor(header)
 
 
+def _header(cloud: PointCloud, processing: dict | None):
+    """A LAS 1.4 header for ``cloud``: 1 mm scale at its offset, its extra dimensions and our VLRs."""
+    import laspy
+
+    fmt = 7 if cloud.rgb is not None else 6
+    header = laspy.LasHeader(point_format=fmt, version="1.4")
+    header.offsets = cloud.offset
+    header.scales = np.array([0.001, 0.001, 0.001])
+    extras = []
+    if cloud.normals is not None:
+        extras += [laspy.ExtraBytesParams(name=f"normal_{a}", type=np.float32) for a in "xyz"]
+    if cloud.instance is not None:
+        extras.append(laspy.ExtraBytesParams(name="instance", type=np.uint32))
+    for name, v in cloud.extra.items():
+        extras.append(laspy.ExtraBytesParams(name=name, type=np.asarray(v).dtype))
+    if extras:
+        header.add_extra_dims(extras)
+    if cloud.scanner_origins is not None:
+        meta = {"scanner_origins": (cloud.scanner_origins + cloud.offset).tolist()}
+        header.vlrs.append(laspy.VLR(user_id=SSS_VLR_USER, record_id=SSS_VLR_RECORD,
+                                     description="SSS scanner origins", record_data=json.dumps(meta).encode()))
+    if processing is not None:
+        header.vlrs.append(laspy.VLR(user_id=SSS_VLR_USER, record_id=SSS_VLR_PROCESSING,
+                                     description="SSS processing record",
+                                     record_data=json.dumps(processing).encode()))
+    return header
+
+
 def write_las(cloud: PointCloud, path: str | os.PathLike, *, classification: np.ndarray | None = None,
               processing: dict | None = None) -> Path:
     """Write LAS 1.4 or LAZ (by extension), with normals and instance ids as extra dimensions.
@@ -127,28 +155,7 @@ def write_las(cloud: PointCloud, path: str | os.PathLike, *, classification: np.
     import laspy
 
     path = Path(path)
-    fmt = 7 if cloud.rgb is not None else 6
-    header = laspy.LasHeader(point_format=fmt, version="1.4")
-    header.offsets = cloud.offset
-    header.scales = np.array([0.001, 0.001, 0.001])
-    extras = []
-    if cloud.normals is not None:
-        extras += [laspy.ExtraBytesParams(name=f"normal_{a}", type=np.float32) for a in "xyz"]
-    if cloud.instance is not None:
-        extras.append(laspy.ExtraBytesParams(name="instance", type=np.uint32))
-    for name, v in cloud.extra.items():
-        extras.append(laspy.ExtraBytesParams(name=name, type=np.asarray(v).dtype))
-    if extras:
-        header.add_extra_dims(extras)
-    if cloud.scanner_origins is not None:
-        meta = {"scanner_origins": (cloud.scanner_origins + cloud.offset).tolist()}
-        header.vlrs.append(laspy.VLR(user_id=SSS_VLR_USER, record_id=SSS_VLR_RECORD,
-                                     description="SSS scanner origins", record_data=json.dumps(meta).encode()))
-    if processing is not None:
-        header.vlrs.append(laspy.VLR(user_id=SSS_VLR_USER, record_id=SSS_VLR_PROCESSING,
-                                     description="SSS processing record",
-                                     record_data=json.dumps(processing).encode()))
-    las = laspy.LasData(header)
+    las = laspy.LasData(_header(cloud, processing))
     local = cloud.xyz
     if np.abs(local).max(initial=0) / 0.001 >= 2 ** 31:
         raise PointCloudError(f"{path}: local coordinates exceed the LAS integer range at 1 mm; reduce the extent")
