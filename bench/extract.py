@@ -39,8 +39,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 DATA = ROOT.parent / "shared" / "data"
 
-from extractors.accuracy import best_iou, class_scores, ground_errors, reference_mask  # noqa: E402
 from extractors.area import classify_area  # noqa: E402
+from extractors.evaluation import best_iou, class_scores, ground_errors, reference_mask  # noqa: E402
 from extractors.extract import ExtractParams, extract  # noqa: E402
 from extractors.io import read_cloud, write_las  # noqa: E402
 from extractors.preprocess import radius_filter  # noqa: E402

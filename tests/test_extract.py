@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from conftest import SHARED_DATA, needs_data, run_sss
 
-from extractors.accuracy import best_iou, class_scores, ground_errors, reference_mask
+from extractors.evaluation import best_iou, class_scores, ground_errors, reference_mask
 from extractors.extract import PROFILES, ExtractParams, extract
 from extractors.io import read_cloud
 from extractors.model import SemanticModel

@@ -110,7 +110,7 @@ def cmd_extract(args) -> int:
         write_cloud(kept, args.labels_out, processing=record)
         print(f"wrote {len(kept)} labelled points to {args.labels_out}")
     if args.figures:
-        from extractors.figures import write_extraction_figures
+        from extractors.evaluation import write_extraction_figures
 
         files = write_extraction_figures(args.figures, ex)
         print(f"wrote {len(files)} figures to {args.figures}")

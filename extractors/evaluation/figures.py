@@ -10,8 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .pointcloud import ASPRS_BUILDING, ASPRS_GROUND, ASPRS_OTHER, ASPRS_VEGETATION
-from .space import ATTENTION_NEEDED, DANGEROUS, FREE, UNKNOWN
+from ..pointcloud import ASPRS_BUILDING, ASPRS_GROUND, ASPRS_OTHER, ASPRS_VEGETATION
+from ..space import STATUS_NAMES
+
+FREE, DANGEROUS, ATTENTION_NEEDED, UNKNOWN = (STATUS_NAMES.index(name)
+                                              for name in ("free", "dangerous", "attention_needed", "unknown"))
 
 CLASS_COLOURS = {ASPRS_GROUND: ("ground", "#a0785a"), ASPRS_BUILDING: ("building", "#d62728"),
                  ASPRS_VEGETATION: ("vegetation", "#2ca02c"), ASPRS_OTHER: ("other", "#1f77b4")}
@@ -78,7 +81,35 @@ def _legend(ax, items):
 
 
 def class_figure(path, xyz, codes_2d, codes_3d, view: str = "top", limit: int = 200_000) -> Path:
-    """Area classes on the 2D grid (left) and the 3D grid (right), like the paper's figure 4."""
+    """Area classes on the 2D grid (left) and the 3D grid (right), like the paper's figure 4.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The PNG file to write.
+    xyz : (n, 3) float array
+        The points, local metres.
+    codes_2d, codes_3d : (n,) int arrays
+        Each point's ASPRS area class on the 2D and on the 3D grid.
+    view : str, optional
+        "top" (from above, higher points drawn last) or "perspective".
+    limit : int, optional
+        At most this many points are drawn (a seeded subsample).
+
+    Returns
+    -------
+    path : Path
+        The file written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> xyz = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 3]])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     png = class_figure(Path(tmp) / "area_top.png", xyz, np.array([2, 2, 6]), np.array([2, 6, 6]))
+    ...     png.read_bytes()[:4]
+    b'\\x89PNG'
+    """
     plt = _plt()
     idx = _sample(len(xyz), limit)
     fig = plt.figure(figsize=(13, 6))
@@ -92,7 +123,42 @@ def class_figure(path, xyz, codes_2d, codes_3d, view: str = "top", limit: int = 
 
 
 def space_figure(path, space, xyz, view: str = "top", limit: int = 100_000) -> Path:
-    """Space cells by status over the points, like the paper's figure 3 (free cells not drawn)."""
+    """Space cells by status over the points, like the paper's figure 3.
+
+    The top view colours each column by its most severe status; the
+    perspective view draws the dangerous and attention-needed cells as
+    voxels (free and unknown cells left out).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The PNG file to write.
+    space : SpaceGrid
+        The space cells (:func:`~extractors.space.classify_space`).
+    xyz : (n, 3) float array
+        The points, local metres, drawn in black.
+    view : str, optional
+        "top" or "perspective".
+    limit : int, optional
+        At most this many points are drawn (a seeded subsample).
+
+    Returns
+    -------
+    path : Path
+        The file written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from extractors.space import SpaceGrid
+    >>> status = np.array([[[DANGEROUS], [FREE]], [[ATTENTION_NEEDED], [UNKNOWN]]], np.uint8)
+    >>> grid = SpaceGrid(origin=np.zeros(3), cell=10.0, count=np.ones((2, 2, 1), np.int64),
+    ...                  fill=np.zeros((2, 2, 1), np.float32), status=status)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     png = space_figure(Path(tmp) / "space_top.png", grid, np.array([[5.0, 5, 5], [15, 5, 5]]))
+    ...     png.read_bytes()[:4]
+    b'\\x89PNG'
+    """
     plt = _plt()
     fig = plt.figure(figsize=(8, 7))
     ax = _axes(fig, view, (1, 1, 1))
@@ -131,7 +197,35 @@ def space_figure(path, space, xyz, view: str = "top", limit: int = 100_000) -> P
 
 
 def segment_figure(path, xyz, labels, view: str = "top", limit: int = 200_000) -> Path:
-    """Segments in random colours (points of no segment in grey), like the paper's figure 5."""
+    """Segments in random colours (points of no segment in grey), like the paper's figure 5.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The PNG file to write.
+    xyz : (n, 3) float array
+        The points, local metres.
+    labels : (n,) int array
+        Each point's segment; -1 for none.
+    view : str, optional
+        "top" or "perspective".
+    limit : int, optional
+        At most this many points are drawn (a seeded subsample).
+
+    Returns
+    -------
+    path : Path
+        The file written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> xyz = np.array([[0.0, 0, 0], [1, 0, 0], [5, 5, 1]])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     png = segment_figure(Path(tmp) / "segments_top.png", xyz, np.array([0, 0, -1]))
+    ...     png.read_bytes()[:4]
+    b'\\x89PNG'
+    """
     plt = _plt()
     idx = _sample(len(xyz), limit)
     m = int(labels.max()) + 1 if len(labels) and labels.max() >= 0 else 0
@@ -146,7 +240,28 @@ def segment_figure(path, xyz, labels, view: str = "top", limit: int = 200_000) -
 
 
 def write_figures(directory, extraction, codes_2d: np.ndarray, codes_3d: np.ndarray) -> list[Path]:
-    """All figures of an extraction, top and perspective views; returns the files written."""
+    """All figures of an extraction, top and perspective views.
+
+    Parameters
+    ----------
+    directory : str or path-like
+        Where the PNG files go (made if missing): ``space_{view}.png``,
+        ``area_{view}.png`` and ``segments_{view}.png`` for the views "top"
+        and "perspective".
+    extraction : Extraction
+        What :func:`~extractors.extract.extract` returned.
+    codes_2d, codes_3d : (n,) int arrays
+        Each kept point's area class on the 2D and on the 3D grid.
+
+    Returns
+    -------
+    files : list of Path
+        The six files written.
+
+    See Also
+    --------
+    write_extraction_figures : the same, with the area classes on the other grid computed.
+    """
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     xyz = extraction.xyz
@@ -163,10 +278,22 @@ def write_extraction_figures(directory, extraction) -> list[Path]:
 
     The paper's figure 4 sets the 2D grid beside the 3D grid, so the area
     stage runs once more with the other grid (and the C that goes with it).
+
+    Parameters
+    ----------
+    directory : str or path-like
+        Where the PNG files go (see :func:`write_figures`).
+    extraction : Extraction
+        What :func:`~extractors.extract.extract` returned.
+
+    Returns
+    -------
+    files : list of Path
+        The six files written.
     """
     from dataclasses import replace
 
-    from .area import classify_area
+    from ..area import classify_area
 
     params = extraction.params.area
     other = replace(params, grid="2d" if params.grid == "3d" else "3d", major_fraction=None)
