@@ -16,7 +16,7 @@ from extractors.extract import PROFILES, ExtractParams, extract
 from extractors.io import read_cloud
 from extractors.model import SemanticModel
 from extractors.pointcloud import PointCloud
-from extractors.space import ATTENTION_NEEDED
+from extractors.space import STATUS_NAMES
 
 
 def test_synthetic_scene_per_class_accuracy(extracted_scan):
@@ -71,7 +71,7 @@ def test_cable_cells_need_attention(extracted_scan):
     assert len(pts) >= 5
     ijk = np.floor((pts - ex.space.origin) / ex.space.cell).astype(int)
     statuses = {int(ex.space.status[tuple(c)]) for c in np.unique(ijk, axis=0)}
-    assert ATTENTION_NEEDED in statuses
+    assert STATUS_NAMES.index("attention_needed") in statuses
 
 
 def test_model_round_trips_through_json(extracted_scan, tmp_path):
