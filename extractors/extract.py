@@ -1,7 +1,9 @@
-"""The extraction pipeline: read, filter, normals, space cells, area classes, segments, semantic model.
+"""The extraction: the pipeline's stages run in order on one cloud, then the semantic model.
 
-Each stage is a function of its own module; this one runs them in order,
-records the parameters and timings, and builds the :class:`SemanticModel`.
+The stages (:data:`~extractors.pipeline.REGISTRY`: preprocess, space, area,
+segment) are functions of their own modules; this one runs them in order,
+records the parameters, the pipeline and the timings, and builds the
+:class:`SemanticModel`.
 """
 
 from __future__ import annotations
@@ -11,14 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .area import AreaResult, classify_area
-from .grid import gather_rows
+from .area import AreaResult
 from .model import SemanticModel, SemanticObject, SpaceCell
 from .params import PROFILES, STAGES, ExtractParams
+from .pipeline import REGISTRY, StageData, load_pipeline, pipeline_record
 from .pointcloud import AREA_CODES, PointCloud
-from .preprocess import PreprocessResult, preprocess
-from .segment import Segments, segment
-from .space import STATUS_NAMES, SpaceGrid, classify_space
+from .preprocess import PreprocessResult
+from .segment import Segments
+from .space import STATUS_NAMES, SpaceGrid
 
 CODE_TO_CLASS = {code: name for name, code in AREA_CODES.items()}
 __all__ = ["PROFILES", "STAGES", "ExtractParams", "Extraction", "build_model", "extract"]
@@ -49,63 +51,94 @@ class Extraction:
         return kept
 
 
-def extract(cloud: PointCloud, params: ExtractParams | None = None, progress=None) -> Extraction:
-    """Run the whole pipeline on a cloud.
+def extract(cloud: PointCloud, params=None, progress=None) -> Extraction:
+    """Run the whole pipeline on a cloud: its stages in order, then the semantic model.
 
-    ``progress``, if given, is called as ``progress(stage)`` when each stage of
-    :data:`STAGES` starts.
+    Parameters
+    ----------
+    cloud : PointCloud
+        The points, local metres; scanner origins, when the cloud has them,
+        orient the normals and bound the space cells.
+    params : ExtractParams or pipeline, optional
+        The parameters of every stage, or anything
+        :func:`~extractors.pipeline.load_pipeline` reads (a pipeline
+        document, its path, a semantic model); the defaults by default.
+    progress : callable, optional
+        Called as ``progress(stage)`` when each stage of
+        :data:`~extractors.params.STAGES` starts.
+
+    Returns
+    -------
+    extraction : Extraction
+        The model (objects and space cells in world coordinates, the
+        parameters, the pipeline and the statistics) and the per-point results.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> ground = PointCloud(np.c_[rng.uniform(0, 20, (20000, 2)), rng.normal(0, 0.005, 20000)])
+    >>> ex = extract(ground)
+    >>> ex.model.counts()["objects"], bool((ex.codes == AREA_CODES["ground"]).all())
+    ({'ground': 1, 'building': 0, 'vegetation': 0, 'other': 0}, True)
+    >>> [stage["stage"] for stage in ex.model.pipeline]
+    ['preprocess', 'space', 'area', 'segment']
     """
-    p = params or ExtractParams()
+    if params is None:
+        p = ExtractParams()
+    else:
+        p = params if isinstance(params, ExtractParams) else load_pipeline(params)
     cloud.validate()
     if len(cloud) == 0:
         raise ValueError("the point cloud is empty")
+    data = StageData(cloud)
     timings = {}
-
-    def stage(name):
-        if progress is not None:
-            progress(name)
-        return time.perf_counter()
-
-    t = stage("preprocess")
-    prep = preprocess(cloud.xyz, p.preprocess, origins=cloud.scanner_origins, scanner_index=cloud.scanner_index)
-    xyz = gather_rows(np.ascontiguousarray(cloud.xyz, dtype=np.float64), np.flatnonzero(prep.keep))
-    if len(xyz) == 0:
-        span = cloud.xyz.max(axis=0) - cloud.xyz.min(axis=0)
-        raise ValueError(
-            f"no point survived preprocessing: {len(cloud):,} points over {span[0]:.1f} x {span[1]:.1f} x "
-            f"{span[2]:.1f} m are too sparse for a {p.preprocess.filter_radius} m radius filter. If the coordinates "
-            f"are not metres, give the unit (--units); for an airborne scan use --profile airborne, or set "
-            f"--preprocess-filter-radius and --preprocess-normal-radius")
-    timings["preprocess"] = time.perf_counter() - t
-    origins = cloud.scanner_origins
-    t = stage("space")
-    space = classify_space(cloud.xyz if p.space.points == "raw" else xyz, origins, p.space)
-    timings["space"] = time.perf_counter() - t
-    t = stage("area")
-    area = classify_area(xyz, prep.normals, p.area, curvature=prep.curvature, planarity=prep.planarity)
-    timings["area"] = time.perf_counter() - t
-    t = stage("segment")
-    seg = segment(xyz, area.codes, p.segment, heap=area.heap, rough=area.rough, origins=cloud.scanner_origins)
-    codes = seg.codes
-    timings["segment"] = time.perf_counter() - t
-    t = stage("model")
-    model = build_model(cloud, seg, space, p)
+    for stage in REGISTRY.values():
+        t = _start(stage.name, progress)
+        stage.run(data, getattr(p, stage.name))
+        timings[stage.name] = time.perf_counter() - t
+    t = _start("model", progress)
+    model = build_model(cloud, data.segments, data.space, p)
     timings["model"] = time.perf_counter() - t
+    codes = data.segments.codes
     model.stats = {
         "input_points": int(len(cloud)),
-        "kept_points": int(len(xyz)),
+        "kept_points": int(len(data.xyz)),
         "points_per_class": {name: int((codes == code).sum()) for name, code in AREA_CODES.items()},
-        "preprocess": prep.stats,
-        "area": area.stats,
-        "space": space.tally(),
+        "preprocess": data.prep.stats,
+        "area": data.area.stats,
+        "space": data.space.tally(),
         "objects": len(model.objects),
         "seconds": {k: round(v, 3) for k, v in timings.items()},
     }
-    return Extraction(model, prep.keep, xyz, codes, seg.labels, prep.normals, prep, space, area, seg, p)
+    return Extraction(model, data.prep.keep, data.xyz, codes, data.segments.labels, data.prep.normals, data.prep,
+                      data.space, data.area, data.segments, p)
+
+
+def _start(stage: str, progress) -> float:
+    if progress is not None:
+        progress(stage)
+    return time.perf_counter()
 
 
 def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: ExtractParams) -> SemanticModel:
-    """The semantic model, in world coordinates, from the segments and space cells."""
+    """The semantic model, in world coordinates, from the segments and space cells.
+
+    Parameters
+    ----------
+    cloud : PointCloud
+        The input cloud: its offset, source, CRS and scanner origins.
+    seg : Segments
+        The segment stage's objects.
+    space : SpaceGrid
+        The space stage's cells.
+    params : ExtractParams
+        The parameters that ran, saved as ``params`` and as the pipeline record.
+
+    Returns
+    -------
+    model : SemanticModel
+        Objects and cells with coordinates rounded to the millimetre (no ``stats`` yet).
+    """
     off = np.asarray(cloud.offset, dtype=float)
 
     def w(v):
@@ -127,4 +160,4 @@ def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: Extr
                                fill=round(float(space.fill[i, j, k]), 4)))
     origins = [] if cloud.scanner_origins is None else [w(o) for o in cloud.scanner_origins]
     return SemanticModel(source=cloud.source or "", objects=objects, space_cells=cells, params=params.to_dict(),
-                         crs_wkt=cloud.crs_wkt, scanner_origins=origins)
+                         crs_wkt=cloud.crs_wkt, scanner_origins=origins, pipeline=pipeline_record(params))

@@ -3,6 +3,11 @@
 Plain dataclasses with a JSON round trip, so that ``sss extract`` can write a
 model that a later ``sss kb`` step (or any other tool) reads back exactly.
 Coordinates are world coordinates in metres (the cloud's offset added back).
+
+The JSON's ``format`` is ``sss-semantic-model/2``: version 1 plus
+``pipeline``, the stages that ran with all their parameters
+(:func:`~extractors.pipeline.pipeline_record`). Version 1 files still read,
+with ``pipeline`` None.
 """
 
 from __future__ import annotations
@@ -13,7 +18,8 @@ from pathlib import Path
 
 AREA_CLASSES = ("ground", "building", "vegetation", "other")
 SPACE_STATUSES = ("free", "dangerous", "attention_needed", "unknown")
-FORMAT = "sss-semantic-model/1"
+FORMAT = "sss-semantic-model/2"
+READABLE_FORMATS = ("sss-semantic-model/1", FORMAT)
 
 
 @dataclass
@@ -53,7 +59,40 @@ class SpaceCell:
 
 @dataclass
 class SemanticModel:
-    """What the extraction pipeline found in one point cloud."""
+    """What the extraction pipeline found in one point cloud.
+
+    Attributes
+    ----------
+    source : str
+        Where the cloud came from (a path).
+    objects : list of SemanticObject
+        The segments.
+    space_cells : list of SpaceCell
+        Every cell of the space grid.
+    params : dict
+        The parameters used, one dict per stage, with resolved values (C on its grid).
+    stats : dict
+        Points in and kept, points per class, each stage's statistics and seconds.
+    crs_wkt : str or None
+        The coordinate reference system of the world coordinates.
+    scanner_origins : list of [x, y, z]
+        Scanner positions, world coordinates.
+    pipeline : list of dict or None
+        The stages that ran, ``[{"stage": name, **parameters}, ...]``, as
+        :func:`~extractors.pipeline.load_pipeline` reads it back; None for a
+        model read from a version 1 file.
+
+    Examples
+    --------
+    >>> obj = SemanticObject(id=0, area_class="building", bbox_min=[0, 0, 0], bbox_max=[10, 8, 6], points=5000,
+    ...                      centroid=[5, 4, 3])
+    >>> model = SemanticModel(source="scan.las", objects=[obj], pipeline=[{"stage": "segment", "distance": 0.2}])
+    >>> text = model.to_json()
+    >>> SemanticModel.from_json(text) == model, json.loads(text)["format"]
+    (True, 'sss-semantic-model/2')
+    >>> model.counts()["objects"]
+    {'ground': 0, 'building': 1, 'vegetation': 0, 'other': 0}
+    """
 
     source: str
     objects: list[SemanticObject] = field(default_factory=list)
@@ -62,14 +101,18 @@ class SemanticModel:
     stats: dict = field(default_factory=dict)
     crs_wkt: str | None = None
     scanner_origins: list[list[float]] = field(default_factory=list)
+    pipeline: list[dict] | None = None
 
     def to_dict(self) -> dict:
+        """The model as JSON-ready dicts and lists, with its ``format``."""
         return {"format": FORMAT, **asdict(self)}
 
     @classmethod
     def from_dict(cls, d: dict) -> SemanticModel:
-        if d.get("format") != FORMAT:
-            raise ValueError(f"not a semantic model: format is {d.get('format')!r}, expected {FORMAT!r}")
+        """The model of a dict from :meth:`to_dict` (or of a version 1 file); ValueError naming what is wrong."""
+        if d.get("format") not in READABLE_FORMATS:
+            raise ValueError(f"not a semantic model: format is {d.get('format')!r}, expected {FORMAT!r} "
+                             f"(or {READABLE_FORMATS[0]!r})")
         d = {k: v for k, v in d.items() if k != "format"}
         try:
             d["objects"] = [SemanticObject(**o) for o in d.get("objects", [])]
@@ -79,6 +122,7 @@ class SemanticModel:
             raise ValueError(f"malformed semantic model: {e}") from None
 
     def to_json(self, path=None, indent: int | None = 1) -> str:
+        """The model as JSON text, also written to ``path`` when given."""
         text = json.dumps(self.to_dict(), indent=indent)
         if path is not None:
             Path(path).write_text(text, encoding="utf-8")
@@ -86,6 +130,7 @@ class SemanticModel:
 
     @classmethod
     def from_json(cls, text_or_path) -> SemanticModel:
+        """The model of JSON text (starting with ``{``) or of a JSON file."""
         text = text_or_path
         is_text = isinstance(text_or_path, str) and text_or_path.lstrip().startswith("{")
         if isinstance(text_or_path, Path) or (isinstance(text_or_path, str) and not is_text):

@@ -335,9 +335,13 @@ class ExtractParams:
     @classmethod
     def profile(cls, name: str) -> ExtractParams:
         """The parameters of a named profile (see :data:`PROFILES`)."""
+        return cls().with_profile(name)
+
+    def with_profile(self, name: str) -> ExtractParams:
+        """A copy with the values of the profile ``name`` applied (the terrestrial profile changes none)."""
         if name not in PROFILES:
             raise ValueError(f"unknown profile {name!r}; expected one of {', '.join(PROFILES)}")
-        return cls().with_overrides(PROFILES[name])
+        return self.with_overrides(PROFILES[name])
 
     def with_overrides(self, overrides: dict) -> ExtractParams:
         """A copy with ``{"group.name": value}`` overrides applied."""
