@@ -4,8 +4,10 @@ import json
 from dataclasses import fields
 
 import pytest
+from conftest import run_sss
 
 from extractors.extract import extract
+from extractors.io import read_cloud
 from extractors.model import SemanticModel
 from extractors.params import PROFILES, STAGES, ExtractParams
 from extractors.pipeline import (
@@ -126,3 +128,35 @@ def test_bad_pipeline_files_name_the_file(tmp_path):
     bad.write_text(json.dumps(_doc({"stage": "preprocess", "radius": 0.3}, "space", "area", "segment")))
     with pytest.raises(PipelineError, match=r"bad.json: stage 'preprocess': unknown parameter 'radius'"):
         load_pipeline(bad)
+    # the command line refuses it before it reads the cloud
+    r = run_sss("extract", tmp_path / "missing.las", "--pipeline", bad)
+    assert r.returncode == 1 and "bad.json: stage 'preprocess': unknown parameter 'radius'" in r.stderr
+    assert "missing.las" not in r.stderr
+
+
+def _extract(scan, out, *args):
+    r = run_sss("extract", scan, "--out", out, "--quiet", *args, check=True)
+    return r.stdout, json.loads(out.read_text())
+
+
+def test_cli_pipeline_gives_the_model_of_the_same_flags(tmp_path):
+    scan = tmp_path / "scan.laz"
+    run_sss("scene", "synth", "--out", scan, "--points", 60000, "--seed", 3, "--scanners", 2, check=True)
+    labels = tmp_path / "labels.las"
+    by_flags, flags_model = _extract(scan, tmp_path / "flags.json", "--grid", "2d", "--segment-distance", 0.25,
+                                     "--labels-out", labels)
+    pipeline = tmp_path / "p.json"
+    pipeline.write_text(json.dumps(_doc("preprocess", "space", {"stage": "area", "grid": "2d"},
+                                        {"stage": "segment", "distance": 0.25})))
+    by_file, file_model = _extract(scan, tmp_path / "file.json", "--pipeline", pipeline)
+    assert _without_seconds(file_model) == _without_seconds(flags_model)
+    params_line = [line for line in by_flags.splitlines() if line.startswith("parameters:")]
+    assert params_line and params_line == [line for line in by_file.splitlines() if line.startswith("parameters:")]
+    assert read_cloud(labels).processing["pipeline"] == flags_model["pipeline"]
+    # the saved model is a pipeline too; the profile applies on top of it, and the flags on top of both
+    _, model = _extract(scan, tmp_path / "again.json", "--pipeline", tmp_path / "flags.json", "--profile", "airborne",
+                        "--segment-distance", 0.3)
+    area = {s["stage"]: s for s in model["pipeline"]}["area"]
+    assert area["grid"] == "2d" and area["ground_method"] == "surface"
+    assert model["params"]["preprocess"]["filter_radius"] == PROFILES["airborne"]["preprocess.filter_radius"]
+    assert model["params"]["segment"]["distance"] == 0.3

@@ -82,11 +82,14 @@ def cmd_extract(args) -> int:
     from extractors.extract import extract
     from extractors.io import write_cloud
     from extractors.params import ExtractParams
+    from extractors.pipeline import load_pipeline
 
     overrides = {k[5:].replace("__", "."): v for k, v in vars(args).items() if k.startswith("set__") and v is not None}
     if args.grid:
         overrides["area.grid"] = args.grid
-    params = ExtractParams.profile(args.profile).with_overrides(overrides)
+    # the pipeline file first, then the profile, then the flags: each later one wins
+    base = load_pipeline(Path(args.pipeline)) if args.pipeline else ExtractParams()
+    params = base.with_profile(args.profile).with_overrides(overrides)
     cloud = _read(args)
     print("parameters: " + json.dumps(params.to_dict()))
     bar, progress = _progress_bar(args.quiet)
@@ -105,7 +108,8 @@ def cmd_extract(args) -> int:
         ex.model.to_json(args.out)
         print(f"wrote the semantic model to {args.out}")
     if args.labels_out:
-        record = {"stage": "extract", "source": str(args.input), "params": params.to_dict(), "stats": st}
+        record = {"stage": "extract", "source": str(args.input), "params": params.to_dict(),
+                  "pipeline": ex.model.pipeline, "stats": st}
         kept = ex.labelled_cloud(cloud)
         write_cloud(kept, args.labels_out, processing=record)
         print(f"wrote {len(kept)} labelled points to {args.labels_out}")
@@ -191,6 +195,10 @@ def _register_extract(sub) -> None:
     ex.add_argument("--profile", choices=tuple(PROFILES), default="terrestrial",
                     help="parameter set: terrestrial (the paper's defaults) or airborne (larger radii and cells, "
                     "ground as the lowest surface); --GROUP-NAME options override it")
+    ex.add_argument("--pipeline", metavar="PIPELINE.json", help="the stages' parameters from a pipeline file "
+                    '({"pipeline": [{"stage": "preprocess", ...}, {"stage": "space", ...}, {"stage": "area", ...}, '
+                    '{"stage": "segment", ...}]}) or from a semantic model written by --out (the pipeline it ran); '
+                    "--profile and --GROUP-NAME options apply on top")
     ex.add_argument("--units", default=None, help="input unit (m, ft, us-ft, cm, mm or metres per unit)")
     ex.add_argument("--quiet", action="store_true", help="no progress bar")
     _override_flags(ex, ExtractParams())
