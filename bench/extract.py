@@ -6,15 +6,16 @@
 2. Against Open3D on the same 10M-point cloud: a radius filter on Open3D's
    KD-tree, estimate_normals, and cluster_dbscan (min_points 1, i.e. seed
    growth) on 5 cm cells, against SSS's extraction, which does more (space
-   cells, area classes). Open3D's remove_radius_outlier and a DBSCAN on the
-   points themselves cannot run on this cloud here (see against_open3d).
+   cells, area classes). Open3D's own remove_radius_outlier and a DBSCAN on
+   the points themselves do not fit in memory on a cloud this size
+   (open3d_load prints the size of their neighbour lists).
 3. Accuracy against ground truth: per-class precision, recall and IoU on the
    synthetic scan, the 2D grid next to the 3D grid, ground growth next to the
    paper's single plane, building instances, five other synthetic scenes,
    sample_c.las (building against ground) and ISPRS sample 11 (type I,
    type II and total error), next to SMRF (pysmrf) and CSF
-   (cloth-simulation-filter) run here on the same points (the `bench` extra),
-   and SSS against SMRF over 9 grid starts.
+   (cloth-simulation-filter) on the same points (the `bench` extra), and SSS
+   against SMRF over 9 grid starts.
 
     python bench/extract.py [--points 10000000] [--skip speed open3d accuracy seeds real]
 """
@@ -35,16 +36,17 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-DATA = ROOT.parent / "shared" / "data"
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # the checkout's packages, installed or not
 
-from extractors.area import classify_area  # noqa: E402
-from extractors.evaluation import best_iou, class_scores, ground_errors, reference_mask  # noqa: E402
-from extractors.extract import ExtractParams, extract  # noqa: E402
-from extractors.io import read_cloud, write_las  # noqa: E402
-from extractors.preprocess import radius_filter  # noqa: E402
-from extractors.synthetic import synthetic_scan  # noqa: E402
+from extractors.area import classify_area
+from extractors.evaluation import best_iou, class_scores, ground_errors, reference_mask
+from extractors.extract import ExtractParams, extract
+from extractors.io import read_cloud, write_las
+from extractors.preprocess import radius_filter
+from extractors.synthetic import synthetic_scan
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data"
 
 CHILD = """
 import json, resource, sys, time
@@ -64,8 +66,12 @@ WARM = "from extractors.extract import extract; from extractors.synthetic import
 
 
 def table(rows, header):
+    """Print a Markdown table, its columns padded to their widest cell."""
     w = [max(len(str(r[i])) for r in [header] + rows) for i in range(len(header))]
-    line = lambda r: "| " + " | ".join(str(c).ljust(w[i]) for i, c in enumerate(r)) + " |"  # noqa: E731
+
+    def line(r):
+        return "| " + " | ".join(str(c).ljust(w[i]) for i, c in enumerate(r)) + " |"
+
     print(line(header))
     print("|" + "|".join("-" * (x + 2) for x in w) + "|")
     for r in rows:
@@ -96,10 +102,10 @@ def against_open3d(xyz: np.ndarray, sss: dict, voxel: float = 0.05) -> None:
     """The same cloud through Open3D: radius filter, normals, DBSCAN for the segments.
 
     Open3D's own ``remove_radius_outlier`` lists every neighbour within the
-    radius (thousands per point on this scan: 1,220 s on the 5M one in
-    bench/preprocess.py), and ``cluster_dbscan`` stores every neighbour list
-    (about 330 GB here), so the equivalent uses Open3D as one would on a cloud
-    this size: the filter asks its KD-tree for ``min_neighbours + 1`` points
+    radius (thousands per point on this scan; bench/preprocess.py times it on
+    a 5M-point one), and ``cluster_dbscan`` stores every neighbour list (their
+    size is what :func:`open3d_load` prints), so the equivalent uses Open3D as
+    one would on a cloud this size: the filter asks its KD-tree for ``min_neighbours + 1`` points
     within the radius per point (hybrid search: the same points are kept, which
     is checked), and DBSCAN (eps = F, min_points 1: seed growth) runs on the
     centres of ``voxel`` cells of the kept points.
@@ -266,9 +272,9 @@ def grid_starts(c, truth, air, smrf_best, steps=(0.0, 1 / 3, 2 / 3)) -> None:
           + (["SMRF, its best setting above"] if smrf_best is not None else []))
 
 
-# The baselines' grids: SMRF's cell and four parameters (96 settings, around its best on this sample in
-# a one-off search of 468), CSF's cloth (9 settings; one CSF run takes about 6 s here). Each baseline
-# gets its best setting on the sample itself.
+# The baselines' grids: SMRF's cell and four parameters (96 settings around its best on this sample),
+# CSF's cloth resolution and rigidness (9 settings). Each baseline gets its best setting on the sample
+# itself.
 SMRF_GRID = {"cellsize": (1.0, 1.5), "window_m": (15, 18, 24), "slope_threshold": (0.1, 0.15, 0.18, 0.2),
              "elevation_threshold": (0.4, 0.5), "elevation_scaler": (1.0, 1.25)}
 CSF_GRID = {"cloth_resolution": (0.5, 1.0, 2.0), "rigidness": (1, 2, 3)}
@@ -288,7 +294,7 @@ def _quiet_stdout():
 
 
 def ground_baselines(xyz: np.ndarray, truth: np.ndarray):
-    """Rows for SMRF (pysmrf) and CSF (cloth-simulation-filter), run here at their defaults and at the
+    """Rows for SMRF (pysmrf) and CSF (cloth-simulation-filter), run at their defaults and at the
     best of a grid, on the same points and reference; and SMRF at its best setting, as a function of
     (points, reference) (None without pysmrf)."""
     def settings(g):

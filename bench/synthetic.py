@@ -12,9 +12,9 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # the checkout's packages, installed or not
 
-from extractors.synthetic import synthetic_scan  # noqa: E402
+from extractors.synthetic import synthetic_scan
 
 
 def main(argv=None) -> None:

@@ -4,7 +4,7 @@ import time
 
 
 def best_of(fn, repeat: int = 1):
-    """Best wall time of ``repeat`` runs of ``fn`` and its last result (timings here vary by tens of percent)."""
+    """Best wall time of ``repeat`` runs of ``fn`` and its last result (the best run is the least disturbed)."""
     best, out = float("inf"), None
     for _ in range(repeat):
         t = time.perf_counter()
@@ -14,9 +14,9 @@ def best_of(fn, repeat: int = 1):
 
 
 def interleaved(fns, repeat: int):
-    """Run each of ``fns`` in turn, ``repeat`` rounds, so that a slow spell of the machine (the
-    VM's neighbours, memory compaction) falls on every side alike. Per function: the best and
-    the median wall time, and its last result."""
+    """Run each of ``fns`` in turn, ``repeat`` rounds, so that a slow spell of the machine (other
+    processes, memory compaction) falls on every side alike. Per function: the best and the
+    median wall time, and its last result."""
     times = [[] for _ in fns]
     outs = [None] * len(fns)
     for _ in range(repeat):

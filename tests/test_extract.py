@@ -1,7 +1,7 @@
 """The extraction pipeline against ground truth: the synthetic scene, sample_c.las and ISPRS sample 11.
 
-Thresholds sit a little under what the pipeline reaches (see bench/extract.py
-and the README for the measured figures).
+Thresholds sit a little under what the pipeline reaches; bench/extract.py
+prints the figures.
 """
 
 import json
@@ -23,7 +23,7 @@ def test_synthetic_scene_per_class_accuracy(extracted_scan):
     scan, ex = extracted_scan
     truth = scan.cloud.classification[ex.keep]
     s = class_scores(truth, ex.codes)
-    # measured on this scan: OA 0.994, recall ground 0.999, building 0.988, vegetation 0.931
+    # on this scan the pipeline reaches OA 0.994, recall ground 0.999, building 0.988, vegetation 0.931
     assert s["overall_accuracy"] >= 0.97
     assert s["ground"]["recall"] >= 0.97 and s["ground"]["precision"] >= 0.97
     assert s["building"]["recall"] >= 0.95 and s["building"]["precision"] >= 0.95
@@ -35,9 +35,9 @@ def test_synthetic_buildings_are_segmented(extracted_scan):
     inst = scan.cloud.instance[ex.keep]
     buildings = [o.instance for o in scan.scene.objects if o.kind == "building"]
     iou = best_iou(inst, ex.segment_ids, buildings)
-    # measured on this scan: 11 of 13 buildings at IoU >= 0.8 (10 before the wall-face and fragment
-    # rules); the misses are far buildings seen only as scattered wall pieces. The issue's 90 % is
-    # measured over six scenes by bench/extract.py (70 of 77); this guards one of them.
+    # on this scan 11 of 13 buildings reach IoU >= 0.8; the misses are far buildings seen only as
+    # scattered wall pieces. The 90 % target holds over the six scenes of bench/extract.py (70 of 77);
+    # this guards one of them.
     assert np.mean([v >= 0.8 for v in iou.values()]) >= 0.8
     # every large, well-seen building is one object
     big = [b for b in buildings if (inst == b).sum() > 20000]
@@ -137,7 +137,7 @@ def test_sample_c_building_against_ground():
     truth = c.classification[ex.keep]
     m = np.isin(truth, [2, 6])
     s = class_scores(truth[m], ex.codes[m], {"ground": 2, "building": 6})
-    # measured: OA 0.999, recall ground 1.000, building 0.999 (labelling all "building" scores 0.90)
+    # the pipeline reaches OA 0.999, recall ground 1.000, building 0.999 (labelling all "building" scores 0.90)
     assert s["overall_accuracy"] >= 0.97
     assert s["ground"]["recall"] >= 0.95 and s["building"]["recall"] >= 0.95
 
@@ -152,8 +152,8 @@ def test_isprs_sample_11_total_error():
     pred = np.zeros(len(c), bool)
     pred[np.flatnonzero(ex.keep)[ex.codes == 2]] = True   # dropped points count as not ground
     e = ground_errors(truth, pred)
-    # measured: total 8.2 % (type I 8.4 %, type II 7.9 %); in bench/extract.py SMRF reaches 8.4 % at
-    # the best of 96 settings, CSF 27.7 % at the best of 9
+    # the pipeline reaches a total of 8.2 % (type I 8.4 %, type II 7.9 %); in bench/extract.py SMRF
+    # reaches 8.4 % at the best of 96 settings, CSF 27.7 % at the best of 9
     assert e["total"] <= 0.09
     assert e["type_i"] <= 0.10 and e["type_ii"] <= 0.10
 
@@ -166,14 +166,14 @@ def test_autzen_in_feet_keeps_its_labelled_ground():
 
     c = read_cloud(SHARED_DATA / "autzen_trim.laz")
     truth = c.classification == 2
-    # measured: 70 % of the unclassified points lie within 0.5 m of the labelled ground next to them
+    # 70 % of the unclassified points lie within 0.5 m of the labelled ground next to them
     _, near = cKDTree(c.xyz[truth, :2]).query(c.xyz[~truth, :2], k=8)
     above = c.xyz[~truth, 2] - np.median(c.xyz[truth, 2][near], axis=1)
     assert (np.abs(above) < 0.5).mean() > 0.6
     ex = extract(c, ExtractParams.profile("airborne"))
     pred = np.zeros(len(c), bool)
     pred[np.flatnonzero(ex.keep)[ex.codes == 2]] = True
-    # measured: 0.995 of the labelled ground found
+    # the pipeline finds 0.995 of the labelled ground
     assert ground_errors(truth, pred)["type_i"] <= 0.03
 
 

@@ -31,7 +31,10 @@ def read_ply(path: Path) -> tuple[PointCloud, float]:
         xyz = world
     else:
         xyz, offset = split_offset(world)
-    get = lambda *ks: np.c_[tuple(v[k] for k in ks)] if set(ks) <= names else None  # noqa: E731
+
+    def get(*ks):
+        return np.c_[tuple(v[k] for k in ks)] if set(ks) <= names else None
+
     rgb = get("red", "green", "blue")
     normals = get("nx", "ny", "nz")
     cls = np.asarray(v["classification"], np.uint8) if "classification" in names else None
