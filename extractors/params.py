@@ -52,6 +52,7 @@ class PreprocessParams:
             raise ValueError("min_normal_neighbours cannot exceed normal_neighbours")
 
     def to_dict(self) -> dict:
+        """The parameters by name, as the model and the processing records save them."""
         return asdict(self)
 
 
@@ -100,6 +101,7 @@ class SpaceParams:
             raise ValueError(f"attention_max_fill is a fraction, got {self.attention_max_fill}")
 
     def to_dict(self) -> dict:
+        """The parameters by name, as the model and the processing records save them."""
         return asdict(self)
 
 
@@ -210,11 +212,13 @@ class AreaParams:
 
     @property
     def major(self) -> float:
+        """C in use: ``major_fraction``, or the paper's value for the grid (0.2 on 2D, 0.3 on 3D)."""
         if self.major_fraction is not None:
             return self.major_fraction
         return 0.2 if self.grid == "2d" else 0.3
 
     def to_dict(self) -> dict:
+        """The parameters by name, with C resolved on its grid (the value that ran)."""
         return {**asdict(self), "major_fraction": self.major}
 
 
@@ -285,6 +289,7 @@ class SegmentParams:
             raise ValueError("min_points must be at least 1")
 
     def to_dict(self) -> dict:
+        """The parameters by name, as the model and the processing records save them."""
         return asdict(self)
 
 
@@ -305,7 +310,22 @@ STAGES = ("preprocess", "space", "area", "segment", "model")
 
 @dataclass(frozen=True)
 class ExtractParams:
-    """All parameters of the pipeline, one group per stage."""
+    """All parameters of the pipeline, one group per stage.
+
+    Examples
+    --------
+    >>> p = ExtractParams().with_overrides({"area.grid": "2d", "segment.distance": 0.25})
+    >>> p.area.major, p.segment.distance, p.preprocess == PreprocessParams()
+    (0.2, 0.25, True)
+    >>> ExtractParams.from_dict(p.to_dict()).to_dict() == p.to_dict()
+    True
+    >>> ExtractParams.profile("airborne").area.ground_method
+    'surface'
+    >>> ExtractParams().with_overrides({"area.cel": 3.0})
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown parameter 'area.cel'
+    """
 
     preprocess: PreprocessParams = field(default_factory=PreprocessParams)
     space: SpaceParams = field(default_factory=SpaceParams)
@@ -313,10 +333,12 @@ class ExtractParams:
     segment: SegmentParams = field(default_factory=SegmentParams)
 
     def to_dict(self) -> dict:
+        """``{"preprocess": {...}, "space": {...}, "area": {...}, "segment": {...}}``, each group's ``to_dict()``."""
         return {f.name: getattr(self, f.name).to_dict() for f in fields(self)}
 
     @classmethod
     def from_dict(cls, d: dict) -> ExtractParams:
+        """The parameters of a :meth:`to_dict` dict; groups or names left out keep their defaults."""
         groups = {f.name: f.default_factory for f in fields(cls)}
         unknown = set(d) - set(groups)
         if unknown:

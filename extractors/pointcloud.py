@@ -54,6 +54,19 @@ class PointCloud:
         Metres per source unit that reading applied (0.3048 for a LAS file in feet).
     processing : dict, optional
         The parameters and statistics of the stage that produced the cloud.
+
+    Examples
+    --------
+    >>> cloud = PointCloud(np.array([[0.5, 0.25, 1.0], [2.0, 1.0, 0.0]]), offset=[512000.0, 5403000.0, 100.0],
+    ...                    classification=np.array([ASPRS_GROUND, ASPRS_BUILDING], np.uint8))
+    >>> len(cloud), cloud.world[0].tolist()
+    (2, [512000.5, 5403000.25, 101.0])
+    >>> cloud.subset(cloud.classification == ASPRS_BUILDING).world.tolist()
+    [[512002.0, 5403001.0, 100.0]]
+    >>> PointCloud(np.zeros((2, 3)), intensity=np.zeros(3, np.uint16), source="scan.xyz")
+    Traceback (most recent call last):
+    ...
+    extractors.pointcloud.PointCloudError: scan.xyz: intensity has 3 values for 2 points
     """
 
     xyz: np.ndarray
@@ -117,4 +130,5 @@ class PointCloud:
         return replace(self, xyz=self.xyz[index], extra={k: v[index] for k, v in self.extra.items()}, **kw)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The smallest and the largest local coordinate on each axis."""
         return self.xyz.min(axis=0), self.xyz.max(axis=0)
