@@ -65,7 +65,6 @@ class Stage:
     name: str
     params: type
     run: Callable[[StageData, Any], None]
-    summary: str
 
 
 def run_preprocess(data: StageData, p: PreprocessParams) -> None:
@@ -101,11 +100,13 @@ def run_segment(data: StageData, p: SegmentParams) -> None:
                             origins=data.cloud.scanner_origins)
 
 
+# The stages in the order they run: radius filter and normals; space cells (free, dangerous, attention
+# needed, unknown); area classes (ground, building, vegetation, other); objects by seed growth.
 REGISTRY = {stage.name: stage for stage in (
-    Stage("preprocess", PreprocessParams, run_preprocess, "radius filter and PCA normals"),
-    Stage("space", SpaceParams, run_space, "space cells: free, dangerous, attention needed, unknown"),
-    Stage("area", AreaParams, run_area, "area classes: ground, building, vegetation, other"),
-    Stage("segment", SegmentParams, run_segment, "objects by seed growth"),
+    Stage("preprocess", PreprocessParams, run_preprocess),
+    Stage("space", SpaceParams, run_space),
+    Stage("area", AreaParams, run_area),
+    Stage("segment", SegmentParams, run_segment),
 )}
 ORDER = ", ".join(REGISTRY)
 
