@@ -24,36 +24,15 @@ from fastapi import FastAPI, HTTPException, Request
 from fastapi.responses import JSONResponse, PlainTextResponse, Response
 from starlette.concurrency import run_in_threadpool
 
-from . import __version__
+from . import __version__, formats
 from .results import serialize_result
-from .store import RDF_FORMATS, KnowledgeBase, KnowledgeBaseError, LoadError, QueryError
+from .store import KnowledgeBase, KnowledgeBaseError, LoadError, QueryError
 
-RESULT_TYPES = {
-    "application/sparql-results+json": "json",
-    "application/json": "json",
-    "text/csv": "csv",
-    "text/tab-separated-values": "tsv",
-    "application/sparql-results+xml": "xml",
-}
-GRAPH_TYPES = {
-    "text/turtle": ox.RdfFormat.TURTLE,
-    "application/n-triples": ox.RdfFormat.N_TRIPLES,
-    "application/rdf+xml": ox.RdfFormat.RDF_XML,
-    "application/ld+json": ox.RdfFormat.JSON_LD,
-}
-EXPORT_TYPES = {"ttl": "text/turtle", "owl": "application/rdf+xml", "jsonld": "application/ld+json",
-                "nt": "application/n-triples", "nq": "application/n-quads", "trig": "application/trig"}
-CONTENT_FORMATS = {"text/turtle": "ttl", "application/n-triples": "nt", "application/rdf+xml": "owl",
-                   "application/ld+json": "jsonld", "text/n3": "n3"}
-
-
-def _best(accept: str, offered: dict, default: str) -> str:
-    """The first offered media type the Accept header names, else the default (no q-value weighing)."""
-    for part in (accept or "").split(","):
-        media = part.split(";")[0].strip().lower()
-        if media in offered:
-            return media
-    return default
+# The media types answered, accepted and exported, from the format registry.
+RESULT_TYPES = [m for f in formats.results_formats() for m in f.media_types]
+GRAPH_TYPES = [m for f in formats.rdf_formats(exportable=True, quads=False) for m in f.media_types]
+UPLOAD_TYPES = [m for f in formats.rdf_formats(quads=False) for m in f.media_types]
+EXPORT_FORMATS = [f.name for f in formats.rdf_formats(exportable=True)]
 
 
 def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int = 64 * 1024 * 1024,
@@ -110,11 +89,11 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
         # pyoxigraph's results must be consumed in the thread that made them
         result = kb.query(query)
         if isinstance(result, ox.QueryTriples):
-            media = _best(accept, GRAPH_TYPES, "text/turtle")
-            return Response(ox.serialize(list(result), format=GRAPH_TYPES[media]) or b"", media_type=media)
-        media = _best(accept, RESULT_TYPES, "application/sparql-results+json")
-        body = serialize_result(result, RESULT_TYPES[media])
-        return Response(body, media_type="application/sparql-results+json" if media == "application/json" else media)
+            fmt = formats.rdf_format_for_media_type(formats.negotiate(accept, GRAPH_TYPES, "text/turtle"))
+            return Response(ox.serialize(list(result), format=fmt.oxigraph) or b"", media_type=fmt.media_type)
+        res = formats.results_format_for_media_type(
+            formats.negotiate(accept, RESULT_TYPES, "application/sparql-results+json"))
+        return Response(serialize_result(result, res.name), media_type=res.media_type)
 
     @app.api_route("/sparql", methods=["GET", "POST"])
     async def sparql(request: Request):
@@ -142,10 +121,11 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
                      robot: str | None = None, scanner: str | None = None, replace: bool = False,
                      source: str | None = None):
         ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
-        fmt = format or CONTENT_FORMATS.get(ctype)
-        if fmt is None or fmt.lower() not in RDF_FORMATS:
+        found = formats.rdf_format_for_media_type(ctype) if ctype in UPLOAD_TYPES else None
+        fmt = format or (found.name if found else None)
+        if fmt is None or not formats.is_rdf_name(fmt):
             raise HTTPException(415, f"name the RDF format with ?format= or a Content-Type of "
-                                f"{', '.join(CONTENT_FORMATS)} (got {ctype or 'none'})")
+                                f"{', '.join(UPLOAD_TYPES)} (got {ctype or 'none'})")
         data = await body_of(request)
         if not data.strip():
             raise HTTPException(400, "empty request body: nothing to load")
@@ -162,9 +142,10 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
 
     @app.get("/export")
     def export(format: str = "ttl", graph: str | None = None, ontology: bool = True):
-        if format not in EXPORT_TYPES:
-            raise HTTPException(400, f"unknown export format {format!r}; use one of {', '.join(EXPORT_TYPES)}")
-        return Response(kb.export(format, graph=graph, include_ontology=ontology), media_type=EXPORT_TYPES[format])
+        if format not in EXPORT_FORMATS:
+            raise HTTPException(400, f"unknown export format {format!r}; use one of {', '.join(EXPORT_FORMATS)}")
+        return Response(kb.export(format, graph=graph, include_ontology=ontology),
+                        media_type=formats.rdf_format(format).media_type)
 
     @app.get("/ontology")
     def ontology_release():

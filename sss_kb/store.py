@@ -22,6 +22,8 @@ from pathlib import Path
 
 import pyoxigraph as ox
 
+from . import formats
+from .formats import RdfFormat
 from .vocab import INFERRED_GRAPH, INGEST_GRAPH_BASE, ONTOLOGY_GRAPH, PROV, SSS, VERSION_IRI
 
 DEFAULT_DATA_DIR = "./sss-data"
@@ -29,20 +31,6 @@ DEFAULT_DATA_DIR = "./sss-data"
 _XSD = "http://www.w3.org/2001/XMLSchema#"
 _RDF_TYPE = ox.NamedNode("http://www.w3.org/1999/02/22-rdf-syntax-ns#type")
 _OWL_VERSION_IRI = ox.NamedNode("http://www.w3.org/2002/07/owl#versionIRI")
-
-RDF_FORMATS = {
-    "ttl": ox.RdfFormat.TURTLE,
-    "turtle": ox.RdfFormat.TURTLE,
-    "nt": ox.RdfFormat.N_TRIPLES,
-    "owl": ox.RdfFormat.RDF_XML,
-    "rdf": ox.RdfFormat.RDF_XML,
-    "xml": ox.RdfFormat.RDF_XML,
-    "jsonld": ox.RdfFormat.JSON_LD,
-    "json-ld": ox.RdfFormat.JSON_LD,
-    "nq": ox.RdfFormat.N_QUADS,
-    "trig": ox.RdfFormat.TRIG,
-    "n3": ox.RdfFormat.N3,
-}
 
 
 class KnowledgeBaseError(ValueError):
@@ -62,20 +50,43 @@ def data_dir_from_env(explicit: str | os.PathLike | None = None) -> Path:
     return Path(explicit or os.environ.get("SSS_DATA") or DEFAULT_DATA_DIR)
 
 
-def rdf_format_for(path: str | os.PathLike, fmt: str | None = None) -> ox.RdfFormat:
-    """The RDF format named by ``fmt``, or guessed from the file name."""
+def rdf_format_for(path: str | os.PathLike, fmt: str | None = None) -> RdfFormat:
+    """The RDF format named by ``fmt``, or else guessed from the file name's suffix.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file; only its suffix is read.
+    fmt : str, optional
+        A format name or alias of :mod:`sss_kb.formats` (``ttl``, ``owl``, ``jsonld``...).
+
+    Returns
+    -------
+    fmt : sss_kb.formats.RdfFormat
+
+    Raises
+    ------
+    LoadError
+        When the name is unknown or the suffix names no format.
+
+    Examples
+    --------
+    >>> rdf_format_for("scene.ttl").name
+    'ttl'
+    >>> rdf_format_for("scene.txt", "RDF").name
+    'owl'
+    """
     if fmt:
         try:
-            return RDF_FORMATS[fmt.lower()]
-        except KeyError:
-            raise LoadError(f"unknown RDF format {fmt!r}; use one of {', '.join(sorted(RDF_FORMATS))}") from None
-    suffix = Path(path).suffix.lower().lstrip(".")
-    if suffix in RDF_FORMATS:
-        return RDF_FORMATS[suffix]
-    if suffix == "json":
-        return ox.RdfFormat.JSON_LD
-    raise LoadError(f"{path}: cannot tell the RDF format from the extension {suffix!r}; "
-                    f"name it with --format ({', '.join(sorted(RDF_FORMATS))})")
+            return formats.rdf_format(fmt)
+        except formats.UnknownFormatError as exc:
+            raise LoadError(str(exc)) from None
+    suffix = Path(path).suffix
+    found = formats.rdf_format_for_suffix(suffix)
+    if found is None:
+        raise LoadError(f"{path}: cannot tell the RDF format from the extension {suffix.lower().lstrip('.')!r}; "
+                        f"name it with --format ({', '.join(formats.rdf_names())})")
+    return found
 
 
 @dataclass
@@ -161,14 +172,14 @@ class KnowledgeBase:
         path = Path(path)
         if not path.is_file():
             raise LoadError(f"{path}: no such file")
-        rdf_format = rdf_format_for(path, fmt)
+        syntax = rdf_format_for(path, fmt)
+        rdf_format = syntax.oxigraph
         target = ox.NamedNode(graph) if graph else ox.DefaultGraph()
         if rdf_format == ox.RdfFormat.RDF_XML:
             _check_well_formed_xml(path)
         try:
             with path.open("rb") as f:
-                quads = [q if rdf_format in (ox.RdfFormat.N_QUADS, ox.RdfFormat.TRIG) else
-                         ox.Quad(q.subject, q.predicate, q.object, target)
+                quads = [q if syntax.quads else ox.Quad(q.subject, q.predicate, q.object, target)
                          for q in ox.parse(f, format=rdf_format, base_iri=path.resolve().as_uri())]
         except SyntaxError as exc:
             line = getattr(exc, "lineno", None)
@@ -311,20 +322,20 @@ class KnowledgeBase:
             raise QueryError(f"SPARQL Update failed: {exc}") from None
 
     def export(self, fmt: str = "ttl", *, graph: str | None = None, include_ontology: bool = True) -> bytes:
-        """Serialise the knowledge base (or one graph) as ttl, owl (RDF/XML), jsonld, nt, nq or trig.
+        """Serialise the knowledge base (or one graph) as ttl, owl (RDF/XML), jsonld, nt, nq or trig (sss_kb.formats).
 
         Triple formats merge the chosen graphs into one graph.
         """
-        rdf_format = rdf_format_for("", fmt)
+        syntax = rdf_format_for("", fmt)
         graphs = [graph] if graph else [g for g in self.graphs() if include_ontology or g != ONTOLOGY_GRAPH]
         quads = [q for g in graphs for q in self.store.quads_for_pattern(None, None, None, ox.NamedNode(g))]
-        if rdf_format in (ox.RdfFormat.N_QUADS, ox.RdfFormat.TRIG):
-            return ox.serialize(quads, format=rdf_format, prefixes=_prefixes()) or b""
+        kwargs = {"prefixes": _prefixes()} if syntax.prefixes else {}
+        if syntax.quads:
+            return ox.serialize(quads, format=syntax.oxigraph, **kwargs) or b""
         if not graph:
             quads += self.store.quads_for_pattern(None, None, None, ox.DefaultGraph())
         triples = list(dict.fromkeys(q.triple for q in quads))  # merged, first occurrence kept
-        kwargs = {"prefixes": _prefixes()} if rdf_format in (ox.RdfFormat.TURTLE, ox.RdfFormat.RDF_XML) else {}
-        return ox.serialize(triples, format=rdf_format, **kwargs) or b""
+        return ox.serialize(triples, format=syntax.oxigraph, **kwargs) or b""
 
     def data_graph(self, *, include_inferred: bool = False):
         """The asserted instance data (every ingest graph, plus the default graph) as an rdflib Graph."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..formats import rdf_formats
 from .common import open_kb
 
 
@@ -72,7 +73,8 @@ def register(sub) -> None:
     ld = ksub.add_parser("load", help="load an RDF file as one ingest (all or nothing)")
     ld.add_argument("file", metavar="FILE")
     ld.add_argument("--graph", metavar="IRI", help="named graph to load into (default: a new ingest graph)")
-    ld.add_argument("--format", metavar="FMT", help="ttl, nt, owl/rdf/xml, jsonld, n3 (default: from the extension)")
+    ld.add_argument("--format", metavar="FMT", help=", ".join("/".join(f.names) for f in rdf_formats())
+                    + " (default: from the extension)")
     ld.add_argument("--robot", metavar="IRI", help="the robot the data came from (PROV-O)")
     ld.add_argument("--scanner", metavar="IRI", help="the scanner the data came from (PROV-O)")
     ld.add_argument("--replace", action="store_true", help="replace the graph if it already holds data")
@@ -83,7 +85,7 @@ def register(sub) -> None:
     va.set_defaults(func=cmd_validate)
 
     e = sub.add_parser("export", help="write the knowledge base as RDF")
-    e.add_argument("--format", default="ttl", choices=["ttl", "owl", "jsonld", "nt", "nq", "trig"])
+    e.add_argument("--format", default="ttl", choices=[f.name for f in rdf_formats(exportable=True)])
     e.add_argument("--out", metavar="PATH", help="output file (default: standard output)")
     e.add_argument("--graph", metavar="IRI", help="export only this named graph")
     e.add_argument("--no-ontology", action="store_true", help="leave the ontology graph out")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 
+from ..formats import results_names
 from .common import open_kb, read_sparql
 
 
@@ -40,7 +41,7 @@ def register(sub) -> None:
         q.add_argument("--prefixes", action="store_true",
                        help="prepend the sss:, geo:, sosa:, prov:, rdfs: ... prefixes")
         if name == "query":
-            q.add_argument("--format", default="json", choices=["json", "csv", "tsv", "xml", "table"],
+            q.add_argument("--format", default="json", choices=results_names(),
                            help="result format (default: SPARQL 1.1 JSON results)")
             q.add_argument("--default-graph-only", action="store_true",
                            help="query the default graph alone instead of the union of all graphs")
