@@ -3,19 +3,20 @@
 Prints, for n = 50, 100, 200 and 500, the mean time per network of
 - algebraic closure (the queue-based kernel), and
 - consistency (backtracking over H8 pieces, closure at every step),
-next to GQR's figures on this machine (closure of a 500-node network about
-16 ms, consistency of a 200-node network about 0.5 s; recorded, since GQR is
-not on PyPI and cannot be built here), and next to a baseline measured in the
-same run: the same search splitting labels into base relations instead of H8
-pieces (the textbook method, which needs no tractable subclass).
+next to a baseline measured in the same run: the same search splitting labels
+into base relations instead of H8 pieces (the textbook method, which needs no
+tractable subclass).
+
+A second table runs the search where it has to work: labels drawn only from
+the 108 relations outside H8, at degrees around the phase transition, where
+some networks are algebraically closed and still inconsistent.
 
 A third part times `sss consistency`'s RCC8 check on a knowledge base of
 600 boxed objects with their computed relations, DC implied between them,
 before and after one contradicting fact is added by hand.
 
-A second table runs the search where it has to work: labels drawn only from
-the 108 relations outside H8, at degrees around the phase transition, where
-some networks are algebraically closed and still inconsistent.
+Last, the closure and consistency times are set beside GQR's
+(:data:`GQR_CLOSURE_500_S`, :data:`GQR_CONSISTENCY_200_S`).
 
     python bench/rcc8.py [--networks K] [--seed S]
 """
@@ -31,12 +32,14 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from sss_kb.qstrr import calculus as cal  # noqa: E402
 from sss_kb.qstrr.closure import algebraic_closure  # noqa: E402
-from sss_kb.qstrr.consistency import solve  # noqa: E402
 from sss_kb.qstrr.network import random_network  # noqa: E402
+from sss_kb.qstrr.search import solve  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from timing import best_of  # noqa: E402
 
+# GQR's times on the same kind of networks, closure at n = 500 and consistency at n = 200, taken with GQR's
+# own build: GQR is not on PyPI, so this script cannot run it beside SSS.
 GQR_CLOSURE_500_S = 0.016
 GQR_CONSISTENCY_200_S = 0.5
 DEGREE, LABEL = 9.5, 4.0

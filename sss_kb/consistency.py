@@ -1,81 +1,66 @@
-"""`sss consistency`: the RCC8 network over every asserted relation, and HermiT over the ontology and data.
+"""The knowledge base's consistency check (`sss consistency`): its RCC8 facts as one network, and HermiT.
 
 OWL cannot compose RCC8 relations (see ``ontology/rcc8.ttl``), so HermiT only
 catches clashes between the relations' OWL axioms (a EC b and a PO b, which
-are disjoint). The RCC8 check builds the network of every asserted RCC8 fact,
-in any graph, including those added by hand over SPARQL Update or the API, and
-decides it with the RCC8 reasoner (:mod:`sss_kb.qstrr`). When it is
+are disjoint). The RCC8 check reads every asserted RCC8 fact, in any graph,
+including those added by hand over SPARQL Update or the API, and decides them
+with the RCC8 reasoner (:mod:`sss_kb.qstrr.conflicts`). When they are
 inconsistent, each conflict is a minimal set of facts that cannot hold
-together (found by QuickXplain, Junker 2004): drop any one and the rest are
-consistent.
+together: drop any one and the rest are consistent.
 
 Pairs without a stored relation are unconstrained by default, so that facts
 added by hand are judged only against what is asserted. With
 ``implied_dc`` a pair of individuals that both have a bounding box and no
 stored relation is DC, the convention of the computed relations (DC is not
 stored); those implied facts then take part in conflicts like any other.
+
+Examples
+--------
+>>> from sss_kb.results import shorten_iri
+>>> from sss_kb.store import KnowledgeBase
+>>> kb = KnowledgeBase()
+>>> kb.update("PREFIX sss: <https://w3id.org/sss/ontology#> PREFIX data: <https://w3id.org/sss/data/> "
+...           "INSERT DATA { data:a sss:TPP data:b . data:b sss:TPP data:c . data:a sss:DC data:c }")
+>>> print(check_consistency(kb, hermit=False, short=shorten_iri).text(shorten_iri))
+RCC8 network: 3 individuals, 3 asserted relations (3 in the default graph, e.g. added by hand); implied DC: off
+  INCONSISTENT: 1 conflict(s)
+  conflict 1: data:a, data:b, data:c
+    data:a TPP data:b   [default graph]
+    data:a DC data:c   [default graph]
+    data:b TPP data:c   [default graph]
+    because data:a TPP data:b and data:b TPP data:c leave only data:a {TPP NTPP} data:c,
+    but data:a DC data:c is stated
+HermiT (owlready2): not run
+result: CONFLICTS
 """
 
 from __future__ import annotations
 
-import itertools
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from .qstrr import calculus as cal
-from .qstrr.consistency import solve
-from .vocab import GEO, RCC8_NAMES, SSS
+from .qstrr.conflicts import Conflict, Fact, find_conflicts
+from .vocab import GEO_RCC8_PROPERTIES, RCC8_PROPERTIES, SSS
 
-DEFAULT_GRAPH = "default graph"
+DEFAULT_GRAPH = "default graph"   # the source shown for a fact stated outside any named graph
 
 # Every property whose assertion constrains a pair, with the relation it stands for.
 PREDICATES: dict[str, int] = {}
-for _b, _name in enumerate(RCC8_NAMES):
-    PREDICATES[str(SSS[_name])] = 1 << _b
-    PREDICATES[str(GEO["rcc8" + _name.lower()])] = 1 << _b
+for _b, (_sss, _geo) in enumerate(zip(RCC8_PROPERTIES, GEO_RCC8_PROPERTIES, strict=True)):
+    PREDICATES[str(_sss)] = 1 << _b
+    PREDICATES[str(_geo)] = 1 << _b
 PREDICATES[str(SSS["connected"])] = cal.UNIVERSAL & ~cal.BASE[cal.DC]
 
 
-@dataclass(frozen=True)
-class Fact:
-    """One asserted (or implied) RCC8 fact about an unordered pair, oriented subject -> object."""
-
-    subject: str
-    relation: int                       # mask, subject to object
-    object: str
-    sources: tuple[tuple[str, str], ...]  # (predicate IRI, graph) of each triple stating it
-
-    @property
-    def implied(self) -> bool:
-        return not self.sources
-
-    def text(self, short=lambda iri: f"<{iri}>") -> str:
-        rel = _relation_text(self.relation)
-        if self.implied:
-            where = "implied: no relation stored"
-        else:
-            where = ", ".join(sorted({g for _, g in self.sources}))
-        return f"{short(self.subject)} {rel} {short(self.object)}   [{where}]"
-
-
-@dataclass
-class Conflict:
-    facts: list[Fact]
-    reason: str = ""
-
-    @property
-    def individuals(self) -> list[str]:
-        out: list[str] = []
-        for f in self.facts:
-            for x in (f.subject, f.object):
-                if x not in out:
-                    out.append(x)
-        return out
+def _angle_brackets(iri: str) -> str:
+    return f"<{iri}>"
 
 
 @dataclass
 class RCC8Report:
+    """What the RCC8 check found: the network's size, the verdict and the conflicts named."""
+
     individuals: int
     facts: int
     by_hand: int                          # facts stated in the default graph
@@ -99,7 +84,16 @@ SELECT DISTINCT ?s WHERE { ?s <https://w3id.org/sss/ontology#hasBoundingBox> ?b 
 def asserted_facts(kb) -> list[Fact]:
     """Every RCC8 fact in the knowledge base's graphs, one per unordered pair and relation.
 
-    A triple and its converse (a TPP b, b TPPi a) are one fact with two sources.
+    A triple and its converse (a TPP b, b TPPi a) are one fact with two sources,
+    each a (predicate IRI, graph IRI or :data:`DEFAULT_GRAPH`) pair.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+
+    Returns
+    -------
+    facts : list of sss_kb.qstrr.conflicts.Fact
     """
     values = " ".join(f"<{p}>" for p in PREDICATES)
     merged: dict[tuple[str, str, int], list[tuple[str, str]]] = {}
@@ -119,137 +113,35 @@ def asserted_facts(kb) -> list[Fact]:
     facts = []
     for key, src in sorted(merged.items()):
         f = Fact(key[0], key[2], key[1], tuple(sorted(set(src))))
-        facts.append(_flip(f) if shown[key] else f)
+        facts.append(f.flipped() if shown[key] else f)
     return facts
-
-
-class _Oracle:
-    """Decides sets of stated facts, with DC implied (optionally) between the boxed individuals they mention.
-
-    A boxed individual that no fact of the set mentions is left out: a region DC
-    from all others can always be added far away, so it never matters.
-    """
-
-    def __init__(self, stated: list[Fact], boxed: set[str], implied_dc: bool):
-        self.implied_dc = implied_dc
-        self.boxed = boxed
-        self.stated = stated
-
-    def matrix(self, facts: list[Fact], implied: bool) -> np.ndarray:
-        names = sorted({x for f in facts for x in (f.subject, f.object)})
-        index = {x: k for k, x in enumerate(names)}
-        n = len(names)
-        m = np.full((n, n), cal.UNIVERSAL, dtype=np.uint8)
-        if implied:
-            b = np.array([x in self.boxed for x in names], dtype=bool)
-            m[np.ix_(b, b)] = cal.BASE[cal.DC]
-            for f in self.stated:   # a pair with a stored relation is never implied DC
-                i, j = index.get(f.subject), index.get(f.object)
-                if i is not None and j is not None:
-                    m[i, j] = m[j, i] = cal.UNIVERSAL
-        np.fill_diagonal(m, cal.BASE[cal.EQ])
-        for f in facts:
-            i, j = index[f.subject], index[f.object]
-            if i == j:
-                m[i, i] &= f.relation & cal.BASE[cal.EQ]
-                continue
-            m[i, j] &= f.relation
-            m[j, i] = cal.CONVERSE[m[i, j]]
-        return m
-
-    def consistent(self, facts: list[Fact], implied: bool | None = None) -> bool:
-        if not facts:
-            return True
-        m = self.matrix(facts, self.implied_dc if implied is None else implied)
-        return not (m == 0).any() and bool(solve(m)[0])
-
-    def implied_facts(self, facts: list[Fact]) -> list[Fact]:
-        """The implied DC facts between the boxed individuals that ``facts`` mention."""
-        names = sorted({x for f in facts for x in (f.subject, f.object)} & self.boxed)
-        stated = {(f.subject, f.object) for f in self.stated} | {(f.object, f.subject) for f in self.stated}
-        return [Fact(a, cal.BASE[cal.DC], b, ()) for k, a in enumerate(names) for b in names[k + 1:]
-                if (a, b) not in stated]
-
-
-def _quickxplain(consistent, background: list[Fact], candidates: list[Fact]) -> list[Fact]:
-    """A minimal subset X of ``candidates`` with background + X inconsistent (background + candidates is)."""
-
-    def qx(base: list[Fact], added: bool, cs: list[Fact]) -> list[Fact]:
-        if added and not consistent(base):
-            return []
-        if len(cs) == 1:
-            return cs
-        half = len(cs) // 2
-        c1, c2 = cs[:half], cs[half:]
-        d2 = qx(base + c1, bool(c1), c2)
-        d1 = qx(base + d2, bool(d2), c1)
-        return d1 + d2
-
-    if not candidates or not consistent(background):
-        return []
-    return qx(background, False, candidates)
-
-
-def _components(facts: list[Fact]) -> list[list[Fact]]:
-    parent: dict[str, str] = {}
-
-    def find(x):
-        while parent.setdefault(x, x) != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
-    for f in facts:
-        if f.relation != cal.UNIVERSAL:
-            parent[find(f.subject)] = find(f.object)
-    groups: dict[str, list[Fact]] = {}
-    for f in facts:
-        groups.setdefault(find(f.subject), []).append(f)
-    return list(groups.values())
-
-
-def _reason(facts: list[Fact], short) -> str:
-    """For a triangle of three facts, the composition that the third contradicts (fewest facts turned round)."""
-    if len(facts) != 3:
-        return ""
-    best = None
-    for a, b, c in itertools.permutations(facts):
-        for fa, a_ in ((0, a), (1, _flip(a))):
-            for fb, b_ in ((0, b), (1, _flip(b))):
-                if a_.object != b_.subject or a_.subject == b_.object:
-                    continue
-                x, z = a_.subject, b_.object
-                fc, c_ = (0, c) if (c.subject, c.object) == (x, z) else (1, _flip(c))
-                comp = int(cal.COMPOSE[a_.relation, b_.relation])
-                if comp & c_.relation == 0 and (best is None or fa + fb + fc < best[0]):
-                    best = (fa + fb + fc, a_, b_, c_, comp)
-    if best is None:
-        return ""
-    _, a_, b_, c_, comp = best
-    x, y, z = short(a_.subject), short(a_.object), short(b_.object)
-    return (f"{x} {_relation_text(a_.relation)} {y} and {y} {_relation_text(b_.relation)} {z} leave only "
-            f"{x} {_relation_text(comp)} {z}, but {x} {_relation_text(c_.relation)} {z} is "
-            + ("implied (no relation stored)" if c_.implied else "stated"))
-
-
-def _relation_text(mask: int) -> str:
-    words = " ".join(cal.relation_names(mask))
-    return words if cal.SIZE[mask] == 1 else "{" + words + "}"
-
-
-def _flip(f: Fact) -> Fact:
-    return Fact(f.object, int(cal.CONVERSE[f.relation]), f.subject, f.sources)
 
 
 MAX_IMPLIED_DC = 5000   # boxed individuals: --implied-dc checks every pair of them
 
 
-def check_rcc8(kb, *, implied_dc: bool = False, max_conflicts: int = 10, short=lambda iri: f"<{iri}>") -> RCC8Report:
+def check_rcc8(kb, *, implied_dc: bool = False, max_conflicts: int = 10,
+               short: Callable[[str], str] = _angle_brackets) -> RCC8Report:
     """Decide the network of every RCC8 fact in ``kb``; name a minimal set of facts for each conflict found.
 
-    Networks are decided per connected group of stated facts: groups share no
-    stated fact, and with implied DC between them one group's regions can be
-    placed far from another's, so the whole is consistent when every group is.
+    Parameters
+    ----------
+    kb : KnowledgeBase
+    implied_dc : bool, optional
+        Read a pair of individuals with bounding boxes and no stored relation as DC.
+    max_conflicts : int, optional
+        Report at most this many conflicts.
+    short : callable, optional
+        Writes an IRI in the conflicts' explanations.
+
+    Returns
+    -------
+    report : RCC8Report
+
+    Raises
+    ------
+    ValueError
+        With ``implied_dc``, when more than :data:`MAX_IMPLIED_DC` individuals have a bounding box.
     """
     facts = asserted_facts(kb)
     individuals = {x for f in facts for x in (f.subject, f.object)}
@@ -260,42 +152,28 @@ def check_rcc8(kb, *, implied_dc: bool = False, max_conflicts: int = 10, short=l
             raise ValueError(f"implied DC over {len(boxed)} individuals with bounding boxes is too large a check "
                              f"(at most {MAX_IMPLIED_DC}: it reads every pair); run it without implied DC")
         individuals |= boxed
-    oracle = _Oracle(facts, boxed, implied_dc)
-    report = RCC8Report(individuals=len(individuals), facts=len(facts),
-                        by_hand=sum(any(g == DEFAULT_GRAPH for _, g in f.sources) for f in facts),
-                        implied_dc=implied_dc, consistent=True)
-    for component in _components(facts):
-        remaining = list(component)
-        while not oracle.consistent(remaining):
-            report.consistent = False
-            if len(report.conflicts) >= max_conflicts:
-                report.truncated = True
-                break
-            core = _quickxplain(oracle.consistent, [], remaining)
-            if not core:
-                break
-            stated_core = core
-            if implied_dc and oracle.consistent(core, implied=False):
-                # the stated facts clash only with implied DCs: name the fewest of those too
-                core = core + _quickxplain(lambda fs: oracle.consistent(fs, implied=False), core,
-                                           oracle.implied_facts(core))
-            report.conflicts.append(Conflict(core, _reason(core, short)))
-            drop = stated_core[-1]
-            remaining = [f for f in remaining if f is not drop]
-    return report
+    found = find_conflicts(facts, boxed=boxed, implied_dc=implied_dc, max_conflicts=max_conflicts, short=short)
+    return RCC8Report(individuals=len(individuals), facts=len(facts),
+                      by_hand=sum(any(g == DEFAULT_GRAPH for _, g in f.sources) for f in facts),
+                      implied_dc=implied_dc, consistent=found.consistent, conflicts=found.conflicts,
+                      truncated=found.truncated)
 
 
 @dataclass
 class ConsistencyReport:
+    """Both checks of `sss consistency`: the RCC8 network's, and HermiT's when it ran."""
+
     rcc8: RCC8Report
     hermit_consistent: bool | None = None       # None when HermiT was not run
     hermit_findings: list = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
+        """True when neither check found a conflict."""
         return self.rcc8.consistent and self.hermit_consistent is not False
 
-    def text(self, short=lambda iri: f"<{iri}>") -> str:
+    def text(self, short: Callable[[str], str] = _angle_brackets) -> str:
+        """The report as `sss consistency` prints it, IRIs written by ``short``."""
         r = self.rcc8
         implied = "on" if r.implied_dc else "off"
         lines = [f"RCC8 network: {r.individuals} individuals, {r.facts} asserted relations "
@@ -317,6 +195,7 @@ class ConsistencyReport:
         return "\n".join(lines)
 
     def to_dict(self) -> dict:
+        """The report as JSON-ready data (`sss consistency --json`, ``GET /consistency``)."""
         r = self.rcc8
         return {
             "ok": self.ok,
@@ -335,8 +214,21 @@ class ConsistencyReport:
 
 
 def check_consistency(kb, *, hermit: bool = True, implied_dc: bool = False, max_conflicts: int = 10,
-                      short=lambda iri: f"<{iri}>") -> ConsistencyReport:
-    """Both checks of `sss consistency` over the knowledge base ``kb``."""
+                      short: Callable[[str], str] = _angle_brackets) -> ConsistencyReport:
+    """Both checks of `sss consistency` over the knowledge base ``kb``.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+    hermit : bool, optional
+        Also run HermiT on the ontology and the asserted data (Java).
+    implied_dc, max_conflicts, short
+        As for :func:`check_rcc8`.
+
+    Returns
+    -------
+    report : ConsistencyReport
+    """
     report = ConsistencyReport(check_rcc8(kb, implied_dc=implied_dc, max_conflicts=max_conflicts, short=short))
     if hermit:
         from .ontology_check import check_ontology

@@ -1,9 +1,11 @@
-"""Namespaces and the IRIs of the knowledge base's named graphs."""
+"""Namespaces, the IRIs of the knowledge base's named graphs, and the RCC8 relations as properties."""
 
 import re
 from importlib import resources
 
 from rdflib import Namespace
+
+from .qstrr.relations import NAMES as RCC8_NAMES
 
 SSS = Namespace("https://w3id.org/sss/ontology#")
 GEO = Namespace("http://www.opengis.net/ont/geosparql#")
@@ -54,8 +56,7 @@ PREFIXES = {
 
 SPARQL_PREFIXES = "".join(f"PREFIX {p}: <{iri}>\n" for p, iri in PREFIXES.items())
 
-# The eight RCC8 base relations, in the order the RCC8 calculus numbers them.
-RCC8_NAMES = ("DC", "EC", "PO", "EQ", "TPP", "TPPi", "NTPP", "NTPPi")
+# The RCC8 base relations as properties, in the order the calculus numbers them (RCC8_NAMES):
+# SSS's own, sss:DC ... sss:NTPPi, and the GeoSPARQL ones they refine, geo:rcc8dc ... geo:rcc8ntppi.
 RCC8_PROPERTIES = tuple(SSS[n] for n in RCC8_NAMES)
-RCC8_CONVERSE = {"DC": "DC", "EC": "EC", "PO": "PO", "EQ": "EQ",
-                 "TPP": "TPPi", "TPPi": "TPP", "NTPP": "NTPPi", "NTPPi": "NTPP"}
+GEO_RCC8_PROPERTIES = tuple(GEO["rcc8" + n.lower()] for n in RCC8_NAMES)

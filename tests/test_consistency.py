@@ -11,6 +11,7 @@ from sss_kb.consistency import check_consistency, check_rcc8
 from sss_kb.demo import load_demo_scene
 from sss_kb.qstrr import calculus as cal
 from sss_kb.qstrr.network import Network
+from sss_kb.qstrr.relations import CONVERSE_NAMES, NAMES
 from sss_kb.spatial_relations import (
     Robot,
     model_regions,
@@ -20,7 +21,7 @@ from sss_kb.spatial_relations import (
     relations_network,
 )
 from sss_kb.store import KnowledgeBase
-from sss_kb.vocab import DATA, RCC8_CONVERSE, RCC8_NAMES, SPARQL_PREFIXES
+from sss_kb.vocab import DATA, SPARQL_PREFIXES
 
 KINDS = ("object", "cell", "robot")
 
@@ -54,7 +55,7 @@ def test_model_relations_between_objects_cells_and_robots():
     assert rel[(D + "object-2", D + "cell-1-0-1")] == "PO"
 
     def of(x, y):
-        return rel.get((x, y)) or RCC8_CONVERSE.get(rel.get((y, x)), "DC")
+        return rel.get((x, y)) or CONVERSE_NAMES.get(rel.get((y, x)), "DC")
 
     assert of(D + "ugv-1", D + "cell-0-0-0") == "TPP"
     assert of(D + "ugv-1", D + "cell-1-0-0") == "EC"
@@ -190,7 +191,7 @@ def test_implied_dc_check_by_groups_agrees_with_the_whole_network(monkeypatch):
         stated = {}
         for _ in range(int(rng.integers(2, 9))):
             a, b = rng.choice(len(names), 2, replace=False)
-            stated[(names[a], names[b])] = RCC8_NAMES[int(rng.integers(0, 8))]
+            stated[(names[a], names[b])] = NAMES[int(rng.integers(0, 8))]
         triples = [f"<{x}> sss:hasBoundingBox <{x}-box> ." for x in boxed]
         triples += [f"<{a}> sss:{r} <{b}> ." for (a, b), r in stated.items()]
         kb.update(SPARQL_PREFIXES + "INSERT DATA { " + " ".join(triples) + " }")
@@ -204,7 +205,7 @@ def test_implied_dc_check_by_groups_agrees_with_the_whole_network(monkeypatch):
                 if frozenset((a, b)) not in pairs:
                     net.constrain(idx[a], idx[b], cal.BASE[cal.DC])
         for (a, b), r in stated.items():
-            net.constrain(idx[a], idx[b], cal.BASE[RCC8_NAMES.index(r)])
+            net.constrain(idx[a], idx[b], cal.BASE[NAMES.index(r)])
         assert got == net.solve()[0], f"trial {trial}"
         verdicts.add(got)
     assert verdicts == {True, False}

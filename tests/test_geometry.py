@@ -6,9 +6,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sss_kb.qstrr.geometry import DC, EC, EQ, NTPP, NTPPI, PO, TPP, TPPI, box_pair_relations, box_relations
-from sss_kb.vocab import RCC8_CONVERSE, RCC8_NAMES
+from sss_kb.qstrr.relations import CONVERSE_NAMES, NAMES
 
-CONVERSE = np.array([RCC8_NAMES.index(RCC8_CONVERSE[n]) for n in RCC8_NAMES])
+CONVERSE = np.array([NAMES.index(CONVERSE_NAMES[n]) for n in NAMES])
 
 
 def rel(a, b, eps=1e-6):

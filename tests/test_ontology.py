@@ -12,7 +12,8 @@ from rdflib.namespace import OWL, RDF, RDFS
 
 from sss_kb import ontology
 from sss_kb.ontology_check import check_ontology
-from sss_kb.vocab import GEO, RCC8_CONVERSE, RCC8_NAMES, SSS
+from sss_kb.qstrr.relations import CONVERSE_NAMES, NAMES
+from sss_kb.vocab import GEO, SSS
 
 DATA = rdflib.Namespace("https://w3id.org/sss/data/")
 
@@ -92,8 +93,8 @@ def test_damage_levels_are_ordered(merged):
 
 
 def test_rcc8_axioms(merged):
-    props = [SSS[n] for n in RCC8_NAMES]
-    for name, p in zip(RCC8_NAMES, props, strict=True):
+    props = [SSS[n] for n in NAMES]
+    for name, p in zip(NAMES, props, strict=True):
         assert (p, RDF.type, OWL.ObjectProperty) in merged
         assert (p, RDFS.subPropertyOf, GEO["rcc8" + name.lower()]) in merged
         assert ((p, RDF.type, OWL.SymmetricProperty) in merged) == (name in ("DC", "EC", "PO", "EQ"))
@@ -102,7 +103,7 @@ def test_rcc8_axioms(merged):
     inverse_pairs = {frozenset((a, b)) for a, b in merged.subject_objects(OWL.inverseOf)
                      if a in props or b in props}
     assert inverse_pairs == {frozenset((SSS.TPP, SSS.TPPi)), frozenset((SSS.NTPP, SSS.NTPPi))}
-    for a, b in RCC8_CONVERSE.items():
+    for a, b in CONVERSE_NAMES.items():
         if a != b:
             assert frozenset((SSS[a], SSS[b])) in inverse_pairs
     disjoint_sets = [set(Collection(merged, merged.value(n, OWL.members)))

@@ -10,9 +10,9 @@ from hypothesis import strategies as st
 
 from sss_kb.qstrr import calculus as cal
 from sss_kb.qstrr.closure import algebraic_closure
-from sss_kb.qstrr.consistency import solve
 from sss_kb.qstrr.geometry import box_pair_relations
 from sss_kb.qstrr.network import CSPFormatError, Network, parse_csp, random_network, write_csp
+from sss_kb.qstrr.search import solve
 
 
 def grid_boxes(top: int = 5):
@@ -233,3 +233,24 @@ def test_rcc8_check_command(tmp_path):
     bad.write_text("2 #x\n0 1 ( FOO )\n.\n")
     p = run_sss("rcc8", "check", str(bad))
     assert p.returncode == 1 and "bad.csp:2: unknown RCC8 base relation 'FOO'" in p.stderr
+
+
+def test_qstrr_is_pure_maths_and_the_vocabulary_needs_no_kernels():
+    """The RCC8 reasoner imports no RDF module, and the knowledge base's vocabulary names the relations
+    without loading the reasoner's numba kernels."""
+    import subprocess
+    import sys
+
+    code = ("import importlib, sys\n"
+            "import sss_kb.qstrr as q\n"
+            "for m in ('relations', 'calculus', 'closure', 'search', 'conflicts', 'network', 'geometry'):\n"
+            "    importlib.import_module('sss_kb.qstrr.' + m)\n"
+            "assert q.Network and q.box_relations and q.find_conflicts\n"
+            "rdf = ('rdflib', 'pyoxigraph')\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in rdf or m == 'sss_kb.vocab'))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert p.stdout.strip().splitlines()[-1] == "[]"
+    code = ("import sys, sss_kb.vocab, sss_kb.store\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'numba' or m == 'sss_kb.qstrr.calculus'))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert p.stdout.strip().splitlines()[-1] == "[]"

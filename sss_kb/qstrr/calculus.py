@@ -1,7 +1,7 @@
 """The RCC8 calculus: base relations, converse, composition, and the tractable subclass H8.
 
 A relation is a set of base relations held as an 8-bit mask, bit ``b`` for
-base relation ``b`` in the order of :data:`sss_kb.vocab.RCC8_NAMES`
+base relation ``b`` in the order of :data:`sss_kb.qstrr.relations.NAMES`
 (DC=0, EC=1, PO=2, EQ=3, TPP=4, TPPi=5, NTPP=6, NTPPi=7). ``0`` is the empty
 relation (a contradiction) and ``255`` the universal one (nothing known).
 
@@ -14,6 +14,13 @@ relations, 148 when the empty one is counted as they do): a network whose
 labels all lie in H8 is consistent exactly when algebraic closure does not
 derive the empty relation, so a search only has to split the other labels
 (:data:`SPLITS`) into H8 pieces.
+
+Examples
+--------
+>>> relation_names(compose(BASE[TPP], BASE[NTPP]))
+['NTPP']
+>>> format_relation(converse(parse_relation("TPP EC")))
+'( EC TPPi )'
 """
 
 from __future__ import annotations
@@ -22,14 +29,17 @@ import re
 
 import numpy as np
 
-from ..vocab import RCC8_NAMES
+from .relations import CONVERSE_BASE, CONVERSE_NAMES, DC, EC, EQ, NAMES, NTPP, NTPPI, PO, TPP, TPPI
 
-DC, EC, PO, EQ, TPP, TPPI, NTPP, NTPPI = range(8)
-BASE = tuple(1 << b for b in range(8))
+__all__ = [
+    "DC", "EC", "PO", "EQ", "TPP", "TPPI", "NTPP", "NTPPI", "NAMES", "CONVERSE_NAMES", "BASE", "EMPTY", "UNIVERSAL",
+    "BASE_COMPOSE", "CONVERSE", "COMPOSE", "SIZE", "IN_H8", "OUTSIDE_H8", "SPLITS", "SPLIT_COUNT",
+    "parse_relation", "relation_names", "format_relation", "converse", "compose",
+]
+
+BASE = tuple(1 << b for b in range(8))   # the mask of each base relation
 EMPTY = 0
 UNIVERSAL = 0xFF
-
-_BASE_CONVERSE = (DC, EC, PO, EQ, TPPI, TPP, NTPPI, NTPP)
 
 # Composition of base relations: row = relation of a to b, column = relation of b to c,
 # entry = the possible relations of a to c (Randell, Cui and Cohn; Egenhofer's table).
@@ -50,11 +60,27 @@ _TABLE = {
     "NTPPi": ["DC EC PO TPPi NTPPi", "PO TPPi NTPPi", "PO TPPi NTPPi", "NTPPi", "PO TPPi NTPPi",
               "NTPPi", "PO EQ TPP TPPi NTPP NTPPi", "NTPPi"],
 }
-_INDEX = {name.upper(): b for b, name in enumerate(RCC8_NAMES)}
+_INDEX = {name.upper(): b for b, name in enumerate(NAMES)}
 
 
 def parse_relation(text: str) -> int:
-    """The mask of a relation written as base-relation names, e.g. ``"DC EC"``, ``"( TPP TPPI )"`` or ``"*"``."""
+    """The mask of a relation written as base-relation names.
+
+    Parameters
+    ----------
+    text : str
+        Names in any case, separated by spaces, commas or ``|`` and optionally in brackets
+        (``"DC EC"``, ``"( TPP TPPI )"``); ``"*"`` is the universal relation.
+
+    Returns
+    -------
+    mask : int
+
+    Examples
+    --------
+    >>> parse_relation("( DC ec )"), parse_relation("*")
+    (3, 255)
+    """
     words = [w for w in re.split(r"[\s,(){}|]+", text) if w]
     if words == ["*"]:
         return UNIVERSAL
@@ -62,18 +88,30 @@ def parse_relation(text: str) -> int:
     for w in words:
         b = _INDEX.get(w.upper())
         if b is None:
-            raise ValueError(f"unknown RCC8 base relation {w!r}; expected one of {', '.join(RCC8_NAMES)}")
+            raise ValueError(f"unknown RCC8 base relation {w!r}; expected one of {', '.join(NAMES)}")
         mask |= 1 << b
     return mask
 
 
 def relation_names(mask: int) -> list[str]:
-    """The base-relation names in ``mask``, in calculus order."""
-    return [RCC8_NAMES[b] for b in range(8) if mask >> b & 1]
+    """The base-relation names in ``mask``, in calculus order.
+
+    Examples
+    --------
+    >>> relation_names(0b10010)
+    ['EC', 'TPP']
+    """
+    return [NAMES[b] for b in range(8) if mask >> b & 1]
 
 
 def format_relation(mask: int, *, upper: bool = False) -> str:
-    """``"( DC EC )"``, the form CSP files use (``upper`` writes TPPI and NTPPI as GQR does)."""
+    """``"( DC EC )"``, the form CSP files use (``upper`` writes TPPI and NTPPI as GQR does).
+
+    Examples
+    --------
+    >>> format_relation(BASE[DC] | BASE[NTPPI], upper=True)
+    '( DC NTPPI )'
+    """
     names = relation_names(mask)
     return "( " + " ".join(n.upper() if upper else n for n in names) + " )"
 
@@ -92,7 +130,7 @@ BASE_COMPOSE = _base_tables()
 def _converse_table() -> np.ndarray:
     conv = np.zeros(256, dtype=np.uint8)
     for r in range(256):
-        conv[r] = sum(1 << _BASE_CONVERSE[b] for b in range(8) if r >> b & 1)
+        conv[r] = sum(1 << CONVERSE_BASE[b] for b in range(8) if r >> b & 1)
     return conv
 
 
@@ -114,9 +152,33 @@ def _compose_table() -> np.ndarray:
     return comp
 
 
-CONVERSE = _converse_table()
-COMPOSE = _compose_table()
-SIZE = np.array([bin(r).count("1") for r in range(256)], dtype=np.uint8)
+CONVERSE = _converse_table()      # CONVERSE[r]: the relation of b to a when r is that of a to b
+COMPOSE = _compose_table()        # COMPOSE[r, s]: what a to c can be when a r b and b s c
+SIZE = np.array([bin(r).count("1") for r in range(256)], dtype=np.uint8)   # base relations in each relation
+
+
+def converse(mask: int) -> int:
+    """The converse of a relation: the relation of b to a when ``mask`` is that of a to b.
+
+    Examples
+    --------
+    >>> relation_names(converse(parse_relation("TPP NTPPi DC")))
+    ['DC', 'TPPi', 'NTPP']
+    """
+    return int(CONVERSE[mask])
+
+
+def compose(r: int, s: int) -> int:
+    """The composition of two relations: what a to c can be when a ``r`` b and b ``s`` c.
+
+    Examples
+    --------
+    >>> relation_names(compose(BASE[EC], BASE[NTPP]))
+    ['PO', 'TPP', 'NTPP']
+    >>> compose(BASE[DC], BASE[DC]) == UNIVERSAL
+    True
+    """
+    return int(COMPOSE[r, s])
 
 
 def _in_h8(r: int) -> bool:

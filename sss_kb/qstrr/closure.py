@@ -112,7 +112,29 @@ def _close(m, comp, conv):
 
 
 def algebraic_closure(matrix: np.ndarray) -> bool:
-    """Refine ``matrix`` in place to its algebraic closure; False when that derives an empty relation."""
+    """Refine ``matrix`` in place to its algebraic closure; False when that derives an empty relation.
+
+    Parameters
+    ----------
+    matrix : (n, n) uint8 array
+        The network (see the module notes); refined in place.
+
+    Returns
+    -------
+    closed : bool
+        False proves the network inconsistent; True does not prove it consistent
+        unless every label lies in H8 (see :mod:`sss_kb.qstrr.search`).
+
+    Examples
+    --------
+    >>> from sss_kb.qstrr import calculus as cal
+    >>> m = np.full((3, 3), cal.UNIVERSAL, dtype=np.uint8)
+    >>> np.fill_diagonal(m, cal.BASE[cal.EQ])
+    >>> m[0, 1], m[1, 0] = cal.BASE[cal.NTPP], cal.BASE[cal.NTPPI]
+    >>> m[1, 2], m[2, 1] = cal.BASE[cal.TPP], cal.BASE[cal.TPPI]
+    >>> algebraic_closure(m), cal.relation_names(m[0, 2])
+    (True, ['NTPP'])
+    """
     if matrix.dtype != np.uint8 or matrix.ndim != 2 or matrix.shape[0] != matrix.shape[1]:
         raise ValueError(f"an RCC8 network is a square uint8 matrix, got {matrix.dtype} {matrix.shape}")
     if (matrix == 0).any():

@@ -1,6 +1,6 @@
 """RCC8 relations from geometry: axis-aligned boxes (2D or 3D) and sets of occupied voxels.
 
-Relations are numbered as in :data:`sss_kb.vocab.RCC8_NAMES`:
+Relations are numbered as in :data:`sss_kb.qstrr.relations.NAMES`:
 DC=0, EC=1, PO=2, EQ=3, TPP=4, TPPi=5, NTPP=6, NTPPi=7.
 
 Boxes are closed regions. The relation of two boxes depends only on how
@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-DC, EC, PO, EQ, TPP, TPPI, NTPP, NTPPI = range(8)
+from .relations import DC, EC, EQ, NTPP, NTPPI, PO, TPP, TPPI
 
 
 def _check_boxes(mins, maxs) -> tuple[np.ndarray, np.ndarray]:

@@ -1,4 +1,4 @@
-"""RCC8 constraint networks: building them, random instances, and the CSP text format.
+r"""RCC8 constraint networks: building them, random instances, and the CSP text format.
 
 The CSP format is the one qualitative reasoners such as GQR exchange::
 
@@ -10,6 +10,19 @@ The CSP format is the one qualitative reasoners such as GQR exchange::
 Pairs without a line are unconstrained (the universal relation). Base
 relation names are read in any case; they are written in upper case as GQR
 writes them (TPPI, NTPPI).
+
+Examples
+--------
+>>> (net,) = parse_csp("2 #example\n0 1 ( TPP NTPP )\n1 2 ( TPP NTPP )\n0 2 ( DC EC NTPP )\n.\n")
+>>> net.n, net.name
+(3, '#example')
+>>> ok, closed = net.closure()
+>>> print(closed.to_csp(), end="")
+2 #example
+0 1 ( TPP NTPP )
+0 2 ( NTPP )
+1 2 ( TPP NTPP )
+.
 """
 
 from __future__ import annotations
@@ -22,7 +35,7 @@ import numpy as np
 
 from . import calculus as cal
 from .closure import algebraic_closure
-from .consistency import solve
+from .search import solve
 
 
 class CSPFormatError(ValueError):
@@ -31,7 +44,24 @@ class CSPFormatError(ValueError):
 
 @dataclass
 class Network:
-    """An RCC8 network over nodes ``0 .. n-1`` held as an ``(n, n)`` matrix of relation masks."""
+    """An RCC8 network over nodes ``0 .. n-1`` held as an ``(n, n)`` matrix of relation masks.
+
+    Parameters
+    ----------
+    matrix : (n, n) uint8 array
+        ``matrix[i, j]`` is the relation of node i to node j; EQ on the diagonal, converses across it.
+    name : str, optional
+        The network's name, ``#name`` in CSP files.
+    nodes : list, optional
+        A label per node (an IRI, a name).
+
+    Examples
+    --------
+    >>> net = Network.from_constraints(3, [(0, 1, cal.BASE[cal.TPP]), (1, 2, cal.BASE[cal.DC])])
+    >>> ok, scenario = net.solve(scenario=True)
+    >>> ok, cal.relation_names(scenario.matrix[0, 2])
+    (True, ['DC'])
+    """
 
     matrix: np.ndarray
     name: str = ""
@@ -39,6 +69,7 @@ class Network:
 
     @classmethod
     def universal(cls, n: int, name: str = "", nodes=None) -> Network:
+        """A network of ``n`` nodes with nothing known: every pair universal, EQ on the diagonal."""
         if n < 0:
             raise ValueError(f"a network needs a non-negative node count, got {n}")
         m = np.full((n, n), cal.UNIVERSAL, dtype=np.uint8)
@@ -55,9 +86,11 @@ class Network:
 
     @property
     def n(self) -> int:
+        """The number of nodes."""
         return self.matrix.shape[0]
 
     def constrain(self, i: int, j: int, relation: int) -> None:
+        """Intersect the relation of node ``i`` to node ``j`` with ``relation`` (and its converse the other way)."""
         n = self.n
         if not (0 <= i < n and 0 <= j < n):
             raise ValueError(f"constraint {i} {j} names a node outside 0..{n - 1}")
@@ -86,6 +119,7 @@ class Network:
         return ok, (Network(m, self.name, self.nodes) if ok else None)
 
     def to_csp(self) -> str:
+        """The network in the CSP text format: a header, one line per constrained pair ``i < j``, then ``.``."""
         lines = [f"{max(self.n - 1, 0)} {self.name or '#network'}"]
         lines += [f"{i} {j} {cal.format_relation(r, upper=True)}" for i, j, r in self.constraints()]
         lines.append(".")
@@ -122,7 +156,29 @@ _LINE = re.compile(r"^\s*(\d+)\s+(\d+)\s*\(([^()]*)\)\s*$")
 
 
 def parse_csp(text: str, source: str = "<text>") -> list[Network]:
-    """Every network in ``text``; raises :class:`CSPFormatError` naming the line at fault."""
+    r"""Every network in ``text``, in the CSP format.
+
+    Parameters
+    ----------
+    text : str
+        One or more networks (see the module notes).
+    source : str, optional
+        The name error messages give the text (a file name).
+
+    Returns
+    -------
+    networks : list of Network
+
+    Raises
+    ------
+    CSPFormatError
+        Naming the line at fault.
+
+    Examples
+    --------
+    >>> [(net.name, net.constraints()) for net in parse_csp("1 #a\n0 1 ( EC )\n.\n1\n.\n")]
+    [('#a', [(0, 1, 2)]), ('#2', [])]
+    """
     networks: list[Network] = []
     net = None
     for lineno, raw in enumerate(text.splitlines(), 1):
@@ -163,6 +219,7 @@ def parse_csp(text: str, source: str = "<text>") -> list[Network]:
 
 
 def read_csp(path: str | Path) -> list[Network]:
+    """Every network in a CSP file (see :func:`parse_csp`)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -172,6 +229,7 @@ def read_csp(path: str | Path) -> list[Network]:
 
 
 def write_csp(networks, path: str | Path | None = None) -> str:
+    """The networks in the CSP format, also written to ``path`` when given."""
     text = "".join(net.to_csp() for net in networks)
     if path is not None:
         Path(path).write_text(text, encoding="utf-8")

@@ -153,15 +153,39 @@ _SPLITTINGS = {"h8": (IN_H8, SPLITS, SPLIT_COUNT), "base": _base_splits()}
 
 def solve(matrix: np.ndarray, *, scenario: bool = False, split: str = "h8",
           max_nodes: int = 0) -> tuple[bool | None, np.ndarray | None, int]:
-    """Decide consistency; returns (consistent, network, search nodes).
+    """Decide the consistency of an RCC8 network.
 
-    ``consistent`` is None when ``max_nodes`` (if positive) search nodes did not decide it.
+    Parameters
+    ----------
+    matrix : (n, n) uint8 array
+        The network (see :mod:`sss_kb.qstrr.closure`); left unchanged.
+    scenario : bool, optional
+        Return a solution holding one base relation per pair.
+    split : {"h8", "base"}, optional
+        Split labels into H8 pieces, or into base relations: slower, and relying only
+        on closure deciding networks of base relations, it is the cross-check.
+    max_nodes : int, optional
+        Give up after this many search nodes (when positive).
 
-    The network is the closed H8 refinement found by the search, or with
-    ``scenario`` a solution holding one base relation per pair; None when the
-    network is inconsistent. ``matrix`` is left unchanged. ``split="base"``
-    searches over base relations instead of H8 pieces: slower, and relying only
-    on closure deciding networks of base relations, it is the cross-check.
+    Returns
+    -------
+    consistent : bool or None
+        None when the search gave up.
+    network : (n, n) uint8 array or None
+        The closed H8 refinement the search found, or the scenario; None unless consistent.
+    nodes : int
+        Search nodes visited.
+
+    Examples
+    --------
+    >>> from sss_kb.qstrr import calculus as cal
+    >>> m = np.full((3, 3), cal.UNIVERSAL, dtype=np.uint8)
+    >>> np.fill_diagonal(m, cal.BASE[cal.EQ])
+    >>> m[0, 1] = m[1, 0] = cal.BASE[cal.EC]
+    >>> m[0, 2], m[2, 0] = cal.BASE[cal.NTPP], cal.BASE[cal.NTPPI]
+    >>> ok, found, _ = solve(m, scenario=True)
+    >>> ok, cal.relation_names(found[1, 2])
+    (True, ['PO'])
     """
     if split not in _SPLITTINGS:
         raise ValueError(f"split must be one of {sorted(_SPLITTINGS)}, got {split!r}")
