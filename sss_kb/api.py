@@ -155,7 +155,7 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
 
     @app.post("/ontology/check")
     def ontology_check(profile: bool = False):
-        from .ontology_check import check_ontology
+        from .ontology import check_ontology
 
         report = check_ontology(kb.data_graph(), profile=profile)
         return {"ok": report.ok, "consistent": report.consistent, "in_owl2_dl": report.in_owl2_dl,

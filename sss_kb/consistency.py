@@ -231,7 +231,7 @@ def check_consistency(kb, *, hermit: bool = True, implied_dc: bool = False, max_
     """
     report = ConsistencyReport(check_rcc8(kb, implied_dc=implied_dc, max_conflicts=max_conflicts, short=short))
     if hermit:
-        from .ontology_check import check_ontology
+        from .ontology import check_ontology
 
         h = check_ontology(kb.data_graph(), profile=False)
         report.hermit_consistent = h.consistent

@@ -78,11 +78,33 @@ SELECT ?robot ?kind ?maxSlopeDeg ?footprint ?laserRangeM WHERE {
 
 
 def demo_scene_path() -> Path:
+    """The installed ``ontology/examples/demo-scene.ttl``."""
     return ontology_dir() / "examples" / "demo-scene.ttl"
 
 
 def load_demo_scene(kb: KnowledgeBase, *, eps: float = 0.01):
-    """Load the ontology and the example scene with its RCC8 relations, in one ingest."""
+    """Load the ontology and the example scene with its RCC8 relations, in one ingest.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+        Where to load it; the scene's graph is replaced when it is there already.
+    eps : float, optional
+        Bounds this close, in metres, are equal when the relations are computed.
+
+    Returns
+    -------
+    result : IngestResult
+    triples : int
+        How many RCC8 triples were computed (each relation is stored both ways).
+
+    Examples
+    --------
+    >>> kb = KnowledgeBase()
+    >>> result, relations = load_demo_scene(kb)
+    >>> answer(kb, "SELECT (COUNT(?r) AS ?n) WHERE { ?r a sss:UAV }")[1][0][0].value
+    '1'
+    """
     kb.ensure_ontology()
     scene = demo_scene_path()
     quads = kb.parse_file(scene)
@@ -94,11 +116,26 @@ def load_demo_scene(kb: KnowledgeBase, *, eps: float = 0.01):
 
 
 def answer(kb: KnowledgeBase, sparql: str) -> tuple[list[str], list[list]]:
+    """The variables and rows of a SELECT query, the SSS prefixes declared."""
     return solutions_rows(kb.query(SPARQL_PREFIXES + sparql))
 
 
 def run_demo(kb: KnowledgeBase, *, check: bool = True, out: Callable[[str], None] = print) -> dict:
-    """Load the example scene and print the answers; returns the answers for tests."""
+    """Load the example scene and print the answers to :data:`QUESTIONS`; `sss demo`.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+    check : bool, optional
+        Also check the ontology and the scene with HermiT (Java).
+    out : callable, optional
+        Where each line goes.
+
+    Returns
+    -------
+    answers : dict
+        Each question's (variables, rows), and the verdicts ``rcc8_consistent`` and (with ``check``) ``consistent``.
+    """
     result, n_rel = load_demo_scene(kb)
     out(f"SSS demo: knowledge base {'in ' + str(kb.path) if kb.path else 'in memory'}")
     out(f"  ontology version <{kb.ontology_version()}>")
@@ -120,7 +157,7 @@ def run_demo(kb: KnowledgeBase, *, check: bool = True, out: Callable[[str], None
         + ("consistent" if rcc8.consistent else f"INCONSISTENT ({len(rcc8.conflicts)} conflicts; run sss consistency)"))
     answers["rcc8_consistent"] = rcc8.consistent
     if check:
-        from .ontology_check import check_ontology
+        from .ontology import check_ontology
 
         report = check_ontology(kb.data_graph(), profile=False)
         out("")

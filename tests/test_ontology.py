@@ -11,7 +11,7 @@ from rdflib.compare import isomorphic
 from rdflib.namespace import OWL, RDF, RDFS
 
 from sss_kb import ontology
-from sss_kb.ontology_check import check_ontology
+from sss_kb.ontology import check_ontology
 from sss_kb.qstrr.relations import CONVERSE_NAMES, NAMES
 from sss_kb.vocab import GEO, SSS
 
@@ -147,7 +147,7 @@ def test_release_file_is_up_to_date_and_loads_in_owlready2(merged):
     assert onto.base_iri.startswith("https://w3id.org/sss/ontology")
     assert world["https://w3id.org/sss/ontology#UGV"] is not None
     assert world["https://w3id.org/sss/ontology#DC"] is not None
-    from sss_kb.owl_tools import _owlready2
+    from sss_kb.ontology.reasoners import _owlready2
 
     _owlready2().sync_reasoner_hermit(world, debug=0)  # raises if HermiT finds the release inconsistent
     world.close()
@@ -166,7 +166,7 @@ def test_ontology_is_owl2_dl_and_consistent():
 
 
 def test_profile_checker_reports_violations(merged):
-    from sss_kb.owl_tools import owl2_dl_violations
+    from sss_kb.ontology.reasoners import owl2_dl_violations
 
     g = rdflib.Graph() + merged
     g.add((SSS.DC, RDF.type, OWL.TransitiveProperty))

@@ -38,10 +38,10 @@ def test_installed_package_finds_its_files(wheel, tmp_path):
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)
     code = ("import sys; sys.path.insert(0, sys.argv[1]);"
-            "from sss_kb import ontology, shapes, demo;"
+            "from sss_kb import ontology, rules, demo;"
             "d = ontology.ontology_dir(); assert str(d).startswith(sys.argv[1]), d;"
             "assert len(ontology.merged_graph()) > 1000;"
-            "assert shapes.shapes_path().is_file() and demo.demo_scene_path().is_file();"
+            "assert rules.shapes_path().is_file() and demo.demo_scene_path().is_file();"
             "print('ok')")
     p = subprocess.run([sys.executable, "-c", code, str(site)], capture_output=True, text=True, cwd=tmp_path)
     assert p.stdout.strip() == "ok", p.stderr

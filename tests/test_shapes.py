@@ -5,7 +5,7 @@ from rdflib import Literal
 from rdflib.namespace import RDF, XSD
 
 from sss_kb.demo import demo_scene_path
-from sss_kb.shapes import validate
+from sss_kb.rules import validate
 from sss_kb.vocab import SSS
 
 DATA = rdflib.Namespace("https://w3id.org/sss/data/")

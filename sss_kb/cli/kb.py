@@ -28,7 +28,7 @@ def cmd_graphs(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from ..shapes import validate
+    from ..rules import validate
 
     with open_kb(args) as kb:
         violations = validate(kb.data_graph())

@@ -28,8 +28,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from extractors.pointcloud import PointCloudError
 
-    from ..ontology import OntologyError
-    from ..owl_tools import ReasonerError
+    from ..ontology import OntologyError, ReasonerError
     from ..store import KnowledgeBaseError
 
     try:

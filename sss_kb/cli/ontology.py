@@ -16,7 +16,7 @@ def cmd_build(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from ..ontology_check import check_ontology, data_graph_from_files
+    from ..ontology import check_ontology, data_graph_from_files
 
     data = None
     if args.with_files or args.kb:

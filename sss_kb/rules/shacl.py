@@ -11,11 +11,14 @@ from rdflib.namespace import SH
 
 
 def shapes_path() -> Path:
+    """The installed ``rules/shapes.ttl``."""
     return Path(str(resources.files("sss_kb.rule_files"))) / "shapes.ttl"
 
 
 @dataclass
 class Violation:
+    """A SHACL violation: the focus node, the property path (if any) and the shape's message."""
+
     focus: str
     path: str | None
     message: str
@@ -29,11 +32,23 @@ def validate(data: Graph, ontology: Graph | None = None) -> list[Violation]:
 
     The ontology is used for RDFS inference, so a shape on ``sss:Building``
     also reaches schools and hospitals.
+
+    Parameters
+    ----------
+    data : rdflib.Graph
+        The instance data.
+    ontology : rdflib.Graph, optional
+        The ontology; the merged SSS ontology when None.
+
+    Returns
+    -------
+    violations : list of Violation
+        Sorted by focus node and path.
     """
     import pyshacl
 
     if ontology is None:
-        from .ontology import merged_graph
+        from ..ontology import merged_graph
 
         ontology = merged_graph()
     shapes = Graph().parse(shapes_path(), format="turtle")
