@@ -1,92 +1,21 @@
-"""The knowledge base: an Oxigraph store with one named graph per ingest.
-
-Graphs
-------
-- ``https://w3id.org/sss/graph/ontology``: the merged SSS ontology;
-- ``https://w3id.org/sss/graph/ingest/<id>``: one per ingest, holding the
-  ingested facts and their PROV-O record (source, time, robot, scanner);
-- ``https://w3id.org/sss/graph/inferred``: facts that rules and reasoners add.
-
-Every query runs on Oxigraph's SPARQL engine with the default graph as the
-union of all graphs, so a command post need not know the graph names.
-An ingest is one Oxigraph transaction: it commits entirely or not at all.
-"""
+"""The embedded knowledge base: an Oxigraph store in a directory (or in memory), one named graph per ingest."""
 
 from __future__ import annotations
 
-import datetime as _dt
 import os
+import tempfile
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
 import pyoxigraph as ox
 
-from . import formats
-from .formats import RdfFormat
-from .vocab import INFERRED_GRAPH, INGEST_GRAPH_BASE, ONTOLOGY_GRAPH, PROV, SSS, VERSION_IRI
+from ..vocab import INFERRED_GRAPH, INGEST_GRAPH_BASE, ONTOLOGY_GRAPH, PROV, SSS, VERSION_IRI
+from .errors import KnowledgeBaseError, LoadError, QueryError
+from .provenance import now, provenance_quads
+from .rdf_files import parse_rdf_file, rdf_format_for
 
-DEFAULT_DATA_DIR = "./sss-data"
-
-_XSD = "http://www.w3.org/2001/XMLSchema#"
-_RDF_TYPE = ox.NamedNode("http://www.w3.org/1999/02/22-rdf-syntax-ns#type")
 _OWL_VERSION_IRI = ox.NamedNode("http://www.w3.org/2002/07/owl#versionIRI")
-
-
-class KnowledgeBaseError(ValueError):
-    """A request the knowledge base refuses; the message says why."""
-
-
-class LoadError(KnowledgeBaseError):
-    """A file that cannot be loaded; nothing of it was added."""
-
-
-class QueryError(KnowledgeBaseError):
-    """A SPARQL query or update that does not parse or cannot run."""
-
-
-def data_dir_from_env(explicit: str | os.PathLike | None = None) -> Path:
-    """``--data DIR``, else ``$SSS_DATA``, else ``./sss-data``."""
-    return Path(explicit or os.environ.get("SSS_DATA") or DEFAULT_DATA_DIR)
-
-
-def rdf_format_for(path: str | os.PathLike, fmt: str | None = None) -> RdfFormat:
-    """The RDF format named by ``fmt``, or else guessed from the file name's suffix.
-
-    Parameters
-    ----------
-    path : str or path-like
-        The file; only its suffix is read.
-    fmt : str, optional
-        A format name or alias of :mod:`sss_kb.formats` (``ttl``, ``owl``, ``jsonld``...).
-
-    Returns
-    -------
-    fmt : sss_kb.formats.RdfFormat
-
-    Raises
-    ------
-    LoadError
-        When the name is unknown or the suffix names no format.
-
-    Examples
-    --------
-    >>> rdf_format_for("scene.ttl").name
-    'ttl'
-    >>> rdf_format_for("scene.txt", "RDF").name
-    'owl'
-    """
-    if fmt:
-        try:
-            return formats.rdf_format(fmt)
-        except formats.UnknownFormatError as exc:
-            raise LoadError(str(exc)) from None
-    suffix = Path(path).suffix
-    found = formats.rdf_format_for_suffix(suffix)
-    if found is None:
-        raise LoadError(f"{path}: cannot tell the RDF format from the extension {suffix.lower().lstrip('.')!r}; "
-                        f"name it with --format ({', '.join(formats.rdf_names())})")
-    return found
 
 
 @dataclass
@@ -98,19 +27,23 @@ class IngestResult:
     source: str
 
 
-def _now() -> str:
-    return _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat()
-
-
-def _literal_dt(value: str) -> ox.Literal:
-    return ox.Literal(value, datatype=ox.NamedNode(_XSD + "dateTime"))
-
-
 class KnowledgeBase:
     """An SSS knowledge base over an Oxigraph store.
 
-    ``KnowledgeBase(path)`` persists in the directory ``path``;
-    ``KnowledgeBase()`` is in memory (tests).
+    Parameters
+    ----------
+    path : str or path-like, optional
+        The directory the store persists in (created when missing); in memory when None.
+
+    Examples
+    --------
+    >>> kb = KnowledgeBase()
+    >>> kb.update('PREFIX sss: <https://w3id.org/sss/ontology#> '
+    ...           'INSERT DATA { GRAPH <https://example.org/g> { <https://example.org/b1> sss:isChecked true } }')
+    >>> [row["b"].value for row in kb.query("SELECT ?b WHERE { ?b ?p true }")]
+    ['https://example.org/b1']
+    >>> kb.graphs()
+    ['https://example.org/g']
     """
 
     def __init__(self, path: str | os.PathLike | None = None):
@@ -131,6 +64,7 @@ class KnowledgeBase:
 
     # -- life cycle ---------------------------------------------------------
     def close(self) -> None:
+        """Write a persistent store to disk and let go of it (and of the directory's lock)."""
         if self.path is not None:
             self.store.flush()
         del self.store
@@ -153,12 +87,22 @@ class KnowledgeBase:
     def ensure_ontology(self, *, force: bool = False) -> bool:
         """Put the current SSS ontology in its graph; True when it was (re)loaded.
 
+        Parameters
+        ----------
+        force : bool, optional
+            Reload it even when the stored version is the current one.
+
+        Returns
+        -------
+        loaded : bool
+            False when the current version was already there.
+
         Replacing the previous version and loading the new one is one update,
         so a reader never sees a knowledge base without its ontology.
         """
         if not force and self.ontology_version() == VERSION_IRI:
             return False
-        from .ontology import merged_graph
+        from ..ontology import merged_graph
 
         nt = merged_graph().serialize(format="nt", encoding="utf-8").decode("utf-8")
         self.store.update(f"DROP SILENT GRAPH <{ONTOLOGY_GRAPH}> ;\n"
@@ -168,70 +112,41 @@ class KnowledgeBase:
     # -- loading ------------------------------------------------------------
     def parse_file(self, path: str | os.PathLike, fmt: str | None = None,
                    graph: str | None = None) -> list[ox.Quad]:
-        """Parse a whole RDF file in memory; a syntax error names the file and line."""
-        path = Path(path)
-        if not path.is_file():
-            raise LoadError(f"{path}: no such file")
-        syntax = rdf_format_for(path, fmt)
-        rdf_format = syntax.oxigraph
-        target = ox.NamedNode(graph) if graph else ox.DefaultGraph()
-        if rdf_format == ox.RdfFormat.RDF_XML:
-            _check_well_formed_xml(path)
-        try:
-            with path.open("rb") as f:
-                quads = [q if syntax.quads else ox.Quad(q.subject, q.predicate, q.object, target)
-                         for q in ox.parse(f, format=rdf_format, base_iri=path.resolve().as_uri())]
-        except SyntaxError as exc:
-            line = getattr(exc, "lineno", None)
-            where = f"{path}:{line}" if line else str(path)
-            msg = exc.msg if hasattr(exc, "msg") else exc
-            raise LoadError(f"{where}: syntax error: {msg}; nothing was loaded") from exc
-        except (ValueError, UnicodeDecodeError) as exc:
-            raise LoadError(f"{path}: cannot parse as {rdf_format.name}: {exc}; nothing was loaded") from exc
-        return quads
+        """Parse a whole RDF file in memory, as :meth:`load_file` does (see :func:`parse_rdf_file`)."""
+        return parse_rdf_file(path, fmt, graph)
 
     def new_ingest_graph(self) -> str:
+        """A fresh ingest graph IRI under ``https://w3id.org/sss/graph/ingest/``."""
         return INGEST_GRAPH_BASE + uuid.uuid4().hex
-
-    def provenance_quads(self, graph: str, source: str, *, started: str, robot: str | None = None,
-                         scanner: str | None = None, triples: int | None = None) -> list[ox.Quad]:
-        """The PROV-O record of one ingest, stored inside the ingest's own graph."""
-        g = gnode = ox.NamedNode(graph)
-        activity = ox.NamedNode(graph + "#ingest")
-        src = ox.NamedNode(source)
-        ended = _now()
-        quads = [
-            ox.Quad(gnode, _RDF_TYPE, ox.NamedNode(PROV.Entity), g),
-            ox.Quad(gnode, ox.NamedNode(PROV.wasGeneratedBy), activity, g),
-            ox.Quad(gnode, ox.NamedNode(PROV.wasDerivedFrom), src, g),
-            ox.Quad(gnode, ox.NamedNode(PROV.generatedAtTime), _literal_dt(ended), g),
-            ox.Quad(activity, _RDF_TYPE, ox.NamedNode(SSS.Ingest), g),
-            ox.Quad(activity, ox.NamedNode(PROV.used), src, g),
-            ox.Quad(activity, ox.NamedNode(PROV.startedAtTime), _literal_dt(started), g),
-            ox.Quad(activity, ox.NamedNode(PROV.endedAtTime), _literal_dt(ended), g),
-            ox.Quad(src, _RDF_TYPE, ox.NamedNode(PROV.Entity), g),
-        ]
-        if triples is not None:
-            quads.append(ox.Quad(gnode, ox.NamedNode(SSS.tripleCount),
-                                 ox.Literal(str(triples), datatype=ox.NamedNode(_XSD + "nonNegativeInteger")), g))
-        for agent in (robot, scanner):
-            if agent:
-                quads.append(ox.Quad(activity, ox.NamedNode(PROV.wasAssociatedWith), ox.NamedNode(agent), g))
-        if robot:
-            quads.append(ox.Quad(src, ox.NamedNode(PROV.wasAttributedTo), ox.NamedNode(robot), g))
-        return quads
 
     def load_file(self, path: str | os.PathLike, *, graph: str | None = None, fmt: str | None = None,
                   robot: str | None = None, scanner: str | None = None, replace: bool = False,
                   source: str | None = None) -> IngestResult:
         """Load an RDF file as one ingest, in one transaction.
 
-        ``source`` names where the data came from (default: the file's URI).
+        Parameters
+        ----------
+        path : str or path-like
+            The RDF file.
+        graph : str, optional
+            The graph to load into; a new ingest graph when None.
+        fmt : str, optional
+            The file's format name (:mod:`sss_kb.formats`); guessed from the suffix when None.
+        robot, scanner : str, optional
+            IRIs of the robot and the scanner the data came from (PROV-O).
+        replace : bool, optional
+            Replace the graph's content when it already holds data (else that is an error).
+        source : str, optional
+            IRI of where the data came from; the file's URI when None.
+
+        Returns
+        -------
+        result : IngestResult
 
         The file is parsed whole before anything is written; a file with an
         error is refused with its line number and the store is unchanged.
         """
-        started = _now()
+        started = now()
         path = Path(path)
         graph = graph or self.new_ingest_graph()
         self._check_target_graph(graph, replace)
@@ -241,20 +156,63 @@ class KnowledgeBase:
                             "per file, or split it")
         source = source or path.resolve().as_uri()
         n = len(quads)
-        quads += self.provenance_quads(graph, source, started=started, robot=robot, scanner=scanner, triples=n)
+        quads += provenance_quads(graph, source, started=started, robot=robot, scanner=scanner, triples=n)
         self._commit(graph, quads, replace)
         return IngestResult(graph=graph, triples=n, source=source)
 
+    def load_data(self, data: bytes, fmt: str, *, name: str = "request body", source: str | None = None,
+                  **options) -> IngestResult:
+        """Load an RDF document held in memory (an HTTP upload) as one ingest, as :meth:`load_file` does.
+
+        Parameters
+        ----------
+        data : bytes
+            The document.
+        fmt : str
+            Its format's name (:mod:`sss_kb.formats`).
+        name : str, optional
+            What error messages call the document, in place of a file name.
+        source : str, optional
+            IRI of where the data came from; a fresh ``urn:sss:upload:`` IRI when None.
+        **options
+            ``graph``, ``robot``, ``scanner`` and ``replace``, as for :meth:`load_file`.
+
+        Returns
+        -------
+        result : IngestResult
+        """
+        with tempfile.TemporaryDirectory(prefix="sss-ingest-") as tmp:
+            path = Path(tmp) / f"upload.{fmt}"
+            path.write_bytes(data)
+            try:
+                return self.load_file(path, fmt=fmt, source=source or f"urn:sss:upload:{uuid.uuid4().hex}",
+                                      **options)
+            except LoadError as exc:
+                raise LoadError(str(exc).replace(str(path), name)) from None
+
     def ingest_quads(self, quads: list[ox.Quad], *, source: str, graph: str | None = None,
                      robot: str | None = None, scanner: str | None = None, replace: bool = False) -> IngestResult:
-        """Add already-built quads (default graph ones go to the ingest graph) as one ingest."""
-        started = _now()
+        """Add already-built quads as one ingest, in one transaction; each goes to the ingest graph.
+
+        Parameters are those of :meth:`load_file`, with the quads in place of a file.
+
+        Examples
+        --------
+        >>> kb = KnowledgeBase()
+        >>> b1 = ox.NamedNode("https://w3id.org/sss/data/b1")
+        >>> checked = ox.NamedNode("https://w3id.org/sss/ontology#isChecked")
+        >>> r = kb.ingest_quads([ox.Quad(b1, checked, ox.Literal(False))], source="urn:example:scan-1",
+        ...                     graph="https://w3id.org/sss/graph/ingest/scan-1")
+        >>> r.triples, len(kb.ingests())
+        (1, 1)
+        """
+        started = now()
         graph = graph or self.new_ingest_graph()
         self._check_target_graph(graph, replace)
         g = ox.NamedNode(graph)
         quads = [ox.Quad(q.subject, q.predicate, q.object, g) for q in quads]
         n = len(quads)
-        quads += self.provenance_quads(graph, source, started=started, robot=robot, scanner=scanner, triples=n)
+        quads += provenance_quads(graph, source, started=started, robot=robot, scanner=scanner, triples=n)
         self._commit(graph, quads, replace)
         return IngestResult(graph=graph, triples=n, source=source)
 
@@ -278,9 +236,11 @@ class KnowledgeBase:
 
     # -- reading ------------------------------------------------------------
     def graph_size(self, graph: str) -> int:
+        """How many triples the named graph holds."""
         return sum(1 for _ in self.store.quads_for_pattern(None, None, None, ox.NamedNode(graph)))
 
     def graphs(self) -> list[str]:
+        """The IRIs of the named graphs, sorted."""
         return sorted(g.value for g in self.store.named_graphs())
 
     def ingests(self) -> list[dict]:
@@ -304,7 +264,20 @@ class KnowledgeBase:
         return len(self.store)
 
     def query(self, sparql: str, *, union: bool = True):
-        """Run a SPARQL 1.1 query on Oxigraph; bad SPARQL raises QueryError naming the problem."""
+        """Run a SPARQL 1.1 query on Oxigraph; bad SPARQL raises QueryError naming the problem.
+
+        Parameters
+        ----------
+        sparql : str
+            The query.
+        union : bool, optional
+            Query the union of all graphs as the default graph (else the default graph alone).
+
+        Returns
+        -------
+        result : pyoxigraph.QuerySolutions, QueryBoolean or QueryTriples
+            Read it in the thread that ran the query.
+        """
         try:
             return self.store.query(sparql, use_default_graph_as_union=union)
         except SyntaxError as exc:
@@ -322,9 +295,21 @@ class KnowledgeBase:
             raise QueryError(f"SPARQL Update failed: {exc}") from None
 
     def export(self, fmt: str = "ttl", *, graph: str | None = None, include_ontology: bool = True) -> bytes:
-        """Serialise the knowledge base (or one graph) as ttl, owl (RDF/XML), jsonld, nt, nq or trig (sss_kb.formats).
+        """Serialise the knowledge base (or one graph) in an RDF format.
 
-        Triple formats merge the chosen graphs into one graph.
+        Parameters
+        ----------
+        fmt : str, optional
+            A format name of :mod:`sss_kb.formats`: ttl, owl (RDF/XML), jsonld, nt, nq or trig.
+        graph : str, optional
+            Export this named graph alone.
+        include_ontology : bool, optional
+            Include the ontology graph.
+
+        Returns
+        -------
+        data : bytes
+            Triple formats merge the chosen graphs (and the default graph) into one graph.
         """
         syntax = rdf_format_for("", fmt)
         graphs = [graph] if graph else [g for g in self.graphs() if include_ontology or g != ONTOLOGY_GRAPH]
@@ -350,20 +335,7 @@ class KnowledgeBase:
         return g
 
 
-def _check_well_formed_xml(path: Path) -> None:
-    """Oxigraph's RDF/XML parser accepts a truncated document silently; expat does not."""
-    import xml.parsers.expat
-
-    parser = xml.parsers.expat.ParserCreate()
-    try:
-        with path.open("rb") as f:
-            parser.ParseFile(f)
-    except xml.parsers.expat.ExpatError as exc:
-        raise LoadError(f"{path}:{exc.lineno}: malformed XML: {xml.parsers.expat.errors.messages[exc.code]}; "
-                        "nothing was loaded") from None
-
-
 def _prefixes() -> dict[str, str]:
-    from .vocab import PREFIXES
+    from ..vocab import PREFIXES
 
     return dict(PREFIXES)

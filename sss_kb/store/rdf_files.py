@@ -1,0 +1,102 @@
+"""Reading RDF files whole: the format from its name or suffix, and every quad parsed before any is stored."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pyoxigraph as ox
+
+from .. import formats
+from ..formats import RdfFormat
+from .errors import LoadError
+
+
+def rdf_format_for(path: str | os.PathLike, fmt: str | None = None) -> RdfFormat:
+    """The RDF format named by ``fmt``, or else guessed from the file name's suffix.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file; only its suffix is read.
+    fmt : str, optional
+        A format name or alias of :mod:`sss_kb.formats` (``ttl``, ``owl``, ``jsonld``...).
+
+    Returns
+    -------
+    fmt : sss_kb.formats.RdfFormat
+
+    Raises
+    ------
+    LoadError
+        When the name is unknown or the suffix names no format.
+
+    Examples
+    --------
+    >>> rdf_format_for("scene.ttl").name
+    'ttl'
+    >>> rdf_format_for("scene.txt", "RDF").name
+    'owl'
+    """
+    if fmt:
+        try:
+            return formats.rdf_format(fmt)
+        except formats.UnknownFormatError as exc:
+            raise LoadError(str(exc)) from None
+    suffix = Path(path).suffix
+    found = formats.rdf_format_for_suffix(suffix)
+    if found is None:
+        raise LoadError(f"{path}: cannot tell the RDF format from the extension {suffix.lower().lstrip('.')!r}; "
+                        f"name it with --format ({', '.join(formats.rdf_names())})")
+    return found
+
+
+def parse_rdf_file(path: str | os.PathLike, fmt: str | None = None, graph: str | None = None) -> list[ox.Quad]:
+    """Parse a whole RDF file in memory; a syntax error names the file and line.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The RDF file.
+    fmt : str, optional
+        Its format's name (:mod:`sss_kb.formats`); guessed from the suffix when None.
+    graph : str, optional
+        The graph IRI that triples are put in (quad formats keep their own graphs); default graph when None.
+
+    Returns
+    -------
+    quads : list of pyoxigraph.Quad
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise LoadError(f"{path}: no such file")
+    syntax = rdf_format_for(path, fmt)
+    rdf_format = syntax.oxigraph
+    target = ox.NamedNode(graph) if graph else ox.DefaultGraph()
+    if rdf_format == ox.RdfFormat.RDF_XML:
+        _check_well_formed_xml(path)
+    try:
+        with path.open("rb") as f:
+            quads = [q if syntax.quads else ox.Quad(q.subject, q.predicate, q.object, target)
+                     for q in ox.parse(f, format=rdf_format, base_iri=path.resolve().as_uri())]
+    except SyntaxError as exc:
+        line = getattr(exc, "lineno", None)
+        where = f"{path}:{line}" if line else str(path)
+        msg = exc.msg if hasattr(exc, "msg") else exc
+        raise LoadError(f"{where}: syntax error: {msg}; nothing was loaded") from exc
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise LoadError(f"{path}: cannot parse as {rdf_format.name}: {exc}; nothing was loaded") from exc
+    return quads
+
+
+def _check_well_formed_xml(path: Path) -> None:
+    """Oxigraph's RDF/XML parser accepts a truncated document silently; expat does not."""
+    import xml.parsers.expat
+
+    parser = xml.parsers.expat.ParserCreate()
+    try:
+        with path.open("rb") as f:
+            parser.ParseFile(f)
+    except xml.parsers.expat.ExpatError as exc:
+        raise LoadError(f"{path}:{exc.lineno}: malformed XML: {xml.parsers.expat.errors.messages[exc.code]}; "
+                        "nothing was loaded") from None
