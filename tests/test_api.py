@@ -146,3 +146,51 @@ def test_rcc8_consistency_endpoint_names_the_conflicting_facts(server):
     assert httpx.get(server + "/consistency", params={"max_conflicts": 0}).status_code == 400
     httpx.post(server + "/update", data={"update": "DROP GRAPH <https://example.org/manual>"})
     assert httpx.get(server + "/consistency", params={"hermit": "false"}, timeout=120).json()["ok"] is True
+
+
+@pytest.fixture(scope="module")
+def client():
+    """The app in this process, over an in-memory knowledge base."""
+    from fastapi.testclient import TestClient
+
+    from sss_kb.api import create_app
+
+    return TestClient(create_app(max_query_chars=100))
+
+
+def test_every_error_answers_json_with_a_message(client):
+    cases = [
+        (client.get("/sparql", params={"query": "SELECT ?x WHERE { ?x"}), 400, "SPARQL syntax error"),
+        (client.post("/update", data={"update": "INSERT DATA {"}), 400, "SPARQL Update syntax error"),
+        (client.get("/sparql"), 400, "missing 'query' parameter"),
+        (client.get("/sparql", params={"query": "ASK {}" + " " * 100}), 413, "exceeds the limit of 100"),
+        (client.post("/graphs", content=b"x", headers={"content-type": "text/plain"}), 415, "name the RDF format"),
+        (client.get("/consistency", params={"max_conflicts": "many"}), 422, "max_conflicts"),
+        (client.post("/graphs", params={"replace": "perhaps"}, content=b"x"), 422, "replace"),
+        (client.get("/nowhere"), 404, "Not Found"),
+        (client.delete("/health"), 405, "Method Not Allowed"),
+    ]
+    for r, status, message in cases:
+        assert r.status_code == status and message in r.json()["error"], (status, r.text)
+        assert set(r.json()) == {"error"} and r.headers["content-type"] == "application/json"
+
+
+def test_openapi_names_every_status_and_media_type(client):
+    spec = client.get("/openapi.json").json()
+    assert "HTTPValidationError" not in spec["components"]["schemas"]
+    paths = spec["paths"]
+    get, post = paths["/sparql"]["get"], paths["/sparql"]["post"]
+    assert {"200", "400", "413"} <= set(get["responses"]) and "415" in post["responses"]
+    assert {"application/sparql-results+json", "text/csv", "text/turtle", "application/ld+json"} \
+        <= set(get["responses"]["200"]["content"])
+    assert set(post["requestBody"]["content"]) == {"application/sparql-query", "application/x-www-form-urlencoded"}
+    assert set(paths["/export"]["get"]["responses"]["200"]["content"]) == {
+        "text/turtle", "application/rdf+xml", "application/ld+json", "application/n-triples", "application/n-quads",
+        "application/trig"}
+    assert paths["/update"]["post"]["responses"].keys() >= {"204", "400", "413", "415"}
+    for path, operations in paths.items():
+        for method, op in operations.items():
+            for status, response in op["responses"].items():
+                if status.startswith("4"):
+                    ref = response["content"]["application/json"]["schema"]["$ref"]
+                    assert ref.endswith("/Problem"), (method, path, status)

@@ -1,0 +1,53 @@
+"""The app factory: a knowledge base, the request limits, the error format and the routers, wired together."""
+
+from __future__ import annotations
+
+import os
+
+from fastapi import FastAPI
+
+from .. import __version__
+from ..store import KnowledgeBase
+from .deps import Limits
+from .errors import install_error_handlers
+from .routers import ROUTERS
+
+
+def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int = 64 * 1024 * 1024,
+               max_query_chars: int = 1_000_000) -> FastAPI:
+    """The FastAPI app over the knowledge base in ``data_dir``, with the current ontology loaded.
+
+    Parameters
+    ----------
+    data_dir : str or path-like, optional
+        The knowledge base directory; in memory when None.
+    max_body_bytes : int, optional
+        Largest request body accepted, in bytes (larger ones get 413).
+    max_query_chars : int, optional
+        Longest SPARQL query or update accepted, in characters (longer ones get 413).
+
+    Returns
+    -------
+    app : fastapi.FastAPI
+        Its knowledge base is ``app.state.kb``.
+
+    Examples
+    --------
+    >>> from fastapi.testclient import TestClient
+    >>> client = TestClient(create_app())
+    >>> client.get("/health").json()["status"]
+    'ok'
+    >>> r = client.get("/sparql", params={"query": "SELECT * WHERE {"})
+    >>> r.status_code, r.json()["error"].startswith("SPARQL syntax error")
+    (400, True)
+    """
+    kb = KnowledgeBase(data_dir)
+    kb.ensure_ontology()
+    app = FastAPI(title="SSS knowledge base", version=__version__,
+                  description="SPARQL 1.1 Protocol and REST access to the Semantic Support System for USAR.")
+    app.state.kb = kb
+    app.state.limits = Limits(max_body_bytes=max_body_bytes, max_query_chars=max_query_chars)
+    install_error_handlers(app)
+    for router in ROUTERS:
+        app.include_router(router)
+    return app

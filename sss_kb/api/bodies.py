@@ -1,0 +1,59 @@
+"""Request bodies and SPARQL requests, read within the server's limits (413 beyond them)."""
+
+from __future__ import annotations
+
+from urllib.parse import parse_qs
+
+from fastapi import HTTPException, Request
+
+from ..formats import FORM_TYPE as FORM
+from .deps import Limits
+
+
+def content_type(request: Request) -> str:
+    """The request's media type, lower case, without parameters ('' when none is given)."""
+    return request.headers.get("content-type", "").split(";")[0].strip().lower()
+
+
+async def read_body(request: Request, limit: int) -> bytes:
+    """The whole request body; 413 as soon as it is declared or read to be over ``limit`` bytes."""
+    declared = request.headers.get("content-length")
+    if declared and int(declared) > limit:
+        raise HTTPException(413, f"request body of {declared} bytes exceeds the limit of {limit} bytes")
+    chunks, size = [], 0
+    async for chunk in request.stream():
+        size += len(chunk)
+        if size > limit:
+            raise HTTPException(413, f"request body exceeds the limit of {limit} bytes")
+        chunks.append(chunk)
+    return b"".join(chunks)
+
+
+def checked_request(text: str | None, field: str, limits: Limits) -> str:
+    """A SPARQL request that is given (else 400) and within the length limit (else 413)."""
+    if not text:
+        raise HTTPException(400, f"missing '{field}' parameter")
+    if len(text) > limits.max_query_chars:
+        raise HTTPException(413, f"{field} of {len(text)} characters exceeds the limit of {limits.max_query_chars}")
+    return text
+
+
+async def posted_request(request: Request, field: str, media: str, limits: Limits) -> str:
+    """A SPARQL request POSTed as ``media`` or as a form with the ``field`` parameter (SPARQL 1.1 Protocol)."""
+    ctype = content_type(request)
+    raw = await read_body(request, limits.max_body_bytes)
+    if ctype == media:
+        text = raw.decode("utf-8", errors="strict")
+    elif ctype == FORM:
+        text = (parse_qs(raw.decode("utf-8")).get(field) or [None])[0]
+    else:
+        raise HTTPException(415, f"send the {field} as {media} or {FORM}, not {ctype or 'no content type'}")
+    return checked_request(text, field, limits)
+
+
+def request_body_doc(field: str, media: str) -> dict:
+    """The OpenAPI ``requestBody`` of a SPARQL request POSTed as ``media`` or as a form."""
+    return {"required": True, "content": {
+        media: {"schema": {"type": "string"}},
+        FORM: {"schema": {"type": "object", "properties": {field: {"type": "string"}}, "required": [field]}},
+    }}

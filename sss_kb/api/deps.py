@@ -1,0 +1,35 @@
+"""What the routes receive through ``Depends``: the knowledge base and the request limits, from ``app.state``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from fastapi import Request
+
+from ..store import KnowledgeBase
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The largest request the server takes.
+
+    Parameters
+    ----------
+    max_body_bytes : int
+        Largest request body, in bytes.
+    max_query_chars : int
+        Longest SPARQL query or update, in characters.
+    """
+
+    max_body_bytes: int
+    max_query_chars: int
+
+
+def get_kb(request: Request) -> KnowledgeBase:
+    """The app's knowledge base."""
+    return request.app.state.kb
+
+
+def get_limits(request: Request) -> Limits:
+    """The app's request limits."""
+    return request.app.state.limits

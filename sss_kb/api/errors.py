@@ -1,0 +1,71 @@
+"""One error format for every answer that is not a success: ``{"error": "<message>"}``.
+
+HTTP errors the routes raise, requests FastAPI cannot validate (422) and the
+knowledge base's refusals (400, its message naming the problem) all answer
+with a :class:`Problem`. Each route lists the codes it may answer with
+:func:`problems`, so that its OpenAPI entry names them.
+"""
+
+from __future__ import annotations
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from pydantic import BaseModel, Field
+from starlette.exceptions import HTTPException
+
+from ..store import KnowledgeBaseError
+
+_DESCRIPTIONS = {
+    400: "Bad request: a malformed query, update or document, or a parameter out of range",
+    413: "The request or the work it asks for is larger than the server's limit",
+    415: "The request body's media type is not one this endpoint reads",
+    422: "A parameter that is not of its declared type",
+}
+
+
+class Problem(BaseModel):
+    """The body of every error answer."""
+
+    error: str = Field(description="What is wrong, and what to do about it",
+                       examples=["missing 'query' parameter"])
+
+
+def problems(*codes: int) -> dict[int, dict]:
+    """The ``responses=`` entries for the error codes a route may answer with.
+
+    Examples
+    --------
+    >>> problems(400)[400]["model"].__name__
+    'Problem'
+    """
+    return {code: {"model": Problem, "description": _DESCRIPTIONS[code]} for code in codes}
+
+
+def problem(status: int, message: str, headers: dict | None = None) -> JSONResponse:
+    """An error answer."""
+    return JSONResponse({"error": message}, status_code=status, headers=headers)
+
+
+async def _http_error(request: Request, exc: HTTPException) -> JSONResponse:
+    return problem(exc.status_code, str(exc.detail), getattr(exc, "headers", None))
+
+
+def _where(error: dict) -> str:
+    return ".".join(str(p) for p in error.get("loc", ())) or "request"
+
+
+async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
+    # e.g. "query.max_conflicts: Input should be a valid integer, unable to parse string as an integer"
+    return problem(422, "; ".join(f"{_where(e)}: {e.get('msg', 'invalid')}" for e in exc.errors()))
+
+
+async def _kb_error(request: Request, exc: KnowledgeBaseError) -> JSONResponse:
+    return problem(400, str(exc))
+
+
+def install_error_handlers(app: FastAPI) -> None:
+    """Make every error of ``app`` answer as a :class:`Problem`."""
+    app.add_exception_handler(HTTPException, _http_error)
+    app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(KnowledgeBaseError, _kb_error)

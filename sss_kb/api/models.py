@@ -1,0 +1,108 @@
+"""The JSON answers of the API, as Pydantic models (their fields in the order the answers list them)."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel
+
+
+class Health(BaseModel):
+    """The server is up: its version, the stored ontology's version IRI and the store's size in quads."""
+
+    status: str
+    version: str
+    ontology: str | None
+    quads: int
+
+
+class Ingest(BaseModel):
+    """One ingest graph: its IRI ``g``, its source, the time it was made, the robot and its size ``n``."""
+
+    g: str
+    source: str | None
+    time: str | None
+    robot: str | None
+    n: str | None
+
+
+class Graphs(BaseModel):
+    """The named graphs, and the ingests among them."""
+
+    graphs: list[str]
+    ingests: list[Ingest]
+
+
+class Ingested(BaseModel):
+    """Where an uploaded document went, and how many triples it added."""
+
+    graph: str
+    triples: int
+
+
+class Finding(BaseModel):
+    """One problem a check found, with the IRIs involved."""
+
+    check: str
+    message: str
+    subjects: list[str]
+
+
+class OntologyCheck(BaseModel):
+    """The `sss ontology check` report; ``individuals`` are those the inconsistency findings name."""
+
+    ok: bool
+    consistent: bool | None
+    in_owl2_dl: bool | None
+    findings: list[Finding]
+    individuals: list[str]
+
+
+class Source(BaseModel):
+    """A triple stating a fact: its predicate and its graph."""
+
+    predicate: str
+    graph: str
+
+
+class Fact(BaseModel):
+    """An RCC8 fact: the base relations the subject may have to the object; ``implied`` DC is stated nowhere."""
+
+    subject: str
+    object: str
+    relation: list[str]
+    implied: bool
+    sources: list[Source]
+
+
+class Conflict(BaseModel):
+    """A minimal set of facts that cannot hold together, and for a triangle why."""
+
+    individuals: list[str]
+    reason: str
+    facts: list[Fact]
+
+
+class RCC8Check(BaseModel):
+    """The RCC8 network's verdict; ``truncated`` when more conflicts may exist than were reported."""
+
+    consistent: bool
+    individuals: int
+    facts: int
+    by_hand: int
+    implied_dc: bool
+    truncated: bool
+    conflicts: list[Conflict]
+
+
+class HermitCheck(BaseModel):
+    """HermiT's verdict on the ontology and the data (None when it did not run)."""
+
+    consistent: bool | None
+    findings: list[Finding]
+
+
+class Consistency(BaseModel):
+    """The `sss consistency` report."""
+
+    ok: bool
+    rcc8: RCC8Check
+    hermit: HermitCheck

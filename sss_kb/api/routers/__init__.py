@@ -1,0 +1,7 @@
+"""One ``APIRouter`` per resource of the API; :data:`ROUTERS` lists them in the order the app includes them."""
+
+from . import consistency, export, graphs, health, ontology, sparql
+
+ROUTERS = (health.router, sparql.router, graphs.router, export.router, ontology.router, consistency.router)
+
+__all__ = ["ROUTERS"]
