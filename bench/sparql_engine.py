@@ -1,9 +1,10 @@
 """SPARQL engine benchmark: Oxigraph (what SSS uses) against rdflib's own engine.
 
 The same join + GROUP BY over the same synthetic scene, answered by both in
-one run. Prints the times and the ratio rdflib / Oxigraph.
+one run. Prints the times and the ratio rdflib / Oxigraph, then Oxigraph's
+time alone on a larger scene.
 
-    python bench/sparql_engine.py [--buildings N]
+    python bench/sparql_engine.py [--buildings N] [--large N]
 """
 
 from __future__ import annotations

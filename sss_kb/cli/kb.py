@@ -52,18 +52,13 @@ def cmd_export(args) -> int:
 def cmd_consistency(args) -> int:
     import json
 
-    import pyoxigraph as ox
-
     from ..consistency import check_consistency
-    from ..results import shorten
-
-    def short(iri):
-        return shorten(ox.NamedNode(iri))
+    from ..results import shorten_iri
 
     with open_kb(args) as kb:
         report = check_consistency(kb, hermit=not args.no_hermit, implied_dc=args.implied_dc,
-                                   max_conflicts=args.max_conflicts, short=short)
-    print(json.dumps(report.to_dict(), indent=1) if args.json else report.text(short))
+                                   max_conflicts=args.max_conflicts, short=shorten_iri)
+    print(json.dumps(report.to_dict(), indent=1) if args.json else report.text(shorten_iri))
     return 0 if report.ok else 1
 
 

@@ -43,21 +43,15 @@ def _robots(specs):
 def cmd_relate(args) -> int:
     from extractors.model import SemanticModel
 
-    from ..spatial_relations import DEFAULT_PAIRS, model_regions, region_relations, relation_counts, write_relations
+    from ..spatial_relations import DEFAULT_PAIRS, relate_model
     from ..vocab import DATA
 
-    model = SemanticModel.from_json(Path(args.model))
-    robots = _robots(args.robot)
     pairs = DEFAULT_PAIRS | ({("cell", "cell")} if args.cells else set())
-    regions = model_regions(model, base=args.base or str(DATA), robots=robots)
-    relations = region_relations(regions, eps=args.eps, pairs=pairs)
-    print(f"{len(regions)} regions ({len(model.objects)} objects, {len(model.space_cells)} space cells, "
-          f"{len(robots)} robots), {len(relations)} relations other than DC (eps {args.eps} m):")
-    for (a, r, b), k in relation_counts(regions, relations).items():
-        print(f"  {a} {r} {b}: {k}")
+    scene = relate_model(SemanticModel.from_json(Path(args.model)), base=args.base or str(DATA),
+                         robots=_robots(args.robot), eps=args.eps, pairs=pairs)
+    print(scene.summary())
     if args.out:
-        print(write_relations(args.out, regions, relations, name=Path(args.model).stem,
-                              implied_dc=not args.no_implied_dc))
+        print(scene.write(args.out, name=Path(args.model).stem, implied_dc=not args.no_implied_dc))
     return 0
 
 
