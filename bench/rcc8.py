@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+# The benchmarks run from a checkout: the repository (for sss_kb) and bench/ (for timing) go on the path
+# before the imports that need them, hence E402.
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from sss_kb.qstrr import calculus as cal  # noqa: E402
 from sss_kb.qstrr.closure import algebraic_closure  # noqa: E402

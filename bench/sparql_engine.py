@@ -17,6 +17,7 @@ from pathlib import Path
 import pyoxigraph as ox
 import rdflib
 
+# bench/ goes on the path before the import of its timing helper, hence E402.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from timing import best_of  # noqa: E402
 

@@ -187,7 +187,9 @@ def _in_h8(r: int) -> bool:
     Outside it are the relations holding EQ and NTPP but not TPP (or their
     converses), and those holding a part and an inverse part but not PO.
     """
-    has = lambda b: bool(r >> b & 1)  # noqa: E731
+    def has(b: int) -> bool:
+        return bool(r >> b & 1)
+
     if has(EQ) and has(NTPP) and not has(TPP):
         return False
     if has(EQ) and has(NTPPI) and not has(TPPI):
