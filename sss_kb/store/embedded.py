@@ -160,8 +160,9 @@ class KnowledgeBase:
         self._commit(graph, quads, replace)
         return IngestResult(graph=graph, triples=n, source=source)
 
-    def load_data(self, data: bytes, fmt: str, *, name: str = "request body", source: str | None = None,
-                  **options) -> IngestResult:
+    def load_data(self, data: bytes, fmt: str, *, name: str = "request body", graph: str | None = None,
+                  robot: str | None = None, scanner: str | None = None, replace: bool = False,
+                  source: str | None = None) -> IngestResult:
         """Load an RDF document held in memory (an HTTP upload) as one ingest, as :meth:`load_file` does.
 
         Parameters
@@ -172,10 +173,10 @@ class KnowledgeBase:
             Its format's name (:mod:`sss_kb.formats`).
         name : str, optional
             What error messages call the document, in place of a file name.
+        graph, robot, scanner, replace
+            As for :meth:`load_file`.
         source : str, optional
             IRI of where the data came from; a fresh ``urn:sss:upload:`` IRI when None.
-        **options
-            ``graph``, ``robot``, ``scanner`` and ``replace``, as for :meth:`load_file`.
 
         Returns
         -------
@@ -185,8 +186,8 @@ class KnowledgeBase:
             path = Path(tmp) / f"upload.{fmt}"
             path.write_bytes(data)
             try:
-                return self.load_file(path, fmt=fmt, source=source or f"urn:sss:upload:{uuid.uuid4().hex}",
-                                      **options)
+                return self.load_file(path, graph=graph, fmt=fmt, robot=robot, scanner=scanner, replace=replace,
+                                      source=source or f"urn:sss:upload:{uuid.uuid4().hex}")
             except LoadError as exc:
                 raise LoadError(str(exc).replace(str(path), name)) from None
 
