@@ -11,8 +11,9 @@ from rdflib.compare import isomorphic
 from rdflib.namespace import OWL, RDF, RDFS
 
 from sss_kb import ontology
-from sss_kb.ontology_check import check_ontology
-from sss_kb.vocab import GEO, RCC8_CONVERSE, RCC8_NAMES, SSS
+from sss_kb.ontology import check_ontology
+from sss_kb.qstrr.relations import CONVERSE_NAMES, NAMES
+from sss_kb.vocab import GEO, SSS
 
 DATA = rdflib.Namespace("https://w3id.org/sss/data/")
 
@@ -92,8 +93,8 @@ def test_damage_levels_are_ordered(merged):
 
 
 def test_rcc8_axioms(merged):
-    props = [SSS[n] for n in RCC8_NAMES]
-    for name, p in zip(RCC8_NAMES, props, strict=True):
+    props = [SSS[n] for n in NAMES]
+    for name, p in zip(NAMES, props, strict=True):
         assert (p, RDF.type, OWL.ObjectProperty) in merged
         assert (p, RDFS.subPropertyOf, GEO["rcc8" + name.lower()]) in merged
         assert ((p, RDF.type, OWL.SymmetricProperty) in merged) == (name in ("DC", "EC", "PO", "EQ"))
@@ -102,7 +103,7 @@ def test_rcc8_axioms(merged):
     inverse_pairs = {frozenset((a, b)) for a, b in merged.subject_objects(OWL.inverseOf)
                      if a in props or b in props}
     assert inverse_pairs == {frozenset((SSS.TPP, SSS.TPPi)), frozenset((SSS.NTPP, SSS.NTPPi))}
-    for a, b in RCC8_CONVERSE.items():
+    for a, b in CONVERSE_NAMES.items():
         if a != b:
             assert frozenset((SSS[a], SSS[b])) in inverse_pairs
     disjoint_sets = [set(Collection(merged, merged.value(n, OWL.members)))
@@ -146,7 +147,7 @@ def test_release_file_is_up_to_date_and_loads_in_owlready2(merged):
     assert onto.base_iri.startswith("https://w3id.org/sss/ontology")
     assert world["https://w3id.org/sss/ontology#UGV"] is not None
     assert world["https://w3id.org/sss/ontology#DC"] is not None
-    from sss_kb.owl_tools import _owlready2
+    from sss_kb.ontology.reasoners import _owlready2
 
     _owlready2().sync_reasoner_hermit(world, debug=0)  # raises if HermiT finds the release inconsistent
     world.close()
@@ -165,7 +166,7 @@ def test_ontology_is_owl2_dl_and_consistent():
 
 
 def test_profile_checker_reports_violations(merged):
-    from sss_kb.owl_tools import owl2_dl_violations
+    from sss_kb.ontology.reasoners import owl2_dl_violations
 
     g = rdflib.Graph() + merged
     g.add((SSS.DC, RDF.type, OWL.TransitiveProperty))

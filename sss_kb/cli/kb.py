@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..formats import rdf_formats
 from .common import open_kb
 
 
@@ -27,7 +28,7 @@ def cmd_graphs(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from ..shapes import validate
+    from ..rules import validate
 
     with open_kb(args) as kb:
         violations = validate(kb.data_graph())
@@ -51,18 +52,13 @@ def cmd_export(args) -> int:
 def cmd_consistency(args) -> int:
     import json
 
-    import pyoxigraph as ox
-
     from ..consistency import check_consistency
-    from ..results import shorten
-
-    def short(iri):
-        return shorten(ox.NamedNode(iri))
+    from ..results import shorten_iri
 
     with open_kb(args) as kb:
         report = check_consistency(kb, hermit=not args.no_hermit, implied_dc=args.implied_dc,
-                                   max_conflicts=args.max_conflicts, short=short)
-    print(json.dumps(report.to_dict(), indent=1) if args.json else report.text(short))
+                                   max_conflicts=args.max_conflicts, short=shorten_iri)
+    print(json.dumps(report.to_dict(), indent=1) if args.json else report.text(shorten_iri))
     return 0 if report.ok else 1
 
 
@@ -72,7 +68,8 @@ def register(sub) -> None:
     ld = ksub.add_parser("load", help="load an RDF file as one ingest (all or nothing)")
     ld.add_argument("file", metavar="FILE")
     ld.add_argument("--graph", metavar="IRI", help="named graph to load into (default: a new ingest graph)")
-    ld.add_argument("--format", metavar="FMT", help="ttl, nt, owl/rdf/xml, jsonld, n3 (default: from the extension)")
+    ld.add_argument("--format", metavar="FMT", help=", ".join("/".join(f.names) for f in rdf_formats())
+                    + " (default: from the extension)")
     ld.add_argument("--robot", metavar="IRI", help="the robot the data came from (PROV-O)")
     ld.add_argument("--scanner", metavar="IRI", help="the scanner the data came from (PROV-O)")
     ld.add_argument("--replace", action="store_true", help="replace the graph if it already holds data")
@@ -83,7 +80,7 @@ def register(sub) -> None:
     va.set_defaults(func=cmd_validate)
 
     e = sub.add_parser("export", help="write the knowledge base as RDF")
-    e.add_argument("--format", default="ttl", choices=["ttl", "owl", "jsonld", "nt", "nq", "trig"])
+    e.add_argument("--format", default="ttl", choices=[f.name for f in rdf_formats(exportable=True)])
     e.add_argument("--out", metavar="PATH", help="output file (default: standard output)")
     e.add_argument("--graph", metavar="IRI", help="export only this named graph")
     e.add_argument("--no-ontology", action="store_true", help="leave the ontology graph out")
