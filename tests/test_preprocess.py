@@ -207,7 +207,8 @@ def test_every_point_is_searched_and_its_neighbourhood_lies_within_the_radius(se
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2 ** 31), st.integers(1, 400), st.integers(2, 40))
 def test_cell_tables_find_every_cell_and_its_26_neighbours(seed, n, span):
-    from extractors.grid import _build_bricks, block_cells, morton, neighbour_cells
+    from extractors.grid import block_cells, morton, neighbour_cells
+    from extractors.grid.bricks import _build_bricks
 
     # cells clustered in a small box (many share 4x4x4 bricks, many sit on block edges) and
     # some far away; coordinates start at 1 as on a grid, whose origin lies a cell below the points
@@ -272,7 +273,7 @@ def test_grid_points_are_in_stable_key_order(seed, n, extent, clustered):
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 2 ** 31), st.integers(1, 2000), st.floats(2.0 ** -6, 2.0 ** 14), st.integers(0, 9))
 def test_both_ways_of_packing_cell_keys_agree(seed, n, extent, shift):
-    from extractors.grid import _SPREAD3, FAST_PDEP, _pack_cells, _pack_cells_pdep, _spread, morton
+    from extractors.grid.morton import _SPREAD3, FAST_PDEP, _pack_cells, _pack_cells_pdep, _spread, morton
 
     assert _SPREAD3.tolist() == [_spread(v) for v in range(8)]
     rng = np.random.default_rng(seed)
@@ -291,26 +292,27 @@ def test_both_ways_of_packing_cell_keys_agree(seed, n, extent, shift):
 
 
 def test_grid_pages_in_its_arrays_during_the_sort_without_changing_them(monkeypatch):
-    import extractors.grid as grid_module
+    import extractors.grid.memory as memory_module
+    import extractors.grid.sort as sort_module
     from extractors.grid import MortonGrid
 
     rng = np.random.default_rng(5)
     xyz = rng.uniform(0, 300, (20000, 3))
     plain = MortonGrid(xyz, 1.0, depth=6, local=True)
-    monkeypatch.setattr(grid_module, "PAGE_IN_POINTS", 1)      # the path big clouds take
+    monkeypatch.setattr(sort_module, "PAGE_IN_POINTS", 1)      # the path big clouds take
     paged = MortonGrid(xyz, 1.0, depth=6, local=True)
     assert np.array_equal(paged.order, plain.order) and np.array_equal(paged.keys, plain.keys)
     assert np.array_equal(paged.local, plain.local)
     assert np.array_equal(MortonGrid(xyz, 1.0, depth=6).points, xyz[plain.order])
     # the caller's arrays are mapped too, by madvise or, without it, a write per page
     warm = [np.empty(30000, np.float32), np.empty((20000, 3), np.float32)]
-    for libc in (grid_module._libc, None):
-        monkeypatch.setattr(grid_module, "_libc", libc)
+    for libc in (memory_module._libc, None):
+        monkeypatch.setattr(memory_module, "_libc", libc)
         again = MortonGrid(xyz, 1.0, depth=6, local=True, warm=warm)
         assert np.array_equal(again.order, plain.order) and np.array_equal(again.local, plain.local)
     # and the normals written into warmed outputs are the same
     ref = estimate_normals(xyz[:5000] * 0.01)
-    monkeypatch.setattr(grid_module, "PAGE_IN_POINTS", 10 ** 9)
+    monkeypatch.setattr(sort_module, "PAGE_IN_POINTS", 10 ** 9)
     cold = estimate_normals(xyz[:5000] * 0.01)
     assert np.array_equal(ref.normals, cold.normals) and np.array_equal(ref.valid, cold.valid)
     assert np.array_equal(ref.neighbours, cold.neighbours) and np.array_equal(ref.curvature, cold.curvature)
