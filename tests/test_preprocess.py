@@ -130,7 +130,7 @@ def test_preprocess_drops_outliers_and_records_parameters():
 @settings(max_examples=300, deadline=None)
 @given(st.integers(0, 2 ** 31), st.floats(1e-6, 1.0), st.floats(1e-6, 1.0))
 def test_eigen_solver_matches_numpy(seed, flat, thin):
-    from extractors.preprocess import _eig3
+    from extractors.preprocess.eigen import _eig3
 
     rng = np.random.default_rng(seed)
     m = rng.normal(size=(20, 3)) * np.array([1.0, flat, thin])
@@ -147,7 +147,7 @@ def test_eigen_solver_matches_numpy(seed, flat, thin):
 @given(st.integers(0, 2 ** 31))
 def test_batched_eigen_solver_matches_the_single_one(seed):
     """The vectorised solver the normals use agrees with _eig3, or flags the matrix for it."""
-    from extractors.preprocess import _eig3, _eig3_batch
+    from extractors.preprocess.eigen import _eig3, _eig3_batch
 
     rng = np.random.default_rng(seed)
     n = 64
@@ -234,7 +234,7 @@ def test_cell_tables_find_every_cell_and_its_26_neighbours(seed, n, span):
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 2 ** 31), st.integers(1, 3000), st.integers(1, 20), st.floats(0.05, 2.0))
 def test_median_cell_count_is_the_median_over_the_sampled_points(seed, n, step, cell):
-    from extractors.preprocess import _median_cell_count
+    from extractors.preprocess.levels import _median_cell_count
 
     xyz = np.random.default_rng(seed).normal(0, 1, (n, 3)) ** 3     # dense core, sparse tails
     sub = xyz[::step]
@@ -349,7 +349,7 @@ def test_sorted_runs_match_numpy(seed, n, spread, shift):
 
 
 def test_a_pile_of_points_on_one_spot_is_searched_through_a_subsample():
-    from extractors.preprocess import MAX_CANDIDATES
+    from extractors.preprocess.search import MAX_CANDIDATES
 
     # 20,000 returns on one spot (a scanner's zero-range pile) beside a plane: every pile point
     # would sweep the whole pile; a block searched at its points' own level offers MAX_CANDIDATES
