@@ -11,7 +11,7 @@ dozen distance computations per point.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -22,19 +22,21 @@ from .runs import _runs_within, sorted_runs
 from .sort import _sorted_points
 
 
-@dataclass
-class Level:
+class Level(NamedTuple):
     """The cells of one grid level: Morton keys, their point ranges [begin, end) in the sorted
-    points, and the tables that find a cell from its key (see :func:`~extractors.grid.bricks.block_cells`)."""
+    points, and the tables that find a cell from its key (see :func:`~extractors.grid.bricks.block_cells`).
 
-    size: float
-    shift: int
-    cells: np.ndarray
-    begin: np.ndarray
-    end: np.ndarray
-    brick_keys: np.ndarray
-    brick_vals: np.ndarray
-    brick_cells: np.ndarray
+    A named tuple, so that numba kernels take a level as one argument.
+    """
+
+    size: float                 # cell edge
+    shift: int                  # low bits of the finest keys that the level's keys leave out
+    cells: np.ndarray           # (m,) int64 Morton keys of the occupied cells, ascending
+    begin: np.ndarray           # (m,) int64 first sorted point of each cell
+    end: np.ndarray             # (m,) int64 one past its last
+    brick_keys: np.ndarray      # hash table of the occupied bricks: keys,
+    brick_vals: np.ndarray      # and their indices
+    brick_cells: np.ndarray     # (bricks * 64,) int32 each brick's cell indices, -1 where empty
 
 
 class MortonGrid:

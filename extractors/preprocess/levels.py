@@ -25,31 +25,34 @@ CELL_PER_KTH = 1.25
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-def _choose_levels(cells, begin, end, brk, brv, brick_cells, cell_size, kmax, depth, out):
-    """``out[c]``: the level (0 .. ``depth``) whose cells fit the density around level-0 cell ``c``."""
+def _choose_levels(lv0, cell_size, kmax, depth, out):
+    """``out[c]``: the level (0 .. ``depth``) whose cells fit the density around cell ``c`` of level 0 (``lv0``)."""
     # a surface of density sigma crossing the 3x3x3 block around a cell leaves ~ 9 sigma size^2
     # points in it (the block, not the cell, so that a surface lying on a cell face counts whole),
     # and the k-th neighbour lies at ~ sqrt(k / (pi sigma))
+    cells = lv0.cells
+    begin = lv0.begin
+    end = lv0.end
     n = cells.shape[0]
     for ch in nb.prange((n + 255) // 256):
-      # scratch for 256 cells, and the bricks next to the last cell's own (see block_cells)
-      block = np.empty(27, dtype=np.int64)
-      bricks = np.empty(27, dtype=np.int64)
-      own = np.int64(-1)
-      for c in range(ch * 256, min(n, (ch + 1) * 256)):
-        cx, cy, cz = demorton(cells[c])
-        if (cells[c] >> BRICK_BITS) != own:     # consecutive cells mostly share their bricks
-            own = cells[c] >> BRICK_BITS
-            bricks[:] = -2
-        block_cells(cx, cy, cz, brk, brv, brick_cells, bricks, block)
-        total = 0
-        for b in range(27):
-            if block[b] >= 0:
-                total += end[block[b]] - begin[block[b]]
-        sigma = total / (9.0 * cell_size * cell_size)
-        dk = math.sqrt(kmax / (math.pi * sigma))
-        lv = int(math.floor(math.log2(cell_size / (CELL_PER_KTH * dk)) + 0.5))
-        out[c] = min(max(lv, 0), depth)
+        # scratch for 256 cells, and the bricks next to the last cell's own (see block_cells)
+        block = np.empty(27, dtype=np.int64)
+        bricks = np.empty(27, dtype=np.int64)
+        own = np.int64(-1)
+        for c in range(ch * 256, min(n, (ch + 1) * 256)):
+            cx, cy, cz = demorton(cells[c])
+            if (cells[c] >> BRICK_BITS) != own:     # consecutive cells mostly share their bricks
+                own = cells[c] >> BRICK_BITS
+                bricks[:] = -2
+            block_cells(cx, cy, cz, lv0.brick_keys, lv0.brick_vals, lv0.brick_cells, bricks, block)
+            total = 0
+            for b in range(27):
+                if block[b] >= 0:
+                    total += end[block[b]] - begin[block[b]]
+            sigma = total / (9.0 * cell_size * cell_size)
+            dk = math.sqrt(kmax / (math.pi * sigma))
+            lv = int(math.floor(math.log2(cell_size / (CELL_PER_KTH * dk)) + 0.5))
+            out[c] = min(max(lv, 0), depth)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -70,18 +73,18 @@ def _searched_cells(begin, end, level_of_cell, level, resolved):
 
 
 @nb.njit(cache=True, parallel=True)
-def _with_neighbours(cells, brk, brv, brick_cells, flags):
-    """The flagged cells and their 26 neighbours."""
-    n = cells.shape[0]
+def _with_neighbours(lv, flags):
+    """The flagged cells of level ``lv`` and their 26 neighbours."""
+    n = lv.cells.shape[0]
     out = np.zeros(n, dtype=np.bool_)
     for ch in nb.prange((n + 255) // 256):
-      nb_cells = np.empty(27, dtype=np.int64)
-      bricks = np.empty(27, dtype=np.int64)
-      for c in range(ch * 256, min(n, (ch + 1) * 256)):
-        if flags[c]:
-            m = neighbour_cells(cells[c], brk, brv, brick_cells, bricks, nb_cells)
-            for b in range(m):
-                out[nb_cells[b]] = True     # threads may write the same True: no order matters
+        nb_cells = np.empty(27, dtype=np.int64)
+        bricks = np.empty(27, dtype=np.int64)
+        for c in range(ch * 256, min(n, (ch + 1) * 256)):
+            if flags[c]:
+                m = neighbour_cells(lv.cells[c], lv.brick_keys, lv.brick_vals, lv.brick_cells, bricks, nb_cells)
+                for b in range(m):
+                    out[nb_cells[b]] = True     # threads may write the same True: no order matters
     return out
 
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..grid import MortonGrid, empty, zeros
 from .levels import _cells_to_search, _choose_levels, _point_levels, _searched_cells, _tuned_cell_size, _with_neighbours
-from .search import MAX_CANDIDATES, _normals_at_level
+from .search import MAX_CANDIDATES, Orientation, Outputs, Settings, _normals_at_level
 
 
 @dataclass
@@ -102,20 +102,16 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
                   empty(n, np.bool_))
     grid = MortonGrid(xyz, _tuned_cell_size(xyz, radius, max_neighbours), depth=depth, local=True,
                       warm=(out.normals, out.curvature, out.planarity, out.neighbours, out.valid))
-    lvl0 = grid.level(0)
-    level_of_cell0 = np.empty(len(lvl0.cells), dtype=np.int64)
-    _choose_levels(lvl0.cells, lvl0.begin, lvl0.end, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, grid.cell_size,
-                   int(max_neighbours), grid.depth, level_of_cell0)
-    # a fine cell's search block lies in its level-0 cell's block: a search at level l reads the
-    # level-0 cells it searches and their neighbours only
-    def near(flags):
-        return np.flatnonzero(_with_neighbours(lvl0.cells, lvl0.brick_keys, lvl0.brick_vals, lvl0.brick_cells, flags))
-    # each point starts at the level chosen for its level-0 cell
-    point_level = empty(n, np.int8)
-    _point_levels(lvl0.begin, lvl0.end, level_of_cell0, point_level)
-    # points that start at each level or finer
-    at_or_finer = np.cumsum(np.bincount(level_of_cell0, weights=lvl0.end - lvl0.begin,
-                                        minlength=grid.depth + 1)[::-1])[::-1].astype(np.int64)
+    orient = _orientation(origins, scanner_index, n, grid.origin)
+    settings = Settings(float(radius), int(max_neighbours), int(min_neighbours), float(degenerate_ratio), False, 0,
+                        MAX_CANDIDATES)
+    _search_levels(grid, Outputs(out.normals, out.curvature, out.planarity, out.neighbours, out.valid), orient,
+                   settings)
+    return out
+
+
+def _orientation(origins, scanner_index, n: int, grid_origin: np.ndarray) -> Orientation:
+    """The scanner origins (in the grid's frame, like its points) and each point's scanner."""
     use_origins = origins is not None
     o = np.zeros((1, 3)) if origins is None else np.asarray(origins, dtype=np.float64).reshape(-1, 3)
     if scanner_index is None:
@@ -124,23 +120,35 @@ def estimate_normals(xyz: np.ndarray, *, radius: float = 0.3, max_neighbours: in
         sc = np.asarray(scanner_index, dtype=np.int64)
         if use_origins and (sc.min() < 0 or sc.max() >= len(o)):
             raise ValueError(f"scanner index out of range 0..{len(o) - 1}")
-    o = o - grid.origin     # in the grid's frame, like its points
+    return Orientation(o - grid_origin, sc, use_origins)
+
+
+def _search_levels(grid: MortonGrid, out: Outputs, orient: Orientation, settings: Settings) -> None:
+    """Search every point from the level chosen for its level-0 cell, then coarser ones for the
+    points not resolved yet, down to level 0, whose blocks reach past the radius."""
+    n = grid.n
+    lvl0 = grid.level(0)
+    level_of_cell0 = np.empty(len(lvl0.cells), dtype=np.int64)
+    _choose_levels(lvl0, grid.cell_size, settings.kmax, grid.depth, level_of_cell0)
+    # each point starts at the level chosen for its level-0 cell
+    point_level = empty(n, np.int8)
+    _point_levels(lvl0.begin, lvl0.end, level_of_cell0, point_level)
+    # points that start at each level or finer
+    at_or_finer = np.cumsum(np.bincount(level_of_cell0, weights=lvl0.end - lvl0.begin,
+                                        minlength=grid.depth + 1)[::-1])[::-1].astype(np.int64)
     resolved = zeros(n, np.bool_)
     done = 0
-    # level 0 blocks reach past the radius, so every point resolves there at the latest
     for level in range(grid.depth, -1, -1):
         if at_or_finer[level] == done:
             continue    # every point that starts here or finer is resolved
         if level == 0:
             lv = lvl0
         else:
-            lv = grid.level_within(level, near(_searched_cells(lvl0.begin, lvl0.end, level_of_cell0, level, resolved)))
+            # a fine cell's search block lies in its level-0 cell's block: a search at this level
+            # reads the level-0 cells it searches and their neighbours only
+            searched = _searched_cells(lvl0.begin, lvl0.end, level_of_cell0, level, resolved)
+            lv = grid.level_within(level, np.flatnonzero(_with_neighbours(lvl0, searched)))
         todo = _cells_to_search(lv.begin, lv.end, point_level, level, resolved)
-        _normals_at_level(grid.local, lv.cells, lv.begin, lv.end, lv.brick_keys, lv.brick_vals, lv.brick_cells, lv.size,
-                          todo, float(radius), int(max_neighbours), level == 0, resolved, grid.order,
-                          int(min_neighbours), float(degenerate_ratio), o, sc, use_origins,
-                          out.normals, out.curvature, out.planarity, out.neighbours, out.valid,
-                          point_level, level, MAX_CANDIDATES)
+        _normals_at_level(grid.local, lv, todo, resolved, grid.order, point_level, out, orient,
+                          settings._replace(final=level == 0, level=level))
         done = int(np.count_nonzero(resolved))
-    return out
-

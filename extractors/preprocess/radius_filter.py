@@ -14,18 +14,19 @@ from ..grid import MortonGrid, neighbour_cells
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-def _radius_keep(points, cells, begin, end, brk, brv, brick_cells, radius, k, keep):
-    """``keep[i]``: sorted point ``i`` has ``k`` points (itself included) closer than ``radius``."""
+def _radius_keep(points, lv, radius, k, keep):
+    """``keep[i]``: sorted point ``i`` has ``k`` points (itself included) closer than ``radius``,
+    searched in the cells of level ``lv`` (at least ``radius``) around its own."""
     r2 = radius * radius
-    ncell = cells.shape[0]
+    ncell = lv.cells.shape[0]
     for c in nb.prange(ncell):
         nb_cells = np.empty(27, dtype=np.int64)
         bricks = np.empty(27, dtype=np.int64)
         # own cell first: most points stop there
-        m = neighbour_cells(cells[c], brk, brv, brick_cells, bricks, nb_cells)
-        rs = begin[nb_cells[:m]]
-        re = end[nb_cells[:m]]
-        for i in range(begin[c], end[c]):
+        m = neighbour_cells(lv.cells[c], lv.brick_keys, lv.brick_vals, lv.brick_cells, bricks, nb_cells)
+        rs = lv.begin[nb_cells[:m]]
+        re = lv.end[nb_cells[:m]]
+        for i in range(lv.begin[c], lv.end[c]):
             px = points[i, 0]
             py = points[i, 1]
             pz = points[i, 2]
@@ -80,10 +81,8 @@ def radius_filter(xyz: np.ndarray, *, radius: float = 0.3, min_neighbours: int =
     if len(xyz) == 0:
         return np.zeros(0, dtype=bool)
     grid = grid if grid is not None and grid.cell_size >= radius else MortonGrid(xyz, radius, depth=0)
-    lvl = grid.level(0)
     keep = np.zeros(grid.n, dtype=np.bool_)
     # the kernel counts the point itself, hence + 1
-    _radius_keep(grid.points, lvl.cells, lvl.begin, lvl.end, lvl.brick_keys, lvl.brick_vals, lvl.brick_cells,
-                 float(radius), int(min_neighbours) + 1, keep)
+    _radius_keep(grid.points, grid.level(0), float(radius), int(min_neighbours) + 1, keep)
     return grid.unsort(keep)
 
