@@ -149,10 +149,6 @@ def block_cells(cx, cy, cz, brick_keys, brick_vals, brick_cells, bricks, out):
     out : (27,) int64 array
         Receives the cell indices in (dx, dy, dz) order; the cell itself is ``out[13]``.
 
-    Returns
-    -------
-    None
-
     Examples
     --------
     >>> import numpy as np

@@ -98,10 +98,6 @@ def map_now(arrays) -> None:
     arrays : iterable of C-contiguous ndarrays
         The arrays to map. Their contents are not kept: a byte a page may be zeroed.
 
-    Returns
-    -------
-    None
-
     Examples
     --------
     >>> import numpy as np

@@ -195,18 +195,9 @@ def _eig3_batch(cov, n, out, bad):
     matrix, several times faster than :func:`_eig3` one at a time; ``bad``
     flags the few whose smallest root did not converge, for :func:`_eig3`.
     """
-    c00 = cov[0]
-    c01 = cov[1]
-    c02 = cov[2]
-    c11 = cov[3]
-    c12 = cov[4]
-    c22 = cov[5]
-    l0 = out[0]
-    l1 = out[1]
-    l2 = out[2]
-    v0 = out[3]
-    v1 = out[4]
-    v2 = out[5]
+    # the rows as arrays of their own: the loop then reads and writes each contiguously
+    c00, c01, c02, c11, c12, c22 = cov[0], cov[1], cov[2], cov[3], cov[4], cov[5]
+    l0, l1, l2, v0, v1, v2 = out[0], out[1], out[2], out[3], out[4], out[5]
     for t in range(n):
         a00, a01, a02, a11, a12, a22, scale = _scaled(c00[t], c01[t], c02[t], c11[t], c12[t], c22[t])
         c2, c1, c0 = _char_poly(a00, a01, a02, a11, a12, a22)
