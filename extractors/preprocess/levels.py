@@ -18,9 +18,10 @@ import numpy as np
 
 from ..grid import BRICK_BITS, block_cells, bounds, demorton, neighbour_cells
 
-# A grid cell this many times the k-th neighbour distance holds the neighbourhood of
-# nearly every point of the cell in the 3x3x3 block around it (measured: 1.0 leaves ~20 %
-# of points for a coarser level, 1.25 about 3 %).
+# A grid cell this many times the k-th neighbour distance holds the neighbourhood of most
+# points of the cell in the 3x3x3 block around it: on the 5M-point scan and surface sample of
+# bench/preprocess.py, 1.0 leaves 26 % and 62 % of the points for a coarser level, 1.25 leaves
+# 8 % and 20 %.
 CELL_PER_KTH = 1.25
 
 

@@ -1,4 +1,4 @@
-"""PCA normals: the ``max_neighbours`` nearest points within a radius, on a Morton grid.
+"""PCA normals: about the ``max_neighbours`` nearest points within a radius, on a Morton grid.
 
 The grid level is chosen per region so that a cell holds about as many points
 as the search needs (:mod:`~extractors.preprocess.levels`), and the search
