@@ -18,7 +18,7 @@ import numba as nb
 import numpy as np
 
 from .grid import gather_rows
-from .segment import _link_voxels, _roots, point_components, voxelise
+from .segment.grow import _link_voxels, _roots, point_components, smooth_link, voxelise
 
 # ---------------------------------------------------------------------------
 # Ground seed
@@ -167,21 +167,19 @@ def grow_ground(xyz: np.ndarray, up_normals: np.ndarray, seed_mask: np.ndarray, 
     out = np.zeros(len(xyz), dtype=bool)
     if len(cand) == 0:
         return out
-    order, vkeys, begin, end, dims = voxelise(gather_rows(xyz, cand), voxel)
-    idx = cand[order]
+    vox = voxelise(gather_rows(xyz, cand), voxel)
+    idx = cand[vox.order]
     pts = gather_rows(xyz, idx)
     nrm = gather_rows(up_normals, idx)
-    nvox = len(vkeys)
+    nvox = len(vox.keys)
     cv = np.zeros((nvox, 3))
     nv = np.zeros((nvox, 3))
-    _voxel_means(pts, nrm, begin, end, cv, nv)
+    _voxel_means(pts, nrm, vox.begin, vox.end, cv, nv)
     # voxels up to two apart are visited: the link distance cannot exceed that reach
-    reach = min(link, 2 * voxel)
     parent = np.arange(nvox, dtype=np.int64)
-    _link_voxels(1, vkeys, dims, begin, end, pts, reach * reach, cv, nv, math.cos(math.radians(agree_deg)),
-                 step, parent)
+    _link_voxels(vox, smooth_link(cv, nv, min(link, 2 * voxel), agree_deg, step), parent, 2)
     root = _roots(parent)
-    _grown(idx, begin, end, root, seed_mask, nrm, nv, math.cos(math.radians(2 * agree_deg)), out)
+    _grown(idx, vox.begin, vox.end, root, seed_mask, nrm, nv, math.cos(math.radians(2 * agree_deg)), out)
     return out
 
 
