@@ -1,0 +1,185 @@
+"""The ground as the lowest smooth surface, for airborne scans and steep built-up slopes.
+
+There normals alone do not tell a roof from a hillside. The minimum-elevation
+grid is opened progressively with disks of growing radius and a slope limit
+(the idea of Pingel et al. 2013, SMRF); what the openings cut is an object,
+and the ground is the points near the surface interpolated from the rest.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def _inpaint(z: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Fill the invalid cells of a grid: linear interpolation inside the valid cells' hull, nearest outside."""
+    if valid.all() or not valid.any():
+        return z
+    from scipy.interpolate import griddata
+
+    known = np.argwhere(valid)
+    holes = np.argwhere(~valid)
+    out = z.copy()
+    lin = griddata(known, z[valid], holes, method="linear")
+    if np.isnan(lin).any():
+        from scipy import ndimage
+
+        _, (ii, jj) = ndimage.distance_transform_edt(~valid, return_indices=True)
+        near = z[ii, jj][~valid]
+        lin = np.where(np.isnan(lin), near, lin)
+    out[~valid] = lin
+    return out
+
+
+def _disk(r: int) -> np.ndarray:
+    y, x = np.ogrid[-r:r + 1, -r:r + 1]
+    return x * x + y * y <= r * r
+
+
+def _erode_disk(z: np.ndarray, r: int) -> np.ndarray:
+    """Grey erosion with the disk of radius r (as ``_disk``), edges reflected as scipy.ndimage does.
+
+    One 1D minimum filter per row offset, as wide as the disk's chord there:
+    O(cells x r) instead of O(cells x r^2), which is what makes the openings
+    up to a 24 m window affordable on 1 m cells and several grid phases.
+    """
+    from scipy import ndimage
+
+    n = z.shape[0]
+    padded = np.pad(z, ((r, r), (0, 0)), mode="symmetric")
+    out = np.full_like(z, np.inf)
+    for dy in range(-r, r + 1):
+        half = math.isqrt(r * r - dy * dy)
+        rows = padded[r + dy:r + dy + n]
+        np.minimum(out, ndimage.minimum_filter1d(rows, 2 * half + 1, axis=1, mode="reflect"), out=out)
+    return out
+
+
+def open_disk(z: np.ndarray, r: int) -> np.ndarray:
+    """Grey opening with the disk of radius ``r`` cells, edges reflected.
+
+    Equal to ``ndimage.grey_opening`` with the ``_disk(r)`` footprint wherever
+    the disk fits in the grid; where it does not, scipy's result changes from
+    call to call (it reads past the array), this one does not.
+
+    Parameters
+    ----------
+    z : (M, N) float array
+        A grid of heights.
+    r : int
+        Radius of the disk, cells.
+
+    Returns
+    -------
+    opened : (M, N) float array
+        The opening: at each cell, the highest of the minima of ``z`` over the
+        disks that hold the cell.
+
+    Examples
+    --------
+    Of a 3 x 3 plateau, the disk of radius 1 (a cross) keeps the cross that fits:
+
+    >>> z = np.zeros((5, 5))
+    >>> z[1:4, 1:4] = 1.0
+    >>> open_disk(z, 1).astype(int)
+    array([[0, 0, 0, 0, 0],
+           [0, 0, 1, 0, 0],
+           [0, 1, 1, 1, 0],
+           [0, 0, 1, 0, 0],
+           [0, 0, 0, 0, 0]])
+    """
+    return -_erode_disk(-_erode_disk(z, r), r)
+
+
+def _lowest_surface(xyz: np.ndarray, lo: np.ndarray, cell: float, slope: float, window: float):
+    """The ground surface and its slope at each point, on the grid of ``cell`` starting at ``lo`` (x, y)."""
+    from scipy import ndimage
+
+    ij = np.floor((xyz[:, :2] - lo) / cell).astype(np.int64)
+    shape = tuple(ij.max(axis=0) + 1)
+    if shape[0] * shape[1] > 50_000_000:
+        raise ValueError(f"surface grid of {shape} cells of {cell} m is too large; use a larger cell")
+    zmin = np.full(shape, np.inf)
+    np.minimum.at(zmin, (ij[:, 0], ij[:, 1]), xyz[:, 2])
+    valid = np.isfinite(zmin)
+    zmin = _inpaint(np.where(valid, zmin, 0.0), valid)
+    surf = zmin
+    objects = np.zeros(shape, dtype=bool)
+    for r in range(1, int(math.ceil(window / cell)) + 1):
+        opened = open_disk(surf, r)
+        objects |= (surf - opened) > slope * r * cell
+        surf = opened
+    keep = valid & ~objects
+    if not keep.any():
+        return None
+    ground = _inpaint(np.where(keep, zmin, 0.0), keep)
+    gy, gx = np.gradient(ground, cell)
+    local_slope = np.hypot(gx, gy)
+    coords = ((xyz[:, :2] - lo) / cell - 0.5).T
+    return (ndimage.map_coordinates(ground, coords, order=1, mode="nearest"),
+            ndimage.map_coordinates(local_slope, coords, order=1, mode="nearest"))
+
+
+def surface_ground(xyz: np.ndarray, *, cell: float = 1.0, slope: float = 0.15, window: float = 24.0,
+                   threshold: float = 0.3, slope_scale: float = 1.5, phases: int = 3) -> np.ndarray:
+    """The ground as the points near the lowest smooth surface.
+
+    The minimum elevation per ``cell`` is opened with disks of growing radius
+    up to ``window`` (m, the largest building); a cell that drops by more than
+    ``slope`` times the radius is an object. The ground surface is
+    interpolated from the remaining cells. Where the grid starts decides which
+    points share a cell, and so moves the result (``bench/extract.py``, ISPRS
+    sample 11 over 9 grid starts: total error 8.3 to 9.3 % on one grid, 8.1 to
+    8.6 % with 3 x 3 phases): the surface is the mean of those found on
+    ``phases`` x ``phases`` grids shifted by 1/``phases`` of a cell in x and y.
+
+    Parameters
+    ----------
+    xyz : (N, 3) float array
+        Point coordinates in metres.
+    cell : float, optional
+        Edge of the grid cells, m.
+    slope : float, optional
+        Slope limit of the opening, m per m.
+    window : float, optional
+        Largest radius of the opening, m: the largest building.
+    threshold : float, optional
+        Height above the surface (m) still ground on flat terrain.
+    slope_scale : float, optional
+        Extra height allowed per unit of local slope, m per m.
+    phases : int, optional
+        Grids per axis, each shifted by 1/``phases`` of a cell (1: one grid).
+
+    Returns
+    -------
+    ground : (N,) bool array
+        Points within ``threshold + slope_scale * local slope`` above the surface.
+
+    Examples
+    --------
+    >>> xy = np.mgrid[0:10:0.5, 0:10:0.5].reshape(2, -1).T
+    >>> house = (np.abs(xy - 5) < 2).all(axis=1)
+    >>> ground = surface_ground(np.c_[xy, np.where(house, 3.0, 0.0)], window=6.0)
+    >>> bool(ground[~house].all()), bool(ground[house].any())
+    (True, False)
+    """
+    if not cell > 0 or not window > 0:
+        raise ValueError(f"surface cell and window must be positive, got {cell} and {window}")
+    if phases < 1:
+        raise ValueError(f"surface phases must be at least 1, got {phases}")
+    lo = xyz[:, :2].min(axis=0)
+    zg = np.zeros(len(xyz))
+    sg = np.zeros(len(xyz))
+    found = 0
+    for a in range(phases):
+        for b in range(phases):
+            surface = _lowest_surface(xyz, lo - cell * np.array([a, b]) / phases, cell, slope, window)
+            if surface is not None:
+                zg += surface[0]
+                sg += surface[1]
+                found += 1
+    if found == 0:
+        return np.zeros(len(xyz), dtype=bool)
+    return xyz[:, 2] - zg / found <= threshold + slope_scale * sg / found
