@@ -36,6 +36,8 @@ from .params import SpaceParams
 
 FREE, DANGEROUS, ATTENTION_NEEDED, UNKNOWN = 0, 1, 2, 3
 STATUS_NAMES = ("free", "dangerous", "attention_needed", "unknown")
+# cells in the space grid at most: each holds a count, a fill and its sub-voxel bits in memory
+MAX_CELLS = 50_000_000
 
 
 @dataclass
@@ -53,10 +55,12 @@ class SpaceGrid:
         return self.status.shape
 
     def cell_bounds(self, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper corner of the cell at ``index`` (i, j, k)."""
         lo = self.origin + np.asarray(index) * self.cell
         return lo, lo + self.cell
 
     def tally(self) -> dict:
+        """Number of cells of each status, by name (:data:`STATUS_NAMES`)."""
         return {name: int((self.status == code).sum()) for code, name in enumerate(STATUS_NAMES)}
 
 
@@ -108,13 +112,23 @@ def classify_space(xyz: np.ndarray, origins: np.ndarray | None = None,
 
     Parameters
     ----------
-    xyz : (n, 3) float64, local metres.
-    origins : (s, 3) scanner origins in the same frame, or None.
-    params : SpaceParams
+    xyz : (N, 3) float array
+        Point coordinates in local metres.
+    origins : (S, 3) float array, optional
+        Scanner origins in the same frame; without them no cell is unknown by range.
+    params : SpaceParams, optional
+        The cell edge, the point counts and fill of the rules, the scanner's range; the
+        defaults are the paper's.
+
+    Returns
+    -------
+    grid : SpaceGrid
+        The cubes over the points and origins, one cell more on every side: per cell its
+        point count, the fraction of its sub-voxels that hold a point, and its status
+        (FREE, DANGEROUS, ATTENTION_NEEDED or UNKNOWN).
 
     Examples
     --------
-    >>> import numpy as np
     >>> wall = np.c_[np.zeros(5000), np.random.default_rng(0).uniform(0, 9, (5000, 2))]
     >>> g = classify_space(wall, origins=np.array([[5.0, 5.0, 1.0]]))
     >>> g.tally()["dangerous"], g.tally()["attention_needed"]
@@ -126,15 +140,28 @@ def classify_space(xyz: np.ndarray, origins: np.ndarray | None = None,
         raise ValueError(f"space classification needs an (n, 3) cloud with points, got shape {xyz.shape}")
     if not np.isfinite(xyz).all():
         raise ValueError("space classification: the cloud holds NaN or infinite coordinates")
+    o = None if origins is None or not len(origins) else np.asarray(origins, float).reshape(-1, 3)
+    lo, shape = _grid_over(xyz, o, p.cell)
+    count, fill = _count_and_fill_cells(xyz, lo, shape, p)
+    return SpaceGrid(lo, float(p.cell), count, fill, _status(count, fill, lo, o, p))
+
+
+def _grid_over(xyz, origins, cell):
+    """Origin and shape of the grid of ``cell`` cubes over the points and origins, one cell more
+    on every side."""
     lo, hi = bounds(xyz)
-    if origins is not None and len(origins):
-        o = np.asarray(origins, float).reshape(-1, 3)
-        lo, hi = np.minimum(lo, o.min(axis=0)), np.maximum(hi, o.max(axis=0))
-    lo = np.floor(lo / p.cell) * p.cell - p.cell
-    hi = np.floor(hi / p.cell) * p.cell + 2 * p.cell
-    shape = np.round((hi - lo) / p.cell).astype(np.int64)
-    if int(np.prod(shape)) > 50_000_000:
-        raise ValueError(f"space grid of {tuple(shape)} cells of {p.cell} m is too large; use a larger cell")
+    if origins is not None:
+        lo, hi = np.minimum(lo, origins.min(axis=0)), np.maximum(hi, origins.max(axis=0))
+    lo = np.floor(lo / cell) * cell - cell
+    hi = np.floor(hi / cell) * cell + 2 * cell
+    shape = np.round((hi - lo) / cell).astype(np.int64)
+    if int(np.prod(shape)) > MAX_CELLS:
+        raise ValueError(f"space grid of {tuple(shape)} cells of {cell} m is too large; use a larger cell")
+    return lo, shape
+
+
+def _count_and_fill_cells(xyz, lo, shape, p):
+    """Points per cell, and the fraction of its ``fill_divisions``^3 sub-voxels that hold one."""
     div = p.fill_divisions
     words = (div ** 3 + 63) // 64
     count = np.zeros(tuple(shape), dtype=np.int64)
@@ -142,10 +169,25 @@ def classify_space(xyz: np.ndarray, origins: np.ndarray | None = None,
     _count_and_fill(xyz, lo, float(p.cell), shape, div, count, bits)
     fill = np.empty(tuple(shape), dtype=np.float32)
     _fill(bits, div, fill)
-    del bits
+    return count, fill
 
+
+def _touches_free(free):
+    """Cells with a free neighbour across a face."""
+    touches = np.zeros_like(free)
+    for axis in range(3):
+        touches[tuple(slice(1, None) if a == axis else slice(None) for a in range(3))] |= \
+            free[tuple(slice(None, -1) if a == axis else slice(None) for a in range(3))]
+        touches[tuple(slice(None, -1) if a == axis else slice(None) for a in range(3))] |= \
+            free[tuple(slice(1, None) if a == axis else slice(None) for a in range(3))]
+    return touches
+
+
+def _status(count, fill, lo, origins, p):
+    """The status of each cell by the rules of the module docstring."""
+    shape = count.shape
     empty = count == 0
-    status = np.full(tuple(shape), DANGEROUS, dtype=np.uint8)
+    status = np.full(shape, DANGEROUS, dtype=np.uint8)
     status[empty] = FREE
     # under the terrain: empty cells below the lowest occupied cell of their column
     occupied_any = ~empty
@@ -153,23 +195,17 @@ def classify_space(xyz: np.ndarray, origins: np.ndarray | None = None,
     lowest = np.where(has, occupied_any.argmax(axis=2), 0)
     k = np.arange(shape[2])[None, None, :]
     status[empty & has[:, :, None] & (k < lowest[:, :, None])] = UNKNOWN
-    if origins is not None and len(origins):
+    if origins is not None:
         centres = [lo[a] + (np.arange(shape[a]) + 0.5) * p.cell for a in range(3)]
         cx, cy, cz = np.meshgrid(*centres, indexing="ij")
-        d2 = np.full(tuple(shape), np.inf)
-        for o in np.asarray(origins, float).reshape(-1, 3):
+        d2 = np.full(shape, np.inf)
+        for o in origins:
             d2 = np.minimum(d2, (cx - o[0]) ** 2 + (cy - o[1]) ** 2 + (cz - o[2]) ** 2)
         status[(status == FREE) & (d2 > (p.max_range / 2) ** 2)] = UNKNOWN
     # attention needed: touches a free cell across a face, few points, little volume filled
-    free = status == FREE
-    touches = np.zeros_like(free)
-    for axis in range(3):
-        touches[tuple(slice(1, None) if a == axis else slice(None) for a in range(3))] |= \
-            free[tuple(slice(None, -1) if a == axis else slice(None) for a in range(3))]
-        touches[tuple(slice(None, -1) if a == axis else slice(None) for a in range(3))] |= \
-            free[tuple(slice(1, None) if a == axis else slice(None) for a in range(3))]
-    attention = ~empty & touches & (count < p.attention_max_points) & (fill <= p.attention_max_fill)
+    attention = (~empty & _touches_free(status == FREE) & (count < p.attention_max_points)
+                 & (fill <= p.attention_max_fill))
     status[attention] = ATTENTION_NEEDED
     # occupied but too few points to be dangerous: something small is there
     status[~empty & ~attention & (count <= p.dangerous_points)] = ATTENTION_NEEDED
-    return SpaceGrid(lo, float(p.cell), count, fill, status)
+    return status

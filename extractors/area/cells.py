@@ -29,7 +29,7 @@ from ..pointcloud import ASPRS_BUILDING, ASPRS_GROUND, ASPRS_OTHER, ASPRS_VEGETA
 # cell classes, in this order on the cell grids
 C_NONE, C_GROUND, C_BUILDING, C_VEGETATION, C_OTHER = 0, 1, 2, 3, 4
 CELL_TO_ASPRS = np.array([ASPRS_OTHER, ASPRS_GROUND, ASPRS_BUILDING, ASPRS_VEGETATION, ASPRS_OTHER], dtype=np.uint8)
-# cells in the area grid at most: larger grids are a sign of wrong units or a tiny cell
+# cells in the area grid at most: each holds its histogram figures and class in memory
 MAX_CELLS = 200_000_000
 
 
