@@ -66,7 +66,7 @@ def _correct(cls, checked, offsets, weak_majority):
     return out, resolved
 
 
-def coarse_classes(p, xyz, normals, dirs, rough, rest, flats, shapes):
+def _coarse_classes(p, xyz, normals, dirs, rough, rest, flats, shapes):
     """Per coarser grid: the flat cell index of each point and the class of each checked cell
     (C_NONE for the unchecked)."""
     out = []
@@ -76,7 +76,7 @@ def coarse_classes(p, xyz, normals, dirs, rough, rest, flats, shapes):
     return out
 
 
-def point_classes(n, rest, flat, corrected, resolved, coarse):
+def _point_classes(n, rest, flat, corrected, resolved, coarse):
     """Class of each point that is not ground: its cell's after correction; in a cell left without
     a class, the first coarser cell's that has one; else "other"."""
     point_cls = np.full(n, C_OTHER, dtype=np.uint8)

@@ -53,7 +53,7 @@ def _near_ground(gnorm, offsets):
     return near_unit, has_ground
 
 
-def extend_ground(cell_grid, flat, ground, up, rest, offsets, p):
+def _extend_ground(cell_grid, flat, ground, up, rest, offsets, p):
     """Points of building cells that become ground, and the ground points per cell.
 
     Parameters

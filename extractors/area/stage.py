@@ -17,9 +17,9 @@ from ..grid import bounds
 from ..ground import connected_to, ground_seed, grow_ground, surface_ground
 from ..params import AreaParams
 from .cells import C_BUILDING, C_GROUND, C_NONE, C_OTHER, C_VEGETATION, CELL_TO_ASPRS, _cell_index, _classify_cells
-from .correction import WEAK_MAJORITY, _correct, _neighbour_offsets, coarse_classes, point_classes
+from .correction import WEAK_MAJORITY, _coarse_classes, _correct, _neighbour_offsets, _point_classes
 from .directions import _upward, bin_normals, bin_normals_both
-from .extension import extend_ground
+from .extension import _extend_ground
 
 
 @dataclass
@@ -148,12 +148,12 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     cls, checked, scattered = _classify_cells(p, xyz, normals, dirs, rough, rest, flat, int(np.prod(shape)))
     cell_grid = cls.reshape(shape)
     offsets = _neighbour_offsets(2 if p.grid == "2d" else 3)
-    extended, gcount = extend_ground(cell_grid, flat, ground, up, rest, offsets, p)
+    extended, gcount = _extend_ground(cell_grid, flat, ground, up, rest, offsets, p)
     corrected, resolved = _correct(cell_grid, checked.reshape(shape), offsets, WEAK_MAJORITY)
     # cells too sparse to check, with no checked neighbour either (far from the scanner): the
     # same tests on cells twice and four times as large
-    coarse = coarse_classes(p, xyz, normals, dirs, rough, rest, flats[1:], shapes[1:])
-    point_cls = point_classes(n, rest, flat, corrected, resolved, coarse)
+    coarse = _coarse_classes(p, xyz, normals, dirs, rough, rest, flats[1:], shapes[1:])
+    point_cls = _point_classes(n, rest, flat, corrected, resolved, coarse)
     point_cls[ground | extended] = C_GROUND
     cell_final = corrected.copy()
     cell_final[(gcount > 0) & (corrected == C_NONE)] = C_GROUND

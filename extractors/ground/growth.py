@@ -16,7 +16,7 @@ import numba as nb
 import numpy as np
 
 from ..grid import gather_rows
-from ..segment.grow import _link_voxels, _roots, point_components, smooth_link, voxelise
+from ..segment.grow import _link_voxels, _roots, _smooth_link, point_components, voxelise
 
 
 @nb.njit(cache=True)
@@ -125,7 +125,7 @@ def grow_ground(xyz: np.ndarray, up_normals: np.ndarray, seed_mask: np.ndarray, 
     _voxel_means(pts, nrm, vox.begin, vox.end, cv, nv)
     # voxels up to two apart are visited: the link distance cannot exceed that reach
     parent = np.arange(nvox, dtype=np.int64)
-    _link_voxels(vox, smooth_link(cv, nv, min(link, 2 * voxel), agree_deg, step), parent, 2)
+    _link_voxels(vox, _smooth_link(cv, nv, min(link, 2 * voxel), agree_deg, step), parent, 2)
     root = _roots(parent)
     _grown(idx, vox.begin, vox.end, root, seed_mask, nrm, nv, math.cos(math.radians(2 * agree_deg)), out)
     return out

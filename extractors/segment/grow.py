@@ -61,13 +61,13 @@ class VoxelLink(NamedTuple):
     step: float
 
 
-def close_link(pts: np.ndarray, distance: float, voxel: float) -> VoxelLink:
+def _close_link(pts: np.ndarray, distance: float, voxel: float) -> VoxelLink:
     """Voxels linked by a pair of points closer than ``distance``."""
     none = np.zeros((1, 3))
     return VoxelLink(CLOSE, pts, distance * distance, voxel * voxel, none, none, 0.0, 0.0)
 
 
-def smooth_link(centroids: np.ndarray, normals: np.ndarray, link: float, agree_deg: float, step: float) -> VoxelLink:
+def _smooth_link(centroids: np.ndarray, normals: np.ndarray, link: float, agree_deg: float, step: float) -> VoxelLink:
     """Voxels linked as parts of one smooth surface (see :class:`VoxelLink`)."""
     return VoxelLink(SMOOTH, np.zeros((1, 3)), link * link, 0.0, centroids, normals,
                      math.cos(math.radians(agree_deg)), step)
@@ -272,7 +272,7 @@ def point_components(xyz: np.ndarray, distance: float) -> np.ndarray:
         return np.zeros(0, dtype=np.int64)
     voxel = distance / math.sqrt(3.0) * (1.0 - 1e-9)
     vox = voxelise(xyz, voxel)
-    link = close_link(gather_rows(xyz, vox.order), distance, voxel)
+    link = _close_link(gather_rows(xyz, vox.order), distance, voxel)
     parent = np.arange(len(vox.keys), dtype=np.int64)
     # touching voxels first: they join most of an object, so the costlier pairs two voxels
     # apart are then mostly in one component already and skipped

@@ -48,7 +48,7 @@ def _pillars(cls, bmin, bmax, obb_h, p):
     return out
 
 
-def check_shapes(cls, bmin, bmax, obb_h, p):
+def _check_shapes(cls, bmin, bmax, obb_h, p):
     """New classes of the segments after the shape check (``obb_h``: oriented half extents).
 
     A pillar's class comes first; blocks and lines become "other".

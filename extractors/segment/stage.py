@@ -30,7 +30,7 @@ from .grow import _roots, point_components
 from .heaps import _settle_heaps, _split_off, _standing_in_rubble
 from .measure import COUNT, HEAP, ROUGH, _group, _measure, _piece_stats, _regroup
 from .merge import _attach_fragments, _merge_boxes
-from .shapes import check_shapes
+from .shapes import _check_shapes
 from .walls import Layout, _join_walls
 
 
@@ -251,7 +251,7 @@ def segment(xyz: np.ndarray, codes: np.ndarray, params: SegmentParams | None = N
     if not g.fresh:
         g.measure()
     if g.m:
-        g.cls = check_shapes(g.cls, g.bmin, g.bmax, g.obb_h, p)
+        g.cls = _check_shapes(g.cls, g.bmin, g.bmax, g.obb_h, p)
     if g.m > 1 and p.fragment_reach > 0:
         _attach_small(g, p)
     return _result(g, codes, p)
