@@ -81,7 +81,7 @@ def grow_ground(xyz: np.ndarray, up_normals: np.ndarray, seed_mask: np.ndarray, 
     up_normals : (N, 3) float array
         Unit normals flipped to point up.
     seed_mask : (N,) bool array
-        The seed points (see :func:`ground_seed`).
+        The seed points (see :func:`extractors.ground.ground_seed`).
     voxel : float, optional
         Voxel edge, m.
     link : float, optional
