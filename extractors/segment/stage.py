@@ -67,18 +67,21 @@ class _Grouping:
     seg: np.ndarray
     cls: np.ndarray
     m: int
-    pieces: tuple          # bmin, bmax, rmin, rmax, sums of the pieces
+    pieces: tuple          # bmin, bmax, rmin, rmax, sums of the pieces (None once poles are split off)
+    # per segment: box, summed moments (columns of measure.py) and points
     bmin: np.ndarray = None
     bmax: np.ndarray = None
     sums: np.ndarray = None
-    centroid: np.ndarray = None
     count: np.ndarray = None
+    # per segment, from the points: centroid and oriented box
+    centroid: np.ndarray = None
     obb_c: np.ndarray = None
     obb_h: np.ndarray = None
     yaw: np.ndarray = None
     fresh: bool = False
 
     def group(self):
+        """The segments' boxes, sums and counts from their pieces'."""
         bmin0, bmax0, _, _, sums0 = self.pieces
         self.bmin, self.bmax, self.sums = _group(self.seg, self.m, bmin0, bmax0, sums0)
         self.count = self.sums[:, COUNT].astype(np.int64)
@@ -90,11 +93,13 @@ class _Grouping:
         self.group()
 
     def measure(self):
+        """Centroids and oriented boxes of the current segments."""
         self.centroid, self.count, self.obb_c, self.obb_h, self.yaw = _measure(
             self.xyz, self.raw, self.seg, self.m, self.bmin, self.bmax, self.sums)
         self.fresh = True
 
     def points_of(self, k):
+        """The points of segment ``k``."""
         return self.xyz[np.isin(self.raw, np.flatnonzero(self.seg == k))]
 
 
