@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 SSS    := $(VENV)/bin/sss
 STAMP  := $(VENV)/.installed
 
-.PHONY: install demo test lint bench serve ontology clean java
+.PHONY: install demo test test-fast lint bench serve ontology clean java
 
 install: $(STAMP)
 
@@ -36,6 +36,10 @@ demo: install
 
 test: install
 	$(PY) -m pytest -q
+
+# everything but the tests marked slow, e2e or data: under a minute
+test-fast: install
+	$(PY) -m pytest -q -m "not slow and not e2e and not data"
 
 lint: install
 	$(PY) -m ruff check .

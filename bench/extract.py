@@ -36,8 +36,6 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # the checkout's packages, installed or not
-
 from extractors.area import classify_area
 from extractors.evaluation import best_iou, class_scores, ground_errors, reference_mask
 from extractors.extract import ExtractParams, extract

@@ -25,15 +25,13 @@ from pathlib import Path
 
 import numpy as np
 
-# runs from a checkout without an install: the repository root and bench/ (timing.py) go on the path
+from extractors.preprocess import PreprocessParams, estimate_normals, radius_filter
+from extractors.synthetic import surface_sample, synthetic_scan
+
+from timing import best_of as timed  # bench/timing.py: the script's own folder is on the path
+from timing import interleaved
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
-
-from timing import best_of as timed  # noqa: E402 (after the path)
-from timing import interleaved  # noqa: E402 (after the path)
-
-from extractors.preprocess import PreprocessParams, estimate_normals, radius_filter  # noqa: E402 (after the path)
-from extractors.synthetic import surface_sample, synthetic_scan  # noqa: E402 (after the path)
 
 MEMORY_CHILD = """
 import resource, sys, time

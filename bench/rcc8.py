@@ -24,21 +24,15 @@ Last, the closure and consistency times are set beside GQR's
 from __future__ import annotations
 
 import argparse
-import sys
-from pathlib import Path
 
 import numpy as np
 
-# The benchmarks run from a checkout: the repository (for sss_kb) and bench/ (for timing) go on the path
-# before the imports that need them, hence E402.
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from sss_kb.qstrr import calculus as cal  # noqa: E402
-from sss_kb.qstrr.closure import algebraic_closure  # noqa: E402
-from sss_kb.qstrr.network import random_network  # noqa: E402
-from sss_kb.qstrr.search import solve  # noqa: E402
+from sss_kb.qstrr import calculus as cal
+from sss_kb.qstrr.closure import algebraic_closure
+from sss_kb.qstrr.network import random_network
+from sss_kb.qstrr.search import solve
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from timing import best_of  # noqa: E402
+from timing import best_of  # bench/timing.py: the script's own folder is on the path
 
 # GQR's times on the same kind of networks, closure at n = 500 and consistency at n = 200, taken with GQR's
 # own build: GQR is not on PyPI, so this script cannot run it beside SSS.

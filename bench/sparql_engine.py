@@ -11,15 +11,11 @@ from __future__ import annotations
 
 import argparse
 import random
-import sys
-from pathlib import Path
 
 import pyoxigraph as ox
 import rdflib
 
-# bench/ goes on the path before the import of its timing helper, hence E402.
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from timing import best_of  # noqa: E402
+from timing import best_of  # bench/timing.py: the script's own folder is on the path
 
 SSS = "https://w3id.org/sss/ontology#"
 DATA = "https://w3id.org/sss/data/"

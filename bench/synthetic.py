@@ -8,11 +8,7 @@ scales to benchmark-sized clouds.
 
 import argparse
 import resource
-import sys
 import time
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # the checkout's packages, installed or not
 
 from extractors.synthetic import synthetic_scan
 

@@ -82,8 +82,13 @@ def run_sss(*args, data=None, check=False, input=None, timeout=300) -> subproces
 
 
 # On CI the real scans must be there: a missing folder fails there instead of skipping.
-needs_data = pytest.mark.skipif(not SHARED_DATA.is_dir() and not os.environ.get("CI"),
-                                reason="../shared/data is not here (and this is not CI)")
+_skip_without_data = pytest.mark.skipif(not SHARED_DATA.is_dir() and not os.environ.get("CI"),
+                                        reason="../shared/data is not here (and this is not CI)")
+
+
+def needs_data(test):
+    """A test that reads the real scans of ``../shared/data``: marked ``data``, skipped off CI without them."""
+    return pytest.mark.data(_skip_without_data(test))
 
 
 @pytest.fixture(scope="session")

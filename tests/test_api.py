@@ -43,11 +43,14 @@ def bindings(resp):
     return [{k: v["value"] for k, v in b.items()} for b in doc["results"]["bindings"]]
 
 
+@pytest.mark.e2e
+@pytest.mark.slow
 def test_health(server):
     h = httpx.get(server + "/health").json()
     assert h["status"] == "ok" and h["ontology"] == VERSION_IRI and h["quads"] > 2000
 
 
+@pytest.mark.e2e
 def test_sparql_protocol_get_post_and_form(server):
     q = SPARQL_PREFIXES + "SELECT ?b WHERE { ?b sss:hasDamageLevel sss:Collapsed }"
     got = bindings(httpx.get(server + "/sparql", params={"query": q}))
@@ -65,6 +68,7 @@ def test_sparql_protocol_get_post_and_form(server):
     assert len(rdflib.Graph().parse(data=construct.text, format="turtle")) == 5
 
 
+@pytest.mark.e2e
 def test_bad_requests_are_refused_with_a_reason(server):
     r = httpx.get(server + "/sparql", params={"query": "SELECT ?x WHERE { ?x"})
     assert r.status_code == 400 and "SPARQL syntax error" in r.text
@@ -76,6 +80,7 @@ def test_bad_requests_are_refused_with_a_reason(server):
     assert r.status_code == 413 and "limit" in r.text
 
 
+@pytest.mark.e2e
 def test_ingest_is_all_or_nothing_and_update_works(server):
     before = httpx.get(server + "/health").json()["quads"]
     r = httpx.post(server + "/graphs", content=SCENE + "data:b10 a ", headers={"content-type": "text/turtle"})
@@ -99,6 +104,7 @@ def test_ingest_is_all_or_nothing_and_update_works(server):
     assert httpx.post(server + "/update", data={"update": "INSERT DATA {"}).status_code == 400
 
 
+@pytest.mark.e2e
 def test_ontology_and_export_endpoints(server):
     r = httpx.get(server + "/ontology")
     assert r.headers["content-type"] == "application/rdf+xml"
@@ -108,6 +114,7 @@ def test_ontology_and_export_endpoints(server):
     assert httpx.get(server + "/export", params={"format": "docx"}).status_code == 400
 
 
+@pytest.mark.e2e
 def test_same_answers_as_a_real_oxigraph_server(server, oxigraph_server):
     """Our export loads into a stock Oxigraph server, and both endpoints answer the demo questions alike."""
     nq = httpx.get(server + "/export", params={"format": "nq"})
@@ -121,6 +128,8 @@ def test_same_answers_as_a_real_oxigraph_server(server, oxigraph_server):
         assert ours == theirs and ours
 
 
+@pytest.mark.e2e
+@pytest.mark.slow
 def test_consistency_endpoint_names_individuals(server):
     r = httpx.post(server + "/update", data={"update": SPARQL_PREFIXES +
                    "INSERT DATA { GRAPH <https://example.org/manual> { data:b9 sss:DC data:building-1 . "
@@ -133,6 +142,7 @@ def test_consistency_endpoint_names_individuals(server):
     assert httpx.post(server + "/ontology/check", timeout=300).json()["consistent"] is True
 
 
+@pytest.mark.e2e
 def test_rcc8_consistency_endpoint_names_the_conflicting_facts(server):
     conflict = (SPARQL_PREFIXES + "INSERT DATA { GRAPH <https://example.org/manual> { "
                 "data:area-a a sss:SpatialConcept . "

@@ -80,6 +80,7 @@ def test_ground_seed_is_the_ground_under_a_wide_roof():
     assert abs(d) < 0.1 and n[2] > 0.999
 
 
+@pytest.mark.slow
 def test_surface_ground_keeps_the_hillside_and_drops_a_house():
     rng = np.random.default_rng(4)
     xy = rng.uniform(0, 100, (60000, 2))
@@ -122,6 +123,7 @@ def test_open_disk_matches_scipy_where_the_disk_fits():
         assert np.array_equal(open_disk(z, r), ndimage.grey_opening(z, footprint=_disk(r)))
 
 
+@pytest.mark.slow
 def test_surface_ground_hardly_depends_on_where_the_grid_starts():
     # cropping the west edge moves where every cell starts; averaging the surface over shifted
     # grids (phases) is what keeps the labels from following the grid

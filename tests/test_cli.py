@@ -34,12 +34,14 @@ def test_help_covers_the_commands_of_the_readme():
     assert {"kb load", "query", "extract", "rcc8 relate", "consistency", "serve", "scene synth"} <= names
 
 
+@pytest.mark.e2e
 @pytest.mark.parametrize("args", _all_commands(), ids=lambda c: " ".join(c) or "sss")
 def test_every_command_has_help(args):
     p = run_sss(*args, "--help")
     assert p.returncode == 0 and "usage: sss" in p.stdout
 
 
+@pytest.mark.e2e
 def test_query_help_imports_no_numba():
     """The knowledge-base commands start without compiling (or even importing) the point-cloud kernels."""
     import subprocess
@@ -52,6 +54,8 @@ def test_query_help_imports_no_numba():
     assert p.stdout.strip().splitlines()[-1] == "[]"
 
 
+@pytest.mark.e2e
+@pytest.mark.slow
 def test_load_query_export(tmp_path):
     data = tmp_path / "kb"
     f = tmp_path / "scene.ttl"
@@ -73,6 +77,7 @@ def test_load_query_export(tmp_path):
     assert (rdflib.URIRef("https://w3id.org/sss/data/b1"), None, None) in g
 
 
+@pytest.mark.e2e
 def test_errors_exit_1_with_a_message(tmp_path):
     data = tmp_path / "kb"
     bad = tmp_path / "bad.ttl"
@@ -83,6 +88,7 @@ def test_errors_exit_1_with_a_message(tmp_path):
     assert p.returncode == 1 and "SPARQL syntax error" in p.stderr
 
 
+@pytest.mark.e2e
 def test_update_then_query(tmp_path):
     data = tmp_path / "kb"
     run_sss("update", "--prefixes", "INSERT DATA { data:v1 a sss:LiveVictim }", data=data, check=True)
@@ -91,6 +97,8 @@ def test_update_then_query(tmp_path):
     assert "https://w3id.org/sss/data/v1" in out
 
 
+@pytest.mark.e2e
+@pytest.mark.slow
 def test_ontology_check_with_conflicting_data_exits_1_and_names_both(tmp_path):
     f = tmp_path / "conflict.ttl"
     f.write_text(GOOD + "data:b2 a sss:SchoolBuilding .\ndata:b1 sss:DC data:b2 .\ndata:b1 sss:EC data:b2 .\n")
@@ -100,6 +108,8 @@ def test_ontology_check_with_conflicting_data_exits_1_and_names_both(tmp_path):
     assert "INCONSISTENT" in p.stdout
 
 
+@pytest.mark.e2e
+@pytest.mark.slow
 def test_ontology_check_passes_and_build_writes(tmp_path):
     p = run_sss("ontology", "check")
     assert p.returncode == 0, p.stdout + p.stderr
@@ -109,6 +119,8 @@ def test_ontology_check_passes_and_build_writes(tmp_path):
     assert len(rdflib.Graph().parse(out, format="xml")) > 1000
 
 
+@pytest.mark.e2e
+@pytest.mark.slow
 def test_demo_prints_answers_and_is_repeatable(tmp_path):
     data = tmp_path / "kb"
     p = run_sss("demo", data=data, check=True)

@@ -63,6 +63,7 @@ def test_model_relations_between_objects_cells_and_robots():
     assert not any("cell" in s and "cell" in o for s, o in rel), "cells are not related to cells by default"
 
 
+@pytest.mark.slow
 def test_model_relations_are_consistent_in_the_knowledge_base(extracted_scan):
     """On a real extraction: the whole network (DC where nothing is stored) is closed as computed,
     and the relations asserted both ways in a knowledge base pass the check."""
@@ -103,6 +104,7 @@ CONFLICT = SPARQL_PREFIXES + """INSERT DATA {
 }"""
 
 
+@pytest.mark.slow
 def test_a_conflict_added_by_hand_is_named_with_its_facts(demo_kb_fresh):
     """The issue's example: V NTPP B (computed), B DC A and V TPP A (by hand); HermiT sees nothing wrong."""
     demo_kb_fresh.update(CONFLICT)
@@ -128,6 +130,7 @@ def test_implied_dc_turns_a_missing_relation_into_a_conflict(demo_kb_fresh):
     assert any(f.implied for c in report.conflicts for f in c.facts)
 
 
+@pytest.mark.slow
 def test_owl_clash_goes_to_hermit_and_to_the_rcc8_check(demo_kb_fresh):
     demo_kb_fresh.update(SPARQL_PREFIXES
                          + "INSERT DATA { data:car-1 sss:PO data:tree-1 . data:car-1 sss:EC data:tree-1 . }")
@@ -137,6 +140,8 @@ def test_owl_clash_goes_to_hermit_and_to_the_rcc8_check(demo_kb_fresh):
     assert set(conflict.individuals) == {D + "car-1", D + "tree-1"}
 
 
+@pytest.mark.e2e
+@pytest.mark.slow
 def test_consistency_command(tmp_path):
     data = tmp_path / "kb"
     assert run_sss("demo", "--no-check", data=data).returncode == 0
@@ -151,6 +156,8 @@ def test_consistency_command(tmp_path):
     assert doc["ok"] is False and len(doc["rcc8"]["conflicts"]) == 1
 
 
+@pytest.mark.e2e
+@pytest.mark.slow
 def test_rcc8_relate_command_writes_rdf_and_a_csp_network(tmp_path):
     model = tmp_path / "model.json"
     small_model().to_json(model)

@@ -116,6 +116,7 @@ def test_parameters_overrides_and_profiles():
         ExtractParams.profile("underwater")
 
 
+@pytest.mark.slow
 def test_bad_clouds_are_refused():
     with pytest.raises(ValueError, match="empty"):
         extract(PointCloud(np.zeros((0, 3))))
@@ -194,6 +195,8 @@ def _png_size(path):
     return struct.unpack(">II", head[16:24])
 
 
+@pytest.mark.e2e
+@pytest.mark.slow
 def test_cli_extract_writes_model_labels_and_figures(tmp_path):
     scan_file = tmp_path / "scan.laz"
     run_sss("scene", "synth", "--out", scan_file, "--points", 300000, "--scanners", 2, check=True)
@@ -217,6 +220,7 @@ def test_cli_extract_writes_model_labels_and_figures(tmp_path):
         assert w > 400 and h > 400
 
 
+@pytest.mark.e2e
 def test_cli_extract_help_lists_every_parameter():
     r = run_sss("extract", "--help", check=True)
     p = ExtractParams()
@@ -225,6 +229,7 @@ def test_cli_extract_help_lists_every_parameter():
             assert f"--{group}-{name.replace('_', '-')}" in r.stdout
 
 
+@pytest.mark.e2e
 def test_cli_extract_bad_input(tmp_path):
     bad = tmp_path / "bad.xyz"
     bad.write_text("1 2 3\n4 5 nan\n")

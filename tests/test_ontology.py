@@ -135,6 +135,7 @@ def test_simple_property_rule_catches_a_chain_onto_a_super_property(merged):
     assert sub in ontology.non_simple_properties(g)
 
 
+@pytest.mark.slow
 def test_release_file_is_up_to_date_and_loads_in_owlready2(merged):
     release = ontology.default_release_path()
     assert release.is_file(), "run `sss ontology build`"
@@ -158,6 +159,7 @@ def test_build_writes_rdfxml_where_asked(tmp_path, merged):
     assert isomorphic(rdflib.Graph().parse(out, format="xml"), merged)
 
 
+@pytest.mark.slow
 def test_ontology_is_owl2_dl_and_consistent():
     report = check_ontology()
     assert report.in_owl2_dl is True, report.text()
@@ -174,6 +176,7 @@ def test_profile_checker_reports_violations(merged):
     assert any("non-simple" in v and "DisjointObjectProperties" in v for v in violations)
 
 
+@pytest.mark.slow
 def test_dc_and_ec_between_the_same_individuals_is_reported_by_name():
     data = rdflib.Graph()
     a, b = DATA["building-a"], DATA["building-b"]
@@ -189,6 +192,7 @@ def test_dc_and_ec_between_the_same_individuals_is_reported_by_name():
     assert str(a) in text and str(b) in text and "INCONSISTENT" in text
 
 
+@pytest.mark.slow
 def test_consistent_data_passes():
     data = rdflib.Graph()
     a, b = DATA["building-a"], DATA["ground-1"]
@@ -199,6 +203,7 @@ def test_consistent_data_passes():
     assert report.consistent is True and report.ok
 
 
+@pytest.mark.slow
 def test_disjoint_classes_clash_is_explained_by_name():
     data = rdflib.Graph()
     r = DATA["robot-x"]

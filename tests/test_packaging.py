@@ -17,6 +17,7 @@ def wheel(tmp_path_factory):
     return whl
 
 
+@pytest.mark.e2e
 def test_wheel_holds_the_data_files(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     for module in ("sss", "core", "hdm", "robot", "space", "rcc8", "usar"):
@@ -28,12 +29,14 @@ def test_wheel_holds_the_data_files(wheel):
     assert any(n.endswith("entry_points.txt") for n in names)
 
 
+@pytest.mark.e2e
 def test_wheel_holds_every_module(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     sources = {str(p.relative_to(ROOT)) for top in ("sss_kb", "extractors") for p in (ROOT / top).rglob("*.py")}
     assert sources and sources <= names, sorted(sources - names)
 
 
+@pytest.mark.e2e
 def test_installed_package_finds_its_files(wheel, tmp_path):
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)

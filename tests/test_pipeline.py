@@ -121,6 +121,7 @@ def test_bad_pipelines_name_the_problem(doc, message):
         load_pipeline(doc)
 
 
+@pytest.mark.e2e
 def test_bad_pipeline_files_name_the_file(tmp_path):
     with pytest.raises(PipelineError, match="nope.json: no such pipeline file"):
         load_pipeline(tmp_path / "nope.json")
@@ -139,6 +140,8 @@ def _extract(scan, out, *args):
     return r.stdout, json.loads(out.read_text())
 
 
+@pytest.mark.e2e
+@pytest.mark.slow
 def test_cli_pipeline_gives_the_model_of_the_same_flags(tmp_path):
     scan = tmp_path / "scan.laz"
     run_sss("scene", "synth", "--out", scan, "--points", 60000, "--seed", 3, "--scanners", 2, check=True)

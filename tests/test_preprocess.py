@@ -204,6 +204,7 @@ def test_every_point_is_searched_and_its_neighbourhood_lies_within_the_radius(se
     assert (r.neighbours[clear & (within == 1)] == 1).all()
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2 ** 31), st.integers(1, 400), st.integers(2, 40))
 def test_cell_tables_find_every_cell_and_its_26_neighbours(seed, n, span):

@@ -220,6 +220,8 @@ def test_csp_errors_name_the_line(text, message):
         parse_csp(text)
 
 
+@pytest.mark.e2e
+@pytest.mark.slow
 def test_rcc8_check_command(tmp_path):
     f = tmp_path / "nets.csp"
     f.write_text(ISSUE_EXAMPLE + "2 #chain\n0 1 ( NTPP )\n1 2 ( TPP NTPP )\n.\n")
@@ -235,6 +237,7 @@ def test_rcc8_check_command(tmp_path):
     assert p.returncode == 1 and "bad.csp:2: unknown RCC8 base relation 'FOO'" in p.stderr
 
 
+@pytest.mark.e2e
 def test_qstrr_is_pure_maths_and_the_vocabulary_needs_no_kernels():
     """The RCC8 reasoner imports no RDF module, and the knowledge base's vocabulary names the relations
     without loading the reasoner's numba kernels."""

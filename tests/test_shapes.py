@@ -1,5 +1,6 @@
 """SHACL integrity shapes."""
 
+import pytest
 import rdflib
 from rdflib import Literal
 from rdflib.namespace import RDF, XSD
@@ -11,10 +12,12 @@ from sss_kb.vocab import SSS
 DATA = rdflib.Namespace("https://w3id.org/sss/data/")
 
 
+@pytest.mark.slow
 def test_demo_scene_conforms():
     assert validate(rdflib.Graph().parse(demo_scene_path())) == []
 
 
+@pytest.mark.slow
 def test_broken_facts_are_reported_with_their_focus():
     g = rdflib.Graph()
     box, cell, robot, school = DATA["box"], DATA["cell"], DATA["ugv"], DATA["school"]

@@ -114,6 +114,7 @@ def test_persists_in_a_directory(tmp_path):
         assert kb.ensure_ontology() is False
 
 
+@pytest.mark.e2e
 def test_a_second_writer_gets_a_clear_message(tmp_path):
     import subprocess
     import sys

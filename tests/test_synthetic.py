@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 from conftest import run_sss
 
 from extractors.io import read_cloud, write_las
@@ -49,6 +50,8 @@ def test_ground_truth_round_trips_through_las(small_scan, tmp_path):
     assert np.abs(r.world - small_scan.cloud.world).max() < 0.001
 
 
+@pytest.mark.e2e
+@pytest.mark.slow
 def test_cli_synth_then_preprocess(tmp_path):
     out = tmp_path / "scene.laz"
     p = run_sss("scene", "synth", "--out", out, "--points", 60000, "--seed", 3, "--scanners", 2, check=True)
