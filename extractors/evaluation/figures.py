@@ -261,6 +261,20 @@ def write_figures(directory, extraction, codes_2d: np.ndarray, codes_3d: np.ndar
     See Also
     --------
     write_extraction_figures : the same, with the area classes on the other grid computed.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from extractors.extract import extract
+    >>> from extractors.pointcloud import PointCloud
+    >>> rng = np.random.default_rng(0)
+    >>> ex = extract(PointCloud(np.c_[rng.uniform(0, 10, (2000, 2)), rng.normal(0, 0.005, 2000)]))
+    >>> flat_2d = np.full(len(ex.xyz), ASPRS_GROUND)   # a flat ground is ground on the 2D grid too
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     files = write_figures(tmp, ex, flat_2d, ex.area.codes)
+    ...     [f.name for f in files]
+    ['space_top.png', 'area_top.png', 'segments_top.png',
+     'space_perspective.png', 'area_perspective.png', 'segments_perspective.png']
     """
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
@@ -290,6 +304,18 @@ def write_extraction_figures(directory, extraction) -> list[Path]:
     -------
     files : list of Path
         The six files written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from extractors.extract import extract
+    >>> from extractors.pointcloud import PointCloud
+    >>> rng = np.random.default_rng(0)
+    >>> ex = extract(PointCloud(np.c_[rng.uniform(0, 10, (2000, 2)), rng.normal(0, 0.005, 2000)]))
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     files = write_extraction_figures(Path(tmp) / "figures", ex)
+    ...     len(files), all(f.read_bytes()[:4] == b"\\x89PNG" for f in files)
+    (6, True)
     """
     from dataclasses import replace
 

@@ -98,6 +98,11 @@ def map_now(arrays) -> None:
     arrays : iterable of C-contiguous ndarrays
         The arrays to map. Their contents are not kept: a byte a page may be zeroed.
 
+    Returns
+    -------
+    None
+        The arrays are mapped in place.
+
     Examples
     --------
     >>> import numpy as np

@@ -154,6 +154,11 @@ def pack_cells(xyz, origin, fine, shift, bits, out):
     out : (n,) int64 array
         Receives ``(key >> shift) << bits | index``.
 
+    Returns
+    -------
+    None
+        The values are written into ``out``.
+
     Examples
     --------
     >>> import numpy as np

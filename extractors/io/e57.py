@@ -12,7 +12,35 @@ from .offset import split_offset
 
 
 def read_e57(path: Path) -> tuple[PointCloud, float]:
-    """The E57 reader behind :func:`~extractors.io.read_cloud`: every scan in world coordinates, 1.0."""
+    """The E57 reader behind :func:`~extractors.io.read_cloud`: every scan in world coordinates, 1.0.
+
+    Each scan's points are moved by the scan's pose into world coordinates;
+    the scan's number becomes the points' scanner index and its pose's
+    translation the scanner's origin.
+
+    Parameters
+    ----------
+    path : Path
+        The .e57 file.
+
+    Returns
+    -------
+    cloud : PointCloud
+        Local coordinates and a round offset, the scanner index and origins,
+        and the intensity scaled to 0..65535 when every scan has one.
+    metres_per_unit : float
+        1.0: E57 coordinates are metres.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> cloud = PointCloud(np.array([[1.0, 0, 0], [0, 1, 0], [9, 0, 0]]), offset=[500000.0, 0, 0],
+    ...                    scanner_origins=[[0, 0, 0], [10, 0, 0]], scanner_index=np.array([0, 0, 1], np.uint16))
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     back, metres_per_unit = read_e57(write_e57(cloud, Path(tmp) / "two-scans.e57"))
+    >>> back.world.tolist(), back.scanner_index.tolist(), metres_per_unit
+    ([[500001.0, 0.0, 0.0], [500000.0, 1.0, 0.0], [500009.0, 0.0, 0.0]], [0, 0, 1], 1.0)
+    """
     import pye57
 
     e57 = pye57.E57(str(path))

@@ -40,7 +40,38 @@ def _sss_records(header, offset: np.ndarray) -> tuple[np.ndarray | None, dict | 
 
 
 def read_las(path: Path) -> tuple[PointCloud, float]:
-    """The LAS/LAZ reader behind :func:`~extractors.io.read_cloud`: the cloud in file units, metres per unit."""
+    """The LAS/LAZ reader behind :func:`~extractors.io.read_cloud`: the cloud in file units, metres per unit.
+
+    The file's offset is kept as the cloud's offset. Normals and instance ids
+    come from the extra dimensions :func:`write_las` writes, the scanner
+    origins and the processing record from its SSS VLRs; other extra
+    dimensions go to ``cloud.extra``.
+
+    Parameters
+    ----------
+    path : Path
+        The .las or .laz file.
+
+    Returns
+    -------
+    cloud : PointCloud
+        Local coordinates in the file's units, the offset, and the attributes
+        the file holds (intensity, classes, colours, normals, instance ids,
+        scanners, CRS, processing record).
+    metres_per_unit : float
+        Metres per linear unit of the file's CRS (0.3048 for feet); 1.0 when
+        the file names no CRS.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> cloud = PointCloud(np.array([[0.0, 0, 0], [1.5, 2, 3]]), offset=[500000.0, 5400000.0, 100.0],
+    ...                    intensity=np.array([10, 20], np.uint16))
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     back, metres_per_unit = read_las(write_las(cloud, Path(tmp) / "two.las", classification=np.array([2, 6])))
+    >>> back.world[1].tolist(), back.intensity.tolist(), back.classification.tolist(), metres_per_unit
+    ([500001.5, 5400002.0, 103.0], [10, 20], [2, 6], 1.0)
+    """
     import laspy
 
     try:

@@ -12,7 +12,35 @@ from .offset import split_offset
 
 
 def read_ply(path: Path) -> tuple[PointCloud, float]:
-    """The PLY reader behind :func:`~extractors.io.read_cloud`: the cloud (PLY carries no unit), 1.0."""
+    """The PLY reader behind :func:`~extractors.io.read_cloud`: the cloud (PLY carries no unit), 1.0.
+
+    The vertices need x, y, z; normals (nx, ny, nz), colours, classification,
+    instance and intensity are read when present. The offset comes from the
+    ``sss_offset`` comment that :func:`write_ply` writes, else it is split off
+    the coordinates.
+
+    Parameters
+    ----------
+    path : Path
+        The .ply file (binary or ASCII).
+
+    Returns
+    -------
+    cloud : PointCloud
+        Local coordinates, the offset and the attributes the file holds.
+    metres_per_unit : float
+        1.0: the coordinates are taken as metres.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> cloud = PointCloud(np.array([[0.0, 0, 0], [1.5, 2, 3]]), offset=[500000.0, 5400000.0, 100.0],
+    ...                    normals=np.array([[0, 0, 1], [0, 0, 1]], np.float32))
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     back, metres_per_unit = read_ply(write_ply(cloud, Path(tmp) / "two.ply", binary=False))
+    >>> back.offset.tolist(), back.xyz[1].tolist(), back.normals.dtype, metres_per_unit
+    ([500000.0, 5400000.0, 100.0], [1.5, 2.0, 3.0], dtype('float32'), 1.0)
+    """
     from plyfile import PlyData
 
     ply = PlyData.read(str(path))

@@ -15,7 +15,34 @@ def read_text(path: Path) -> tuple[PointCloud, float]:
 
     XYZ is ``x y z [i] [r g b]`` per line; PTS is a line with the point
     count, then ``x y z i r g b`` per line. Columns are split by commas or
-    spaces; lines starting with ``#`` are comments.
+    spaces; lines starting with ``#`` are comments. A PTS intensity
+    (-2048..2047) is moved up by 2048.
+
+    Parameters
+    ----------
+    path : Path
+        The .xyz, .txt or .pts file; a .pts suffix, or a first line that is a
+        number followed by point lines, means PTS.
+
+    Returns
+    -------
+    cloud : PointCloud
+        Local coordinates and a round offset, with the intensity (4 or 7
+        columns) and colours (6 or 7 columns) the file holds.
+    metres_per_unit : float
+        1.0: the coordinates are taken as metres.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = Path(tmp) / "two.pts"
+    ...     _ = path.write_text("2\\n500000.5 5400000 100 -48 255 0 0\\n500001 5400001 101 952 0 255 0\\n")
+    ...     cloud, metres_per_unit = read_text(path)
+    >>> cloud.offset.tolist(), cloud.xyz.tolist(), metres_per_unit
+    ([500000.0, 5400000.0, 100.0], [[0.5, 0.0, 0.0], [1.0, 1.0, 1.0]], 1.0)
+    >>> cloud.intensity.tolist(), cloud.rgb.tolist()
+    ([2000, 3000], [[255, 0, 0], [0, 255, 0]])
     """
     text = path.read_text(encoding="utf-8", errors="strict")
     lines = text.splitlines()

@@ -253,6 +253,18 @@ def synthetic_scan(points: int = 1_000_000, seed: int = 0, size: float = 150.0, 
 def write_ground_truth(scan: SyntheticScan, path) -> None:
     """Write the scan's ground truth (:meth:`SyntheticScan.ground_truth`) as indented JSON.
 
+    Parameters
+    ----------
+    scan : SyntheticScan
+        The scan whose scene, scanner and generator parameters are written.
+    path : str or path-like
+        The JSON file (its folder must exist).
+
+    Returns
+    -------
+    None
+        The file is written.
+
     Examples
     --------
     >>> import tempfile

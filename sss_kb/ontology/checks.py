@@ -37,7 +37,25 @@ _ENTITY_TYPES = (OWL.Class, OWL.ObjectProperty, OWL.DatatypeProperty, OWL.Annota
 
 
 def check_module_headers(modules: dict[str, Graph]) -> list[Finding]:
-    """Each module has one owl:Ontology with a stable IRI, a dated version IRI, title, description, licence."""
+    """Each module has one owl:Ontology with a stable IRI, a dated version IRI, title, description, licence.
+
+    Parameters
+    ----------
+    modules : dict of str to rdflib.Graph
+        Parsed modules by short name (:func:`~sss_kb.ontology.modules.load_modules`).
+
+    Returns
+    -------
+    findings : list of Finding
+        One per missing or wrong header item; empty when every header is complete.
+
+    Examples
+    --------
+    >>> check_module_headers(load_modules())
+    []
+    >>> [str(f) for f in check_module_headers({"rcc8": Graph()})]
+    ['[header] rcc8.ttl must declare exactly one owl:Ontology <https://w3id.org/sss/ontology/rcc8>, found []']
+    """
     findings = []
     for name, g in modules.items():
         onts = list(g.subjects(RDF.type, OWL.Ontology))
@@ -56,7 +74,26 @@ def check_module_headers(modules: dict[str, Graph]) -> list[Finding]:
 
 
 def check_annotations(graph: Graph) -> list[Finding]:
-    """Every declared class and property (external ones included) has a label, a skos and an IAO definition."""
+    """Every declared class and property (external ones included) has a label, a skos and an IAO definition.
+
+    Parameters
+    ----------
+    graph : rdflib.Graph
+        The ontology, usually all modules merged (:func:`~sss_kb.ontology.modules.merged_graph`).
+
+    Returns
+    -------
+    findings : list of Finding
+        One per missing annotation of a named class or property.
+
+    Examples
+    --------
+    >>> g = Graph().parse(format="turtle", data="@prefix owl: <http://www.w3.org/2002/07/owl#> . "
+    ...     "@prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> . "
+    ...     "<urn:ex:Room> a owl:Class ; rdfs:label 'room'@en .")
+    >>> [str(f) for f in check_annotations(g)]
+    ['[annotation] urn:ex:Room has no skos:definition', '[annotation] urn:ex:Room has no obo:IAO_0000115']
+    """
     findings = []
     for t in _ENTITY_TYPES:
         for e in set(graph.subjects(RDF.type, t)):
@@ -74,6 +111,16 @@ def non_simple_properties(graph: Graph) -> set[URIRef]:
 
     A property is non-simple when it is transitive, is the super-property of a
     property chain, or has a non-simple sub-property (inverses count both ways).
+
+    Parameters
+    ----------
+    graph : rdflib.Graph
+        The ontology, with any data.
+
+    Returns
+    -------
+    properties : set of rdflib.URIRef
+        The non-simple properties (blank nodes left out).
 
     Examples
     --------
@@ -168,7 +215,24 @@ def check_simple_properties(graph: Graph) -> list[Finding]:
 
 
 def static_findings(modules: dict[str, Graph] | None = None) -> list[Finding]:
-    """Header, annotation and simple-property findings for the modules (read from ``ontology/`` when None)."""
+    """Header, annotation and simple-property findings for the ontology's modules.
+
+    Parameters
+    ----------
+    modules : dict of str to rdflib.Graph, optional
+        Parsed modules by short name, the top module included; read from ``ontology/`` when None.
+
+    Returns
+    -------
+    findings : list of Finding
+        Those of :func:`check_module_headers`, then of :func:`check_annotations` and
+        :func:`check_simple_properties` on the merged modules.
+
+    Examples
+    --------
+    >>> static_findings()
+    []
+    """
     modules = modules or load_modules()
     merged = merged_graph(modules)
     findings = check_module_headers(modules)
@@ -178,7 +242,26 @@ def static_findings(modules: dict[str, Graph] | None = None) -> list[Finding]:
 
 
 def entity_count(graph: Graph) -> dict[str, int]:
-    """How many classes, properties and named individuals the graph declares (for reports)."""
+    """How many classes, properties and named individuals the graph declares (for reports).
+
+    Parameters
+    ----------
+    graph : rdflib.Graph
+        The ontology, with any data.
+
+    Returns
+    -------
+    counts : dict of str to int
+        The number of named classes, object properties, datatype properties and named individuals.
+
+    Examples
+    --------
+    >>> g = Graph().parse(format="turtle", data="@prefix owl: <http://www.w3.org/2002/07/owl#> . "
+    ...     "<urn:ex:Room> a owl:Class . <urn:ex:inside> a owl:ObjectProperty . "
+    ...     "<urn:ex:room1> a owl:NamedIndividual, <urn:ex:Room> .")
+    >>> entity_count(g)
+    {'classes': 1, 'object properties': 1, 'datatype properties': 0, 'individuals': 1}
+    """
     return {
         "classes": len({c for c in graph.subjects(RDF.type, OWL.Class) if isinstance(c, URIRef)}),
         "object properties": len(set(graph.subjects(RDF.type, OWL.ObjectProperty))),
@@ -243,6 +326,22 @@ def check_ontology(data: Graph | None = None, *, reasoner: bool = True, profile:
     Returns
     -------
     report : CheckReport
+
+    Examples
+    --------
+    Without the Java reasoners only the static checks run:
+
+    >>> report = check_ontology(reasoner=False, profile=False)
+    >>> report.ok, report.consistent, report.in_owl2_dl
+    (True, None, None)
+
+    Data declaring NTPP transitive breaks the simple-property rule, for NTPP and its inverse NTPPi:
+
+    >>> data = Graph().parse(format="turtle", data="@prefix owl: <http://www.w3.org/2002/07/owl#> . "
+    ...     "<https://w3id.org/sss/ontology#NTPP> a owl:TransitiveProperty .")
+    >>> report = check_ontology(data, reasoner=False, profile=False)
+    >>> report.ok, [(f.check, f.subjects[0].split("#")[1]) for f in report.findings]
+    (False, [('simple-property', 'NTPP'), ('simple-property', 'NTPPi')])
     """
     report = CheckReport()
     try:
@@ -278,6 +377,32 @@ def data_graph_from_files(files) -> Graph:
     """The individuals of several RDF files in one graph; a missing or broken file raises LoadError.
 
     Each file's format is the one its suffix names (:mod:`sss_kb.formats`), else Turtle.
+
+    Parameters
+    ----------
+    files : iterable of str or Path
+        The RDF files to read.
+
+    Returns
+    -------
+    data : rdflib.Graph
+        The triples of all the files.
+
+    Raises
+    ------
+    sss_kb.store.LoadError
+        When a file is missing or cannot be parsed.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     ttl, nt = Path(tmp) / "rooms.ttl", Path(tmp) / "walls.nt"
+    ...     _ = ttl.write_text("<urn:ex:room1> a <urn:ex:Room> .")
+    ...     _ = nt.write_text("<urn:ex:wall1> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <urn:ex:Wall> .")
+    ...     data = data_graph_from_files([ttl, nt])
+    >>> sorted(str(s) for s in data.subjects())
+    ['urn:ex:room1', 'urn:ex:wall1']
     """
     from ..formats import rdf_format_for_suffix
     from ..store import LoadError

@@ -26,17 +26,55 @@ class OntologyError(ValueError):
 
 
 def ontology_dir() -> Path:
-    """The folder holding the Turtle modules and ``catalog-v001.xml``."""
+    """The folder holding the Turtle modules and ``catalog-v001.xml``.
+
+    Returns
+    -------
+    path : Path
+        The installed package data ``sss_kb.ontology_files`` (the ``ontology/`` folder of a checkout).
+
+    Examples
+    --------
+    >>> (ontology_dir() / "catalog-v001.xml").is_file()
+    True
+    """
     return Path(str(resources.files("sss_kb.ontology_files")))
 
 
 def module_path(name: str) -> Path:
-    """The Turtle file of the module ``name`` (``core``, ``rcc8``... or ``sss``, the top module)."""
+    """The Turtle file of a module.
+
+    Parameters
+    ----------
+    name : str
+        The module's short name: one of :data:`MODULES` (``core``, ``rcc8``...) or ``sss``, the top module.
+
+    Returns
+    -------
+    path : Path
+        ``<name>.ttl`` in :func:`ontology_dir`.
+
+    Examples
+    --------
+    >>> path = module_path("rcc8")
+    >>> path.name, path.is_file()
+    ('rcc8.ttl', True)
+    """
     return ontology_dir() / f"{name}.ttl"
 
 
 def module_iri(name: str) -> str:
-    """The ontology IRI of the module ``name``.
+    """The ontology IRI of a module.
+
+    Parameters
+    ----------
+    name : str
+        The module's short name, as for :func:`module_path`.
+
+    Returns
+    -------
+    iri : str
+        The top module's IRI is the ontology's; each other module's is that IRI followed by ``/<name>``.
 
     Examples
     --------
@@ -47,7 +85,7 @@ def module_iri(name: str) -> str:
 
 
 def parse_turtle_file(path: Path) -> Graph:
-    """Parse one Turtle file, turning a syntax error into an OntologyError with its line.
+    r"""Parse one Turtle file, turning a syntax error into an OntologyError with its line.
 
     Parameters
     ----------
@@ -57,6 +95,26 @@ def parse_turtle_file(path: Path) -> Graph:
     Returns
     -------
     graph : rdflib.Graph
+
+    Raises
+    ------
+    OntologyError
+        When the file is not valid Turtle; the message starts with ``<path>:<line>``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     good, bad = Path(tmp) / "good.ttl", Path(tmp) / "bad.ttl"
+    ...     _ = good.write_text("<urn:ex:room> <urn:ex:contains> <urn:ex:wall> .")
+    ...     _ = bad.write_text("<urn:ex:room> <urn:ex:contains> <urn:ex:wall> .\n<urn:ex:room> <urn:ex:contains> .")
+    ...     print(len(parse_turtle_file(good)))
+    ...     try:
+    ...         parse_turtle_file(bad)
+    ...     except OntologyError as err:
+    ...         print(str(err).startswith(f"{bad}:2: cannot parse Turtle"))
+    1
+    True
     """
     g = Graph()
     try:
@@ -76,7 +134,23 @@ def _line_of(exc: Exception) -> int | None:
 
 
 def load_modules() -> dict[str, Graph]:
-    """Every module, parsed, by short name (top module included)."""
+    """Every module, parsed, by short name (top module included).
+
+    Returns
+    -------
+    modules : dict of str to rdflib.Graph
+        The graph of each module of :data:`MODULES` and of the top module ``sss``.
+
+    Raises
+    ------
+    OntologyError
+        When a module is not valid Turtle.
+
+    Examples
+    --------
+    >>> sorted(load_modules())
+    ['core', 'hdm', 'rcc8', 'robot', 'space', 'sss', 'usar']
+    """
     return {name: parse_turtle_file(module_path(name)) for name in (TOP_MODULE, *MODULES)}
 
 

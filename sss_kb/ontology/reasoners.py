@@ -67,6 +67,17 @@ def hermit_is_consistent(graph: Graph) -> bool:
     ------
     ReasonerError
         When Java or HermiT fails for another reason.
+
+    Examples
+    --------
+    A room that is also a wall, when the two classes are disjoint:
+
+    >>> g = Graph().parse(format="turtle", data="@prefix owl: <http://www.w3.org/2002/07/owl#> . "
+    ...     "@prefix ex: <https://example.org/ns#> . "
+    ...     "ex:Room a owl:Class . ex:Wall a owl:Class ; owl:disjointWith ex:Room . "
+    ...     "ex:w1 a owl:NamedIndividual, ex:Room, ex:Wall .")
+    >>> hermit_is_consistent(g)
+    False
     """
     owlready2 = _owlready2()
     with tempfile.TemporaryDirectory(prefix="sss-hermit-") as tmp:
@@ -114,6 +125,16 @@ def pellet_explain(graph: Graph, *, timeout: float = 120.0) -> list[Explanation]
     Returns
     -------
     explanations : list of Explanation
+
+    Examples
+    --------
+    >>> g = Graph().parse(format="turtle", data="@prefix owl: <http://www.w3.org/2002/07/owl#> . "
+    ...     "@prefix ex: <https://example.org/ns#> . "
+    ...     "ex:Room a owl:Class . ex:Wall a owl:Class ; owl:disjointWith ex:Room . "
+    ...     "ex:w1 a owl:NamedIndividual, ex:Room, ex:Wall . ex:r1 a owl:NamedIndividual, ex:Room .")
+    >>> (why,) = pellet_explain(g)
+    >>> why.individuals, sorted(why.axioms)
+    (['https://example.org/ns#w1'], ['Room disjointWith Wall', 'w1 type Room', 'w1 type Wall'])
     """
     owlready2 = _owlready2()
     by_local: dict[str, set[str]] = {}
@@ -183,6 +204,16 @@ def owl2_dl_violations(graph_or_path: Graph | Path) -> list[str]:
     -------
     violations : list of str
         One line of the OWL API's report per violation.
+
+    Examples
+    --------
+    OWL 2 DL allows only simple properties to be irreflexive, and a transitive property is not simple:
+
+    >>> g = Graph().parse(format="turtle", data="@prefix owl: <http://www.w3.org/2002/07/owl#> . "
+    ...     "<https://example.org/ns#partOf> a owl:ObjectProperty, owl:TransitiveProperty, owl:IrreflexiveProperty .")
+    >>> violations = owl2_dl_violations(g)
+    >>> len(violations), "non-simple property" in violations[0]
+    (1, True)
     """
     with tempfile.TemporaryDirectory(prefix="sss-profile-") as tmp:
         if isinstance(graph_or_path, Graph):

@@ -10,7 +10,19 @@ RELEASE_NAME = "sss.owl"
 
 
 def default_release_path() -> Path:
-    """Where the release file lives: ``ontology/release/sss.owl``."""
+    """Where the release file lives: ``ontology/release/sss.owl``.
+
+    Returns
+    -------
+    path : Path
+        The release file in the ``release`` folder of :func:`~sss_kb.ontology.modules.ontology_dir`.
+
+    Examples
+    --------
+    >>> path = default_release_path()
+    >>> path.parent.name, path.name
+    ('release', 'sss.owl')
+    """
     return ontology_dir() / "release" / RELEASE_NAME
 
 
@@ -26,6 +38,17 @@ def build_release(out: Path | None = None) -> Path:
     -------
     path : Path
         The file written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from rdflib import Graph
+    >>> from rdflib.namespace import OWL, RDF
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = build_release(Path(tmp) / "sss.owl")
+    ...     g = Graph().parse(path, format="xml")
+    >>> path.name, len(list(g.subjects(RDF.type, OWL.Ontology))), len(list(g.objects(None, OWL.imports)))
+    ('sss.owl', 1, 0)
     """
     out = Path(out) if out else default_release_path()
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -94,7 +94,17 @@ def parse_relation(text: str) -> int:
 
 
 def relation_names(mask: int) -> list[str]:
-    """The base-relation names in ``mask``, in calculus order.
+    """The base-relation names in a relation, in calculus order.
+
+    Parameters
+    ----------
+    mask : int
+        The relation, a set of base relations (bit ``b`` for base relation ``b``).
+
+    Returns
+    -------
+    names : list of str
+        From DC, EC, PO, EQ, TPP, TPPi, NTPP, NTPPi; empty for the empty relation.
 
     Examples
     --------
@@ -105,7 +115,19 @@ def relation_names(mask: int) -> list[str]:
 
 
 def format_relation(mask: int, *, upper: bool = False) -> str:
-    """``"( DC EC )"``, the form CSP files use (``upper`` writes TPPI and NTPPI as GQR does).
+    """A relation written as CSP files write it: ``"( DC EC )"``.
+
+    Parameters
+    ----------
+    mask : int
+        The relation, a set of base relations.
+    upper : bool, optional
+        Write TPPi and NTPPi in upper case, TPPI and NTPPI, as GQR does.
+
+    Returns
+    -------
+    text : str
+        The base-relation names in calculus order, in brackets; ``"(  )"`` for the empty relation.
 
     Examples
     --------
@@ -160,6 +182,16 @@ SIZE = np.array([bin(r).count("1") for r in range(256)], dtype=np.uint8)   # bas
 def converse(mask: int) -> int:
     """The converse of a relation: the relation of b to a when ``mask`` is that of a to b.
 
+    Parameters
+    ----------
+    mask : int
+        The relation of a to b, a set of base relations.
+
+    Returns
+    -------
+    converse : int
+        The relation of b to a: TPP and NTPP become TPPi and NTPPi and back, the others stay.
+
     Examples
     --------
     >>> relation_names(converse(parse_relation("TPP NTPPi DC")))
@@ -170,6 +202,18 @@ def converse(mask: int) -> int:
 
 def compose(r: int, s: int) -> int:
     """The composition of two relations: what a to c can be when a ``r`` b and b ``s`` c.
+
+    Parameters
+    ----------
+    r : int
+        The relation of a to b.
+    s : int
+        The relation of b to c.
+
+    Returns
+    -------
+    composition : int
+        Every base relation that a to c can hold; the universal relation when nothing follows.
 
     Examples
     --------

@@ -253,6 +253,10 @@ def find_conflicts(facts: list[Fact], *, boxed: set[str] = frozenset(), implied_
                    max_conflicts: int = 10, short: Callable[[str], str] = _angle_brackets) -> ConflictSearch:
     """Decide a set of RCC8 facts; name a minimal set of facts for each conflict found.
 
+    Networks are decided per connected group of stated facts: groups share no
+    stated fact, and with implied DC between them one group's regions can be
+    placed far from another's, so the whole is consistent when every group is.
+
     Parameters
     ----------
     facts : list of Fact
@@ -270,9 +274,19 @@ def find_conflicts(facts: list[Fact], *, boxed: set[str] = frozenset(), implied_
     -------
     found : ConflictSearch
 
-    Networks are decided per connected group of stated facts: groups share no
-    stated fact, and with implied DC between them one group's regions can be
-    placed far from another's, so the whole is consistent when every group is.
+    Examples
+    --------
+    a TPP b and b TPP c hold together, but not with a DC c implied between boxed regions:
+
+    >>> from sss_kb.qstrr.calculus import BASE, TPP
+    >>> facts = [Fact("a", BASE[TPP], "b", (("stated", "g"),)), Fact("b", BASE[TPP], "c", (("stated", "g"),))]
+    >>> find_conflicts(facts).consistent
+    True
+    >>> found = find_conflicts(facts, boxed={"a", "b", "c"}, implied_dc=True)
+    >>> found.consistent, [f.implied for f in found.conflicts[0].facts]
+    (False, [False, False, True])
+    >>> print(found.conflicts[0].reason)
+    <a> TPP <b> and <b> TPP <c> leave only <a> {TPP NTPP} <c>, but <a> DC <c> is implied (no relation stored)
     """
     oracle = _Oracle(facts, boxed, implied_dc)
     found = ConflictSearch(consistent=True)

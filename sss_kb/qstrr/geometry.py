@@ -74,6 +74,28 @@ def box_pair_relations(a_min, a_max, b_min, b_max, eps: float = 1e-6) -> np.ndar
     """RCC8 relation of each box A[k] to box B[k], comparing bounds pair by pair within eps.
 
     Use :func:`box_relations` for a set of boxes: its relations are consistent with each other.
+
+    Parameters
+    ----------
+    a_min, a_max : (n, d) arrays, d = 2 or 3
+        Minima and maxima of the boxes A.
+    b_min, b_max : (n, d) arrays
+        Minima and maxima of the boxes B.
+    eps : float, optional
+        Tolerance in the boxes' unit (metres): bounds within eps are equal.
+
+    Returns
+    -------
+    rel : (n,) uint8 array
+        The base relation of A[k] to B[k], numbered as in :data:`~sss_kb.qstrr.relations.NAMES`.
+
+    Examples
+    --------
+    >>> from sss_kb.qstrr.relations import NAMES
+    >>> rel = box_pair_relations([[0, 0], [0, 0], [0, 0]], [[2, 2], [1, 1], [1, 1]],
+    ...                          [[1, 0], [0, 0], [1, 0]], [[3, 2], [2, 2], [2, 1]])
+    >>> [NAMES[r] for r in rel]
+    ['PO', 'TPP', 'EC']
     """
     a_min, a_max, b_min, b_max = (np.asarray(v, dtype=float) for v in (a_min, a_max, b_min, b_max))
     separated = ((a_max < b_min - eps) | (b_max < a_min - eps)).any(axis=1)
@@ -159,8 +181,28 @@ def box_relations(mins, maxs, *, eps: float = 1e-6):
 def voxelise(points, resolution: float, origin=None) -> np.ndarray:
     """The occupied voxels of a point set: unique (k, 3) integer cells of edge ``resolution``.
 
-    ``origin`` fixes the grid (default the world origin), so that the voxels of
-    different objects line up.
+    Parameters
+    ----------
+    points : (n, 3) float array
+        Point coordinates in metres.
+    resolution : float
+        The voxels' edge length in metres.
+    origin : (3,) float array, optional
+        The lowest corner of voxel ``(0, 0, 0)``; the world origin when None. Give the same origin
+        to the points of different objects so that their voxels line up.
+
+    Returns
+    -------
+    voxels : (k, 3) int64 array
+        The occupied voxels' integer indices, unique and sorted.
+
+    Examples
+    --------
+    >>> voxelise([[0.1, 0.1, 0.1], [0.2, 0.3, 0.1], [0.6, 0.1, 0.1]], 0.5)
+    array([[0, 0, 0],
+           [1, 0, 0]])
+    >>> voxelise([[0.1, 0.1, 0.1]], 0.5, origin=[0.2, 0.0, 0.0])
+    array([[-1, 0, 0]])
     """
     p = np.asarray(points, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3:
@@ -194,6 +236,24 @@ def voxel_relation(a, b) -> int:
     Interiors meet exactly when the sets share a voxel; the regions connect when
     a voxel of one shares a point with a voxel of the other; a part is
     tangential when one of its voxels shares a point with a voxel outside the whole.
+
+    Parameters
+    ----------
+    a, b : (k, 3) int arrays
+        The voxels of each region (as :func:`voxelise` gives them); at least one each.
+
+    Returns
+    -------
+    rel : int
+        The base relation of a to b, numbered as in :data:`~sss_kb.qstrr.relations.NAMES`.
+
+    Examples
+    --------
+    >>> from sss_kb.qstrr.relations import NAMES
+    >>> NAMES[voxel_relation([[0, 0, 0]], [[1, 1, 1]])], NAMES[voxel_relation([[0, 0, 0]], [[2, 0, 0]])]
+    ('EC', 'DC')
+    >>> NAMES[voxel_relation([[0, 0, 0]], [[0, 0, 0], [1, 0, 0]])]
+    'TPP'
     """
     a = np.asarray(a, dtype=np.int64).reshape(-1, 3)
     b = np.asarray(b, dtype=np.int64).reshape(-1, 3)
@@ -218,6 +278,25 @@ def voxel_relations(voxel_sets):
     """RCC8 relations between every pair of voxel regions that are not DC, as ``(i, j, rel)`` arrays.
 
     Only pairs whose voxel boxes meet are compared voxel by voxel.
+
+    Parameters
+    ----------
+    voxel_sets : sequence of (k, 3) int arrays
+        The voxels of each region (as :func:`voxelise` gives them); at least one per region.
+
+    Returns
+    -------
+    i, j, rel : arrays
+        For each pair of regions i < j that is not DC, the relation of region i to region j
+        (numbered as in :data:`~sss_kb.qstrr.relations.NAMES`), sorted by (i, j).
+
+    Examples
+    --------
+    >>> from sss_kb.qstrr.relations import NAMES
+    >>> room = [[x, y, z] for x in range(3) for y in range(3) for z in range(3)]
+    >>> i, j, r = voxel_relations([room, [[1, 1, 1]], [[3, 0, 0]], [[9, 9, 9]]])
+    >>> [(int(a), int(b), NAMES[c]) for a, b, c in zip(i, j, r)]
+    [(0, 1, 'NTPPi'), (0, 2, 'EC')]
     """
     sets = [np.asarray(v, dtype=np.int64).reshape(-1, 3) for v in voxel_sets]
     if any(len(v) == 0 for v in sets):

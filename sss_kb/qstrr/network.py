@@ -128,9 +128,44 @@ class Network:
 
 def random_network(n: int, degree: float, label_size: float | None, rng: np.random.Generator, name: str = "",
                    labels=None) -> Network:
-    """Renz and Nebel's A(n, d, l): each pair constrained with probability d / (n - 1), each base relation
-    in its label with probability l / 8 (an empty draw is drawn again); or, with ``labels`` (relation
-    masks, e.g. :data:`~sss_kb.qstrr.calculus.OUTSIDE_H8`), each label drawn from those."""
+    """A random RCC8 network of Renz and Nebel's model A(n, d, l).
+
+    Each pair is constrained with probability d / (n - 1), and each base relation
+    is in its label with probability l / 8 (an empty draw is drawn again); or,
+    with ``labels``, each label is drawn from those.
+
+    Parameters
+    ----------
+    n : int
+        The number of nodes, at least 2.
+    degree : float
+        d, the average number of constrained pairs per node.
+    label_size : float or None
+        l, the average number of base relations per label; unused with ``labels``.
+    rng : numpy.random.Generator
+        The source of randomness.
+    name : str, optional
+        The network's name, ``#name`` in CSP files.
+    labels : sequence of int, optional
+        The relation masks to draw labels from (e.g. :data:`~sss_kb.qstrr.calculus.OUTSIDE_H8`).
+
+    Returns
+    -------
+    net : Network
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> net = random_network(50, 4.0, 4.0, rng, name="#a")
+    >>> net.n, net.name, all(r != cal.EMPTY for _, _, r in net.constraints())
+    (50, '#a', True)
+
+    With d = n - 1 every pair is constrained; here every label lies outside H8:
+
+    >>> hard = random_network(20, 19.0, None, rng, labels=cal.OUTSIDE_H8)
+    >>> len(hard.constraints()), any(cal.IN_H8[r] for _, _, r in hard.constraints())
+    (190, False)
+    """
     if n < 2:
         raise ValueError("a random network needs at least two nodes")
     net = Network.universal(n, name)
@@ -219,7 +254,31 @@ def parse_csp(text: str, source: str = "<text>") -> list[Network]:
 
 
 def read_csp(path: str | Path) -> list[Network]:
-    """Every network in a CSP file (see :func:`parse_csp`)."""
+    r"""Every network in a CSP file (see :func:`parse_csp`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, in UTF-8.
+
+    Returns
+    -------
+    networks : list of Network
+
+    Raises
+    ------
+    CSPFormatError
+        Naming the file and line at fault.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = (Path(tmp) / "rooms.csp").write_text("1 #rooms\n0 1 ( TPP NTPP )\n.\n")
+    ...     (net,) = read_csp(Path(tmp) / "rooms.csp")
+    >>> net.name, [(i, j, cal.relation_names(r)) for i, j, r in net.constraints()]
+    ('#rooms', [(0, 1, ['TPP', 'NTPP'])])
+    """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -229,7 +288,30 @@ def read_csp(path: str | Path) -> list[Network]:
 
 
 def write_csp(networks, path: str | Path | None = None) -> str:
-    """The networks in the CSP format, also written to ``path`` when given."""
+    """The networks in the CSP format, also written to ``path`` when given.
+
+    Parameters
+    ----------
+    networks : iterable of Network
+        The networks, written one after the other.
+    path : str or Path, optional
+        The file to write (UTF-8, replaced).
+
+    Returns
+    -------
+    text : str
+        The networks in the CSP format.
+
+    Examples
+    --------
+    >>> net = Network.from_constraints(3, [(0, 1, cal.parse_relation("TPP")), (1, 2, cal.parse_relation("DC EC"))],
+    ...                                name="#rooms")
+    >>> print(write_csp([net]), end="")
+    2 #rooms
+    0 1 ( TPP )
+    1 2 ( DC EC )
+    .
+    """
     text = "".join(net.to_csp() for net in networks)
     if path is not None:
         Path(path).write_text(text, encoding="utf-8")

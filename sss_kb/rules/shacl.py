@@ -11,7 +11,19 @@ from rdflib.namespace import SH
 
 
 def shapes_path() -> Path:
-    """The installed ``rules/shapes.ttl``."""
+    """The installed ``rules/shapes.ttl``.
+
+    Returns
+    -------
+    path : Path
+        The Turtle file of the SSS integrity shapes.
+
+    Examples
+    --------
+    >>> path = shapes_path()
+    >>> path.name, path.is_file()
+    ('shapes.ttl', True)
+    """
     return Path(str(resources.files("sss_kb.rule_files"))) / "shapes.ttl"
 
 
@@ -44,6 +56,29 @@ def validate(data: Graph, ontology: Graph | None = None) -> list[Violation]:
     -------
     violations : list of Violation
         Sorted by focus node and path.
+
+    Examples
+    --------
+    >>> from rdflib import Namespace
+    >>> from sss_kb.vocab import SSS
+    >>> data = Graph().parse(format="turtle", data='''
+    ... @prefix sss: <https://w3id.org/sss/ontology#> .
+    ... @prefix data: <https://w3id.org/sss/data/> .
+    ... data:cell1 a sss:SpaceCell ; sss:hasSpaceStatus sss:Free .
+    ... data:cell2 a sss:SpaceCell .
+    ... data:box1 a sss:BoundingBox ; sss:minX 5e0 ; sss:minY 0e0 ; sss:minZ 0e0 ;
+    ...     sss:maxX 1e0 ; sss:maxY 1e0 ; sss:maxZ 1e0 .
+    ... ''')
+    >>> for violation in validate(data, ontology=Graph()):   # no subclasses to infer here
+    ...     print(violation)
+    https://w3id.org/sss/data/box1 https://w3id.org/sss/ontology#minX: minX must not exceed maxX
+    https://w3id.org/sss/data/cell2 https://w3id.org/sss/ontology#hasSpaceStatus: a space cell has exactly one
+    status: free, dangerous, attention needed or unknown
+    >>> item = Namespace("https://w3id.org/sss/data/")
+    >>> _ = data.add((item.cell2, SSS.hasSpaceStatus, SSS.Unknown))
+    >>> _ = data.remove((item.box1, None, None))
+    >>> validate(data, ontology=Graph())
+    []
     """
     import pyshacl
 

@@ -26,7 +26,29 @@ DEFAULT_DATA_DIR = "./sss-data"
 
 
 def data_dir_from_env(explicit: str | os.PathLike | None = None) -> Path:
-    """The knowledge base directory: ``explicit`` (``--data DIR``), else ``$SSS_DATA``, else ``./sss-data``."""
+    """The knowledge base directory: ``explicit`` (``--data DIR``), else ``$SSS_DATA``, else ``./sss-data``.
+
+    Parameters
+    ----------
+    explicit : str or path-like, optional
+        The directory given on the command line; an empty value counts as none.
+
+    Returns
+    -------
+    directory : Path
+        Where the store lives; it need not exist yet.
+
+    Examples
+    --------
+    >>> from unittest import mock
+    >>> with mock.patch.dict(os.environ, {"SSS_DATA": "/srv/sss-kb"}):
+    ...     data_dir_from_env("kb").as_posix(), data_dir_from_env().as_posix()
+    ('kb', '/srv/sss-kb')
+    >>> with mock.patch.dict(os.environ):
+    ...     _ = os.environ.pop("SSS_DATA", None)
+    ...     data_dir_from_env().as_posix()
+    'sss-data'
+    """
     return Path(explicit or os.environ.get("SSS_DATA") or DEFAULT_DATA_DIR)
 
 

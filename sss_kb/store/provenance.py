@@ -41,6 +41,16 @@ def provenance_quads(graph: str, source: str, *, started: str, robot: str | None
     Returns
     -------
     quads : list of pyoxigraph.Quad
+
+    Examples
+    --------
+    >>> graph = "https://w3id.org/sss/graph/ingest/1"
+    >>> quads = provenance_quads(graph, "https://w3id.org/sss/data/scan1", started=now(),
+    ...                          robot="https://w3id.org/sss/data/robot1", triples=2)
+    >>> len(quads), {q.graph_name.value for q in quads} == {graph}
+    (12, True)
+    >>> sorted(q.predicate.value.split("#")[-1] for q in quads if q.subject.value == graph + "#ingest")
+    ['endedAtTime', 'startedAtTime', 'type', 'used', 'wasAssociatedWith']
     """
     g = gnode = ox.NamedNode(graph)
     activity = ox.NamedNode(graph + "#ingest")

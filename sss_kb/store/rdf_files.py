@@ -66,6 +66,18 @@ def parse_rdf_file(path: str | os.PathLike, fmt: str | None = None, graph: str |
     Returns
     -------
     quads : list of pyoxigraph.Quad
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> turtle = ("@prefix sss: <https://w3id.org/sss/ontology#> .\\n"
+    ...           "<https://w3id.org/sss/data/b1> a sss:Building ; sss:buildingLevels 3 .\\n")
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = Path(tmp) / "scene.ttl"
+    ...     _ = path.write_text(turtle)
+    ...     quads = parse_rdf_file(path, graph="https://w3id.org/sss/graph/ingest/1")
+    >>> len(quads), quads[0].graph_name.value, quads[1].object.value
+    (2, 'https://w3id.org/sss/graph/ingest/1', '3')
     """
     path = Path(path)
     if not path.is_file():
