@@ -1,3 +1,3 @@
 """SSS knowledge base: maps semantic models to RDF, stores them in Oxigraph, reasons and serves."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
