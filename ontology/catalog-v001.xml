@@ -9,11 +9,11 @@
     <uri id="space" name="https://w3id.org/sss/ontology/space" uri="space.ttl"/>
     <uri id="rcc8" name="https://w3id.org/sss/ontology/rcc8" uri="rcc8.ttl"/>
     <uri id="usar" name="https://w3id.org/sss/ontology/usar" uri="usar.ttl"/>
-    <uri id="sss-v" name="https://w3id.org/sss/ontology/2026-12-13" uri="sss.ttl"/>
-    <uri id="core-v" name="https://w3id.org/sss/ontology/2026-12-13/core" uri="core.ttl"/>
-    <uri id="hdm-v" name="https://w3id.org/sss/ontology/2026-12-13/hdm" uri="hdm.ttl"/>
-    <uri id="robot-v" name="https://w3id.org/sss/ontology/2026-12-13/robot" uri="robot.ttl"/>
-    <uri id="space-v" name="https://w3id.org/sss/ontology/2026-12-13/space" uri="space.ttl"/>
-    <uri id="rcc8-v" name="https://w3id.org/sss/ontology/2026-12-13/rcc8" uri="rcc8.ttl"/>
-    <uri id="usar-v" name="https://w3id.org/sss/ontology/2026-12-13/usar" uri="usar.ttl"/>
+    <uri id="sss-v" name="https://w3id.org/sss/ontology/2026-12-17" uri="sss.ttl"/>
+    <uri id="core-v" name="https://w3id.org/sss/ontology/2026-12-17/core" uri="core.ttl"/>
+    <uri id="hdm-v" name="https://w3id.org/sss/ontology/2026-12-17/hdm" uri="hdm.ttl"/>
+    <uri id="robot-v" name="https://w3id.org/sss/ontology/2026-12-17/robot" uri="robot.ttl"/>
+    <uri id="space-v" name="https://w3id.org/sss/ontology/2026-12-17/space" uri="space.ttl"/>
+    <uri id="rcc8-v" name="https://w3id.org/sss/ontology/2026-12-17/rcc8" uri="rcc8.ttl"/>
+    <uri id="usar-v" name="https://w3id.org/sss/ontology/2026-12-17/usar" uri="usar.ttl"/>
 </catalog>

@@ -60,7 +60,7 @@ def cmd_preprocess(args) -> int:
     return 0
 
 
-def _progress_bar(quiet: bool):
+def progress_bar(quiet: bool):
     """A tqdm bar over the pipeline's stages, and the callback that moves it (None, None when quiet)."""
     if quiet:
         return None, None
@@ -92,7 +92,7 @@ def cmd_extract(args) -> int:
     params = base.with_profile(args.profile).with_overrides(overrides)
     cloud = _read(args)
     print("parameters: " + json.dumps(params.to_dict()))
-    bar, progress = _progress_bar(args.quiet)
+    bar, progress = progress_bar(args.quiet)
     try:
         ex = extract(cloud, params, progress=progress)
     finally:
@@ -125,7 +125,7 @@ def _float_or_none(text: str):
     return None if text.lower() == "none" else float(text)
 
 
-def _override_flags(parser, params) -> None:
+def override_flags(parser, params) -> None:
     """One --GROUP-NAME option per pipeline parameter, typed by its default."""
     for group in dataclasses.fields(params):
         obj = getattr(params, group.name)
@@ -201,7 +201,7 @@ def _register_extract(sub) -> None:
                     "--profile and --GROUP-NAME options apply on top")
     ex.add_argument("--units", default=None, help="input unit (m, ft, us-ft, cm, mm or metres per unit)")
     ex.add_argument("--quiet", action="store_true", help="no progress bar")
-    _override_flags(ex, ExtractParams())
+    override_flags(ex, ExtractParams())
     ex.set_defaults(func=cmd_extract)
 
 

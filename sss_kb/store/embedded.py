@@ -10,12 +10,13 @@ from pathlib import Path
 
 import pyoxigraph as ox
 
-from ..vocab import INFERRED_GRAPH, INGEST_GRAPH_BASE, ONTOLOGY_GRAPH, PROV, SSS, VERSION_IRI
+from ..vocab import INFERRED_GRAPH, INGEST_GRAPH_BASE, ONTOLOGY_GRAPH, ONTOLOGY_IRI, PROV, SSS, VERSION_IRI
 from .errors import KnowledgeBaseError, LoadError, QueryError
 from .provenance import now, provenance_quads
 from .rdf_files import parse_rdf_file, rdf_format_for
 
 _OWL_VERSION_IRI = ox.NamedNode("http://www.w3.org/2002/07/owl#versionIRI")
+_OWL_IMPORTS = ox.NamedNode("http://www.w3.org/2002/07/owl#imports")
 
 
 @dataclass
@@ -321,6 +322,11 @@ class KnowledgeBase:
         if not graph:
             quads += self.store.quads_for_pattern(None, None, None, ox.DefaultGraph())
         triples = list(dict.fromkeys(q.triple for q in quads))  # merged, first occurrence kept
+        if ONTOLOGY_GRAPH in graphs:
+            # the ontology's axioms are in the file: an import of it would send Protégé and the OWL API to the
+            # network for what they already hold (and the field has no network)
+            triples = [t for t in triples
+                       if not (t.predicate == _OWL_IMPORTS and t.object.value.startswith(ONTOLOGY_IRI))]
         return ox.serialize(triples, format=syntax.oxigraph, **kwargs) or b""
 
     def data_graph(self, *, include_inferred: bool = False):

@@ -1,0 +1,180 @@
+"""Ingest a scan: a point cloud (extracted here) or a saved semantic model into the knowledge base.
+
+One scan is one named graph (:func:`~sss_kb.mapping.scan_graph`), written in
+one Oxigraph transaction with its PROV-O record: it commits entirely or not at
+all, so a process killed halfway leaves the knowledge base as it was. The
+graph's name derives from what the extraction found, so ingesting the same
+scan again replaces its graph with the same individuals instead of adding a
+second copy.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .mapping import class_counts, map_model
+from .store.provenance import now
+from .vocab import SSS
+
+
+@dataclass
+class IngestReport:
+    """What one ingest added.
+
+    Attributes
+    ----------
+    graph, scan : str
+        The scan's named graph and its ``sss:Scan`` individual.
+    triples : int
+        Triples in the graph, the PROV-O record not counted.
+    counts : dict
+        Objects per area class, cells per space status and ``relations`` (RCC8 facts, one way each).
+    classes : Counter
+        Individuals per SSS class.
+    replaced : bool
+        True when the same scan was there already and its graph was replaced.
+    seconds : dict
+        ``extract`` (when a cloud was given), ``map`` and ``store``.
+    """
+
+    graph: str
+    scan: str
+    triples: int
+    counts: dict
+    classes: Counter
+    replaced: bool
+    seconds: dict = field(default_factory=dict)
+
+    def text(self) -> str:
+        """The report as the lines ``sss ingest`` prints."""
+        verb = "replaced" if self.replaced else "added"
+        lines = [f"{verb} scan <{self.scan}> in graph <{self.graph}>: {self.triples} triples",
+                 "  objects: " + ", ".join(f"{k} {v}" for k, v in self.counts["objects"].items()),
+                 "  space cells: " + ", ".join(f"{k} {v}" for k, v in self.counts["space_cells"].items()),
+                 f"  RCC8 relations: {self.counts['relations']} (stored both ways; DC implied elsewhere)",
+                 "  individuals: " + ", ".join(f"sss:{k} {v}" for k, v in sorted(self.classes.items())),
+                 "  seconds: " + ", ".join(f"{k} {v:.2f}" for k, v in self.seconds.items())]
+        return "\n".join(lines)
+
+
+def ingest_model(kb, model, *, time: str | None = None, robot: str | None = None, scanner: str | None = None,
+                 robots=(), graph: str | None = None, seconds: dict | None = None) -> IngestReport:
+    """Map a semantic model to RDF and store it as one ingest.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+        The store to write to.
+    model : SemanticModel
+        What the extraction found.
+    time : str, optional
+        When the scan was made (xsd:dateTime); the time of the ingest when None.
+    robot, scanner : str, optional
+        IRIs of the robot and its scanner, recorded on the scan and in the PROV-O record.
+    robots : tuple of Robot, optional
+        Robots on the site as boxes, related to the objects and cells by RCC8.
+    graph : str, optional
+        The named graph to write to, in place of the scan's own; it may hold only this same scan already.
+    seconds : dict, optional
+        Earlier stages' times to report beside ``map`` and ``store``.
+
+    Returns
+    -------
+    report : IngestReport
+
+    Examples
+    --------
+    >>> from extractors.model import SemanticModel, SemanticObject
+    >>> from sss_kb.store import KnowledgeBase
+    >>> kb = KnowledgeBase()
+    >>> hut = SemanticObject(id=0, area_class="building", bbox_min=[0, 0, 0], bbox_max=[6, 4, 3], points=800,
+    ...                      centroid=[3, 2, 1.5])
+    >>> first = ingest_model(kb, SemanticModel(source="scan.las", objects=[hut]), time="2026-01-01T10:00:00Z")
+    >>> again = ingest_model(kb, SemanticModel(source="scan.las", objects=[hut]), time="2026-01-01T10:00:00Z")
+    >>> first.classes["Building"], again.replaced, again.graph == first.graph, len(kb.ingests())
+    (1, True, True, 1)
+    """
+    seconds = dict(seconds or {})
+    t0 = _time.perf_counter()
+    mapped = map_model(model, time=_date_time(time) if time else now(), robot=robot, scanner=scanner, robots=robots)
+    seconds["map"] = _time.perf_counter() - t0
+    t0 = _time.perf_counter()
+    graph = graph or mapped.graph
+    # the same scan again replaces its graph; a graph holding anything else is refused, never overwritten
+    replaced = kb.graph_size(graph) > 0 and _holds_scan(kb, graph, mapped.scan)
+    result = kb.ingest_quads(mapped.quads, source=mapped.scan, graph=graph, robot=robot, scanner=scanner,
+                             replace=replaced)
+    seconds["store"] = _time.perf_counter() - t0
+    return IngestReport(graph=graph, scan=mapped.scan, triples=result.triples, counts=mapped.counts,
+                        classes=class_counts(mapped.quads), replaced=replaced, seconds=seconds)
+
+
+def _holds_scan(kb, graph: str, scan: str) -> bool:
+    return bool(kb.query(f"ASK {{ GRAPH <{graph}> {{ <{scan}> a <{SSS.Scan}> }} }}", union=False))
+
+
+def _date_time(text: str) -> str:
+    """``text`` as xsd:dateTime, or a ValueError that names it; a time without a zone is refused."""
+    import datetime as dt
+
+    try:
+        t = dt.datetime.fromisoformat(text)
+    except ValueError:
+        raise ValueError(f"scan time {text!r} is not an ISO 8601 date and time, e.g. 2026-05-04T09:30:00Z") from None
+    if t.tzinfo is None:
+        raise ValueError(f"scan time {text!r} has no time zone; add Z (UTC) or an offset such as +02:00")
+    return t.isoformat()
+
+
+def ingest_file(kb, path, *, params=None, units: str | None = None, progress=None, **kwargs) -> IngestReport:
+    """Ingest a point cloud, extracted with ``params``, or a semantic model saved as JSON (``.json``).
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+        The store to write to.
+    path : str or path-like
+        A cloud :func:`~extractors.io.read_cloud` reads, or a ``model.json`` from ``sss extract --out``.
+    params : ExtractParams, optional
+        The pipeline's parameters for a cloud (the paper's defaults when None).
+    units : str, optional
+        The cloud's unit, as :func:`~extractors.io.read_cloud` takes it.
+    progress : callable, optional
+        Called with each stage's name as the extraction starts it.
+    **kwargs
+        ``time``, ``robot``, ``scanner`` and ``robots``, as :func:`ingest_model` takes them.
+
+    Returns
+    -------
+    report : IngestReport
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from extractors.model import SemanticModel, SpaceCell
+    >>> from sss_kb.store import KnowledgeBase
+    >>> cell = SpaceCell(index=[0, 0, 0], bbox_min=[0, 0, 0], bbox_max=[10, 10, 10], status="free", points=0,
+    ...                  fill=0.0)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = Path(tmp) / "model.json"
+    ...     _ = SemanticModel(source="scan.las", space_cells=[cell]).to_json(path)
+    ...     report = ingest_file(KnowledgeBase(), path, time="2026-01-01T10:00:00Z")
+    >>> report.counts["space_cells"]["free"], report.classes["SpaceCell"]
+    (1, 1)
+    """
+    from extractors.model import SemanticModel
+
+    path = Path(path)
+    if path.suffix.lower() == ".json":
+        model = SemanticModel.from_json(path)
+        return ingest_model(kb, model, **kwargs)
+    from extractors.extract import extract
+    from extractors.io import read_cloud
+
+    t0 = _time.perf_counter()
+    cloud = read_cloud(path, units=units)
+    ex = extract(cloud, params, progress=progress)
+    return ingest_model(kb, ex.model, seconds={"extract": _time.perf_counter() - t0}, **kwargs)

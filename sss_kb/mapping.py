@@ -1,0 +1,336 @@
+"""A semantic model as RDF: its objects, space cells and scan become OWL individuals of the SSS ontology.
+
+What one scan adds, all in the scan's own named graph:
+
+- the scan, an ``sss:Scan`` (a ``sosa:Observation``) with its time, made by a
+  ``sss:LaserScanner`` (a ``sosa:Sensor``) that a robot (a ``sosa:Platform``)
+  carries, and the scanner's pose (with several stations, one
+  ``sss:stationPose`` each);
+- each object, an individual of its area class (``sss:Ground``,
+  ``sss:Building``, ``sss:Vegetation``, ``sss:OtherObject``) with its point
+  count, centroid, axis-aligned box (whose z bounds are its height range), and a
+  GeoSPARQL footprint: ``geo:hasGeometry`` a ``geo:Geometry`` whose
+  ``geo:asWKT`` is the oriented box's outline, the CRS IRI inside the literal
+  (GeoSPARQL 1.1); ``sss:extractedFrom`` the scan;
+- each space cell, an ``sss:SpaceCell`` with its status and box;
+- the RCC8 relations between objects, cells and robots
+  (:func:`~sss_kb.spatial_relations.region_relations`), both ways, DC implied.
+
+IRIs are deterministic: they derive from :func:`scan_digest`, a hash of what the
+extraction found, so the same scan ingested twice names the same individuals in
+the same graph. An object is ``data:scan/DIGEST/object-ID``, a cell
+``data:scan/DIGEST/cell-I-J-K``.
+
+Examples
+--------
+>>> from extractors.model import SemanticModel, SemanticObject
+>>> obj = SemanticObject(id=0, area_class="building", bbox_min=[0, 0, 0], bbox_max=[10, 8, 6], points=5000,
+...                      centroid=[5, 4, 3])
+>>> mapped = map_model(SemanticModel(source="scan.las", objects=[obj]), time="2026-01-01T10:00:00Z")
+>>> mapped.counts["objects"]["building"], len(mapped.quads) > 20
+(1, True)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+from collections import Counter
+from dataclasses import dataclass, field
+
+import pyoxigraph as ox
+
+from .qstrr.relations import CONVERSE_NAMES
+from .spatial_relations import EPS, Robot, model_regions, region_relations
+from .vocab import DATA, GEO, INGEST_GRAPH_BASE, SSS
+
+XSD = "http://www.w3.org/2001/XMLSchema#"
+RDF_TYPE = ox.NamedNode("http://www.w3.org/1999/02/22-rdf-syntax-ns#type")
+RDFS_LABEL = ox.NamedNode("http://www.w3.org/2000/01/rdf-schema#label")
+NAMED_INDIVIDUAL = ox.NamedNode("http://www.w3.org/2002/07/owl#NamedIndividual")
+DCTERMS_SOURCE = ox.NamedNode("http://purl.org/dc/terms/source")   # the cloud's path, as the extraction saw it
+DCTERMS_DESCRIPTION = ox.NamedNode("http://purl.org/dc/terms/description")
+# A scan in a local metric frame (no CRS in the file) still needs a CRS IRI: without one
+# GeoSPARQL reads the coordinates as CRS84 longitudes and latitudes.
+LOCAL_CRS = "https://w3id.org/sss/crs/local"
+OGC_CRS = "http://www.opengis.net/def/crs/"
+WKT_CRS = "https://w3id.org/sss/crs/wkt/"
+
+CLASS_OF_AREA = {"ground": "Ground", "building": "Building", "vegetation": "Vegetation", "other": "OtherObject"}
+AREA_INDIVIDUAL = {"ground": "GroundArea", "building": "BuildingArea", "vegetation": "VegetationArea",
+                   "other": "OtherArea"}
+STATUS_INDIVIDUAL = {"free": "Free", "dangerous": "Dangerous", "attention_needed": "AttentionNeeded",
+                     "unknown": "Unknown"}
+
+
+@dataclass
+class MappedScan:
+    """The quads of one scan and what they hold.
+
+    Attributes
+    ----------
+    scan : str
+        The scan's IRI.
+    graph : str
+        The named graph the quads go to (one per scan).
+    quads : list of pyoxigraph.Quad
+    counts : dict
+        Objects per area class, cells per space status, and ``relations`` (stored RCC8 facts, each way
+        counted once).
+    """
+
+    scan: str
+    graph: str
+    quads: list[ox.Quad] = field(default_factory=list)
+    counts: dict = field(default_factory=dict)
+
+
+def scan_digest(model) -> str:
+    """A short hash of what the extraction found, from which the scan's IRIs derive.
+
+    Parameters
+    ----------
+    model : SemanticModel
+
+    Returns
+    -------
+    digest : str
+        16 hex digits, the same for the same objects, cells, scanner origins, CRS and pipeline.
+
+    Examples
+    --------
+    >>> from extractors.model import SemanticModel
+    >>> scan_digest(SemanticModel(source="a.las")) == scan_digest(SemanticModel(source="b.las"))
+    True
+    """
+    d = model.to_dict()
+    found = {k: d[k] for k in ("objects", "space_cells", "scanner_origins", "crs_wkt", "pipeline")}
+    text = json.dumps(found, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def crs_iri(crs_wkt: str | None) -> str:
+    """The IRI of a cloud's coordinate reference system, for GeoSPARQL WKT literals.
+
+    An EPSG or OGC CRS gets its OGC IRI. A CRS that pyproj cannot identify with
+    an authority gets an IRI under ``https://w3id.org/sss/crs/wkt/`` from a hash
+    of its WKT (the scan's graph records the WKT there); no CRS at all is
+    :data:`LOCAL_CRS`, the scan's own metric frame.
+
+    Parameters
+    ----------
+    crs_wkt : str or None
+        The coordinate reference system as WKT 1 or WKT 2.
+
+    Returns
+    -------
+    iri : str
+
+    Examples
+    --------
+    >>> crs_iri('PROJCS["RGF93 / Lambert-93",GEOGCS["RGF93",DATUM["Reseau_Geodesique_Francais_1993",'
+    ...         'SPHEROID["GRS 1980",6378137,298.257222101]],PRIMEM["Greenwich",0],UNIT["degree",0.0174532925199433]],'
+    ...         'PROJECTION["Lambert_Conformal_Conic_2SP"],PARAMETER["standard_parallel_1",49],'
+    ...         'PARAMETER["standard_parallel_2",44],PARAMETER["latitude_of_origin",46.5],'
+    ...         'PARAMETER["central_meridian",3],PARAMETER["false_easting",700000],'
+    ...         'PARAMETER["false_northing",6600000],UNIT["metre",1],AUTHORITY["EPSG","2154"]]')
+    'http://www.opengis.net/def/crs/EPSG/0/2154'
+    >>> crs_iri(None)
+    'https://w3id.org/sss/crs/local'
+    """
+    if not crs_wkt:
+        return LOCAL_CRS
+    import pyproj
+
+    try:
+        authority = pyproj.CRS.from_wkt(crs_wkt).to_authority(min_confidence=70)
+    except pyproj.exceptions.CRSError as exc:
+        raise ValueError(f"the cloud's CRS is not readable WKT: {exc}") from None
+    if authority and authority[0] in ("EPSG", "OGC"):
+        return f"{OGC_CRS}{authority[0]}/0/{authority[1]}"
+    return WKT_CRS + hashlib.sha256(crs_wkt.encode("utf-8")).hexdigest()[:16]
+
+
+def footprint_wkt(obj, crs: str = LOCAL_CRS) -> str:
+    """The object's footprint as a GeoSPARQL WKT literal's text: its oriented box seen from above.
+
+    Parameters
+    ----------
+    obj : SemanticObject
+        With ``obb_centre``, ``obb_half`` and ``obb_yaw_deg``; without them, its axis-aligned box.
+    crs : str, optional
+        The CRS IRI written at the start of the literal.
+
+    Returns
+    -------
+    wkt : str
+        ``<CRS> POLYGON((x y, ...))``, counter-clockwise and closed.
+
+    Examples
+    --------
+    >>> from extractors.model import SemanticObject
+    >>> car = SemanticObject(id=3, area_class="other", bbox_min=[0, 0, 0], bbox_max=[4, 2, 1.5], points=900,
+    ...                      centroid=[2, 1, 0.7])
+    >>> footprint_wkt(car)
+    '<https://w3id.org/sss/crs/local> POLYGON((0 0, 4 0, 4 2, 0 2, 0 0))'
+    """
+    if obj.obb_centre is not None and obj.obb_half is not None and obj.obb_yaw_deg is not None:
+        cx, cy = obj.obb_centre[0], obj.obb_centre[1]
+        hx, hy = obj.obb_half[0], obj.obb_half[1]
+        c, s = math.cos(math.radians(obj.obb_yaw_deg)), math.sin(math.radians(obj.obb_yaw_deg))
+        corners = [(cx + c * u - s * v, cy + s * u + c * v) for u, v in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))]
+    else:
+        (x0, y0), (x1, y1) = obj.bbox_min[:2], obj.bbox_max[:2]
+        corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+    ring = ", ".join(f"{_num(x)} {_num(y)}" for x, y in corners + corners[:1])
+    return f"<{crs}> POLYGON(({ring}))"
+
+
+def scan_graph(digest: str) -> str:
+    """The named graph of the scan with this digest: ``…/graph/ingest/scan-DIGEST``."""
+    return f"{INGEST_GRAPH_BASE}scan-{digest}"
+
+
+def map_model(model, *, time: str, robot: str | None = None, scanner: str | None = None,
+              robots: tuple[Robot, ...] = (), eps: float = EPS) -> MappedScan:
+    """The quads of a semantic model: the scan, its objects, its space cells and their RCC8 relations.
+
+    Parameters
+    ----------
+    model : SemanticModel
+        What the extraction found.
+    time : str
+        When the scan was made, xsd:dateTime text.
+    robot, scanner : str, optional
+        IRIs of the robot that carried the scanner, and of the scanner.
+    robots : tuple of Robot, optional
+        Robots on the site as boxes, related to the objects and cells as well.
+    eps : float, optional
+        Bounds this close, in metres, are equal in the RCC8 relations.
+
+    Returns
+    -------
+    mapped : MappedScan
+        Every quad in the scan's graph (:func:`scan_graph`).
+
+    Examples
+    --------
+    >>> from extractors.model import SemanticModel, SpaceCell
+    >>> cell = SpaceCell(index=[0, 0, 0], bbox_min=[0, 0, 0], bbox_max=[10, 10, 10], status="dangerous",
+    ...                  points=40, fill=0.2)
+    >>> mapped = map_model(SemanticModel(source="scan.las", space_cells=[cell]), time="2026-01-01T10:00:00Z")
+    >>> mapped.counts["space_cells"]
+    {'free': 0, 'dangerous': 1, 'attention_needed': 0, 'unknown': 0}
+    """
+    digest = scan_digest(model)
+    w = _Writer(scan_graph(digest))
+    base = f"{DATA}scan/{digest}/"
+    scan = ox.NamedNode(f"{DATA}scan/{digest}")
+    _scan(w, scan, base, model, time=time, robot=robot, scanner=scanner)
+    crs = crs_iri(model.crs_wkt)
+    if crs.startswith(WKT_CRS):
+        w.add(ox.NamedNode(crs), DCTERMS_DESCRIPTION, ox.Literal(model.crs_wkt))
+    regions = model_regions(model, base=base, robots=robots)
+    for obj, region in zip(model.objects, regions, strict=False):
+        _object(w, ox.NamedNode(region.iri), obj, scan, crs)
+    for cell, region in zip(model.space_cells, regions[len(model.objects):], strict=False):
+        node = ox.NamedNode(region.iri)
+        w.individual(node, SSS.SpaceCell)
+        w.add(node, SSS.hasSpaceStatus, ox.NamedNode(SSS[STATUS_INDIVIDUAL[cell.status]]))
+        w.add(node, SSS.pointCount, _count(cell.points))
+        w.add(node, SSS.extractedFrom, scan)
+        _box(w, node, cell.bbox_min, cell.bbox_max)
+    relations = region_relations(regions, eps=eps)
+    for s, name, o in relations:
+        w.add(ox.NamedNode(s), SSS[name], ox.NamedNode(o))
+        w.add(ox.NamedNode(o), SSS[CONVERSE_NAMES[name]], ox.NamedNode(s))
+    counts = model.counts()
+    counts["relations"] = len(relations)
+    return MappedScan(scan=scan.value, graph=w.graph.value, quads=w.quads, counts=counts)
+
+
+class _Writer:
+    """Quads into one graph, with the ontology's terms given as rdflib URIRefs or strings."""
+
+    def __init__(self, graph: str):
+        self.graph = ox.NamedNode(graph)
+        self.quads: list[ox.Quad] = []
+
+    def add(self, s, p, o) -> None:
+        self.quads.append(ox.Quad(s, p if isinstance(p, ox.NamedNode) else ox.NamedNode(p), o, self.graph))
+
+    def individual(self, node, cls) -> None:
+        self.add(node, RDF_TYPE, NAMED_INDIVIDUAL)
+        self.add(node, RDF_TYPE, ox.NamedNode(cls))
+
+
+def _num(v: float) -> str:
+    """A coordinate in WKT: millimetres, no trailing zeros."""
+    text = f"{v:.3f}".rstrip("0").rstrip(".")
+    return "0" if text == "-0" else text
+
+
+def _double(v: float) -> ox.Literal:
+    return ox.Literal(repr(float(v)), datatype=ox.NamedNode(XSD + "double"))
+
+
+def _count(n: int) -> ox.Literal:
+    return ox.Literal(str(int(n)), datatype=ox.NamedNode(XSD + "nonNegativeInteger"))
+
+
+def _point(w: _Writer, node, cls, xyz) -> None:
+    w.individual(node, cls)
+    for axis, v in zip((SSS.x, SSS.y, SSS.z), xyz, strict=True):
+        w.add(node, axis, _double(v))
+
+
+def _box(w: _Writer, owner, lo, hi) -> None:
+    box = ox.NamedNode(owner.value + "-bbox")
+    w.individual(box, SSS.BoundingBox)
+    for p, v in zip((SSS.minX, SSS.minY, SSS.minZ, SSS.maxX, SSS.maxY, SSS.maxZ), (*lo, *hi), strict=True):
+        w.add(box, p, _double(v))
+    w.add(owner, SSS.hasBoundingBox, box)
+
+
+def _object(w: _Writer, node, obj, scan, crs: str) -> None:
+    w.individual(node, SSS[CLASS_OF_AREA[obj.area_class]])
+    w.add(node, SSS.hasAreaClass, ox.NamedNode(SSS[AREA_INDIVIDUAL[obj.area_class]]))
+    w.add(node, SSS.pointCount, _count(obj.points))
+    w.add(node, SSS.extractedFrom, scan)
+    _box(w, node, obj.bbox_min, obj.bbox_max)
+    centroid = ox.NamedNode(node.value + "-centroid")
+    _point(w, centroid, SSS.Point3D, obj.centroid)
+    w.add(node, SSS.hasCentroid, centroid)
+    footprint = ox.NamedNode(node.value + "-footprint")
+    w.individual(footprint, GEO.Geometry)
+    w.add(footprint, GEO.asWKT, ox.Literal(footprint_wkt(obj, crs), datatype=ox.NamedNode(GEO.wktLiteral)))
+    w.add(node, GEO.hasGeometry, footprint)
+
+
+def _scan(w: _Writer, scan, base: str, model, *, time: str, robot: str | None, scanner: str | None) -> None:
+    w.individual(scan, SSS.Scan)
+    name = re.split(r"[\\/]", model.source)[-1] if model.source else "a point cloud"
+    w.add(scan, RDFS_LABEL, ox.Literal(f"scan {name}"))
+    w.add(scan, SSS.scanTime, ox.Literal(time, datatype=ox.NamedNode(XSD + "dateTime")))
+    if model.source:
+        w.add(scan, DCTERMS_SOURCE, ox.Literal(model.source))
+    if scanner:
+        w.individual(ox.NamedNode(scanner), SSS.LaserScanner)
+        w.add(scan, SSS.scannedBy, ox.NamedNode(scanner))
+    if robot:
+        w.individual(ox.NamedNode(robot), SSS.Robot)
+        if scanner:
+            w.add(ox.NamedNode(robot), SSS.carriesScanner, ox.NamedNode(scanner))
+    origins = model.scanner_origins or []
+    for k, xyz in enumerate(origins):
+        pose = ox.NamedNode(f"{base}station-{k}")
+        _point(w, pose, SSS.Pose, xyz)
+        w.add(scan, SSS.scannerPose if len(origins) == 1 else SSS.stationPose, pose)
+
+
+def class_counts(quads: list[ox.Quad]) -> Counter:
+    """How many individuals of each SSS class the quads type (for reports)."""
+    return Counter(q.object.value.removeprefix(str(SSS)) for q in quads
+                   if q.predicate == RDF_TYPE and q.object.value.startswith(str(SSS)))

@@ -1,0 +1,261 @@
+"""A scan into the knowledge base: its individuals, their geometry, one graph per scan, all or nothing."""
+
+import signal
+import subprocess
+import time
+
+import pytest
+from conftest import BIN, SHARED_DATA, needs_data, run_sss
+
+from extractors.model import SemanticModel, SemanticObject, SpaceCell
+from sss_kb.consistency import check_rcc8
+from sss_kb.ingest import ingest_file, ingest_model
+from sss_kb.mapping import AREA_INDIVIDUAL, CLASS_OF_AREA, LOCAL_CRS, crs_iri, footprint_wkt, map_model
+from sss_kb.store import KnowledgeBase, KnowledgeBaseError
+from sss_kb.vocab import SPARQL_PREFIXES
+
+TIME = "2026-05-04T09:30:00Z"
+
+
+@pytest.fixture(scope="module")
+def small_model(small_scan):
+    from extractors.extract import extract
+
+    return extract(small_scan.cloud).model
+
+
+def rows(kb, query):
+    return [[t.value if t is not None else None for t in row] for row in kb.query(SPARQL_PREFIXES + query)]
+
+
+def test_every_object_is_an_individual_of_its_class_with_its_numbers(small_model):
+    kb = KnowledgeBase()
+    kb.ensure_ontology()
+    report = ingest_model(kb, small_model, time=TIME, robot="https://w3id.org/sss/data/ugv-1",
+                          scanner="https://w3id.org/sss/data/scanner-1")
+    assert report.counts["objects"] == small_model.counts()["objects"]
+    got = rows(kb, """SELECT ?o ?cls ?area ?n ?x0 ?z0 ?x1 ?z1 ?cx ?wkt ?scan WHERE {
+        ?o sss:extractedFrom ?scan ; sss:hasAreaClass ?area ; sss:pointCount ?n ; a ?cls ;
+           sss:hasBoundingBox [ sss:minX ?x0 ; sss:minZ ?z0 ; sss:maxX ?x1 ; sss:maxZ ?z1 ] ;
+           sss:hasCentroid [ sss:x ?cx ] ; geo:hasGeometry [ a geo:Geometry ; geo:asWKT ?wkt ] .
+        ?scan a sss:Scan ; sss:scanTime ?t ; sss:scannedBy data:scanner-1 .
+        data:ugv-1 sss:carriesScanner data:scanner-1 .
+        FILTER (?cls IN (sss:Ground, sss:Building, sss:Vegetation, sss:OtherObject)) }""")
+    assert len(got) == len(small_model.objects)
+    by_iri = {r[0]: r for r in got}
+    for obj in small_model.objects:
+        r = by_iri[f"{report.scan}/object-{obj.id}"]
+        assert r[1].endswith("#" + CLASS_OF_AREA[obj.area_class])
+        assert r[2].endswith("#" + AREA_INDIVIDUAL[obj.area_class])
+        assert int(r[3]) == obj.points
+        assert [float(v) for v in r[4:8]] == [obj.bbox_min[0], obj.bbox_min[2], obj.bbox_max[0], obj.bbox_max[2]]
+        assert float(r[8]) == obj.centroid[0]
+        assert r[9].startswith(f"<{LOCAL_CRS}> POLYGON((")
+        assert r[10] == report.scan
+
+
+def polygon(wkt):
+    ring = wkt.split("((")[1].rstrip(")")
+    return [tuple(map(float, p.split())) for p in ring.split(", ")]
+
+
+def test_footprints_are_the_oriented_boxes_seen_from_above(small_model):
+    for obj in small_model.objects:
+        pts = polygon(footprint_wkt(obj))
+        assert len(pts) == 5 and pts[0] == pts[-1]
+        area = 0.5 * sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(pts, pts[1:], strict=False))
+        # counter-clockwise, with the oriented box's area (coordinates written to the millimetre)
+        assert area == pytest.approx(4 * obj.obb_half[0] * obj.obb_half[1], rel=1e-3, abs=0.01)
+        assert area > -1e-9
+        # the oriented box holds the object's points, so it reaches every side of the axis-aligned box
+        xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+        assert min(xs) <= obj.bbox_min[0] + 0.01 and max(xs) >= obj.bbox_max[0] - 0.01
+        assert min(ys) <= obj.bbox_min[1] + 0.01 and max(ys) >= obj.bbox_max[1] - 0.01
+
+
+def test_a_box_without_orientation_gives_its_own_outline():
+    car = SemanticObject(id=3, area_class="other", bbox_min=[1, 2, 0], bbox_max=[5, 4, 1.5], points=900,
+                         centroid=[3, 3, 0.7])
+    assert footprint_wkt(car, "http://www.opengis.net/def/crs/EPSG/0/2154") == (
+        "<http://www.opengis.net/def/crs/EPSG/0/2154> POLYGON((1 2, 5 2, 5 4, 1 4, 1 2))")
+    turned = SemanticObject(id=4, area_class="other", bbox_min=[-1, -1, 0], bbox_max=[1, 1, 1], points=9,
+                            centroid=[0, 0, 0], obb_centre=[0, 0, 0.5], obb_half=[2, 1, 0.5], obb_yaw_deg=90.0)
+    assert polygon(footprint_wkt(turned))[:4] == [(1, -2), (1, 2), (-1, 2), (-1, -2)]
+
+
+@needs_data
+@pytest.mark.parametrize("name, iri", [
+    ("ign_lidarhd_77055_627760.laz", "http://www.opengis.net/def/crs/EPSG/0/2154"),
+    ("lone-star.copc.laz", "http://www.opengis.net/def/crs/EPSG/0/4978"),
+    ("sample_c.las", LOCAL_CRS),
+])
+def test_the_crs_of_real_scans_goes_into_the_wkt(name, iri):
+    from extractors.io import read_cloud
+
+    assert crs_iri(read_cloud(SHARED_DATA / name).crs_wkt) == iri
+
+
+@needs_data
+def test_a_crs_without_an_authority_gets_its_own_iri_and_its_wkt_is_recorded():
+    from extractors.io import read_cloud
+
+    wkt = read_cloud(SHARED_DATA / "autzen_trim.laz").crs_wkt
+    iri = crs_iri(wkt)
+    assert iri.startswith("https://w3id.org/sss/crs/wkt/") and crs_iri(wkt) == iri
+    model = SemanticModel(source="autzen", crs_wkt=wkt, objects=[
+        SemanticObject(id=0, area_class="ground", bbox_min=[0, 0, 0], bbox_max=[1, 1, 0.1], points=10,
+                       centroid=[0.5, 0.5, 0])])
+    quads = map_model(model, time=TIME).quads
+    assert any(q.subject.value == iri and q.object.value == wkt for q in quads)
+    assert any(q.object.value.startswith(f"<{iri}> POLYGON") for q in quads)
+
+
+def test_cells_carry_their_status_and_the_relations_are_consistent(small_model):
+    kb = KnowledgeBase()
+    report = ingest_model(kb, small_model, time=TIME)
+    statuses = dict(rows(kb, """SELECT ?s (COUNT(?c) AS ?n) WHERE { ?c a sss:SpaceCell ; sss:hasSpaceStatus ?st .
+        BIND (STRAFTER(STR(?st), "#") AS ?s) } GROUP BY ?s"""))
+    names = {"free": "Free", "dangerous": "Dangerous", "attention_needed": "AttentionNeeded", "unknown": "Unknown"}
+    want = {names[k]: str(v) for k, v in small_model.counts()["space_cells"].items() if v}
+    assert statuses == want
+    assert report.counts["relations"] > 0
+    assert check_rcc8(kb, implied_dc=True).consistent
+
+
+def triples(kb, graph):
+    """The graph's triples, the ingest's PROV-O record (which holds times) left out."""
+    return {tuple(t.value for t in r) for r in kb.query(
+        f"SELECT ?s ?p ?o WHERE {{ GRAPH <{graph}> {{ ?s ?p ?o FILTER (!STRSTARTS(STR(?s), '{graph}')) "
+        "FILTER (!STRSTARTS(STR(?p), 'http://www.w3.org/ns/prov#')) } }", union=False)}
+
+
+def test_the_same_scan_twice_is_one_graph_with_the_same_individuals(small_model, tmp_path):
+    kb = KnowledgeBase(tmp_path / "kb")
+    first = ingest_model(kb, small_model, time=TIME)
+    before = triples(kb, first.graph)
+    again = ingest_model(kb, SemanticModel.from_json(small_model.to_json()), time=TIME)
+    assert (again.graph, again.scan, again.replaced, first.replaced) == (first.graph, first.scan, True, False)
+    assert triples(kb, again.graph) == before
+    assert [i["g"] for i in kb.ingests()] == [first.graph]
+
+
+def test_a_graph_holding_other_data_is_refused_and_kept(small_model):
+    kb = KnowledgeBase()
+    kb.update("INSERT DATA { GRAPH <urn:g:field-notes> { <urn:x> <urn:p> 'a victim heard' } }")
+    with pytest.raises(KnowledgeBaseError, match="already holds data"):
+        ingest_model(kb, small_model, time=TIME, graph="urn:g:field-notes")
+    assert kb.graph_size("urn:g:field-notes") == 1
+
+
+@pytest.mark.parametrize("bad, message", [("yesterday", "not an ISO 8601"), ("2026-05-04T09:30:00", "no time zone")])
+def test_a_bad_scan_time_is_named(bad, message):
+    with pytest.raises(ValueError, match=message):
+        ingest_model(KnowledgeBase(), SemanticModel(source="x"), time=bad)
+
+
+def test_a_model_file_with_several_stations_gives_their_poses(tmp_path):
+    cell = SpaceCell(index=[0, 0, 0], bbox_min=[0, 0, 0], bbox_max=[10, 10, 10], status="free", points=0, fill=0.0)
+    path = tmp_path / "model.json"
+    SemanticModel(source="scan.las", space_cells=[cell], scanner_origins=[[1, 2, 1.5], [8, 9, 1.5]]).to_json(path)
+    kb = KnowledgeBase()
+    ingest_file(kb, path, time=TIME)
+    poses = rows(kb, "SELECT ?x WHERE { ?s a sss:Scan ; sss:stationPose [ sss:x ?x ] } ORDER BY ?x")
+    assert [float(r[0]) for r in poses] == [1.0, 8.0]
+
+
+@pytest.mark.e2e
+def test_sss_ingest_extracts_a_cloud_and_reports_what_it_added(small_scan, tmp_path):
+    from extractors.io import write_cloud
+
+    cloud = tmp_path / "scan.las"
+    write_cloud(small_scan.cloud, cloud)
+    out = run_sss("ingest", cloud, "--quiet", "--time", TIME, "--robot", "https://w3id.org/sss/data/ugv-1",
+                  data=tmp_path / "kb", check=True).stdout
+    assert "added scan <https://w3id.org/sss/data/scan/" in out
+    assert "objects: ground" in out and "space cells: free" in out and "sss:Building" in out
+    again = run_sss("ingest", cloud, "--quiet", "--time", TIME, data=tmp_path / "kb", check=True).stdout
+    assert again.startswith("parameters:") and "\nreplaced scan" in again
+    graphs = run_sss("kb", "graphs", data=tmp_path / "kb", check=True).stdout
+    assert graphs.count("/graph/ingest/scan-") == 1
+    bad = run_sss("ingest", cloud, "--time", "noon", data=tmp_path / "kb")
+    assert bad.returncode == 1 and "not an ISO 8601" in bad.stderr
+
+
+def big_model(n: int) -> SemanticModel:
+    """n buildings in a row, each touching the next: a model whose store takes long enough to be killed in."""
+    objs = [SemanticObject(id=i, area_class="building", bbox_min=[10.0 * i, 0, 0], bbox_max=[10.0 * i + 10, 8, 6],
+                           points=500, centroid=[10.0 * i + 5, 4, 3]) for i in range(n)]
+    return SemanticModel(source="row of houses", objects=objs)
+
+
+def ingest_process(data, model):
+    return subprocess.Popen([str(BIN / "sss"), "--data", str(data), "ingest", str(model), "--time", TIME],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+@pytest.mark.e2e
+@pytest.mark.slow
+def test_an_ingest_killed_halfway_leaves_the_knowledge_base_as_it_was(tmp_path):
+    model = tmp_path / "model.json"
+    big_model(2_000).to_json(model)
+    # a whole run first: how long it takes, and the graph it writes
+    t0 = time.monotonic()
+    assert ingest_process(tmp_path / "whole", model).wait() == 0
+    whole = time.monotonic() - t0
+    with KnowledgeBase(tmp_path / "whole") as kb:
+        (graph,) = [i["g"] for i in kb.ingests()]
+        size = kb.graph_size(graph)
+    data = tmp_path / "kb"
+    with KnowledgeBase(data) as kb:
+        kb.ensure_ontology()
+        kb.update("INSERT DATA { GRAPH <urn:g:field-notes> { <urn:x> <urn:p> 'a victim heard' } }")
+        before = len(kb)
+    killed = 0
+    # kills spread over the run, the last ones while the graph is being written
+    for fraction in (0.4, 0.6, 0.8, 0.9, 0.95, 0.98):
+        proc = ingest_process(data, model)
+        time.sleep(fraction * whole)
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGKILL)
+            killed += 1
+        proc.wait()
+        with KnowledgeBase(data) as kb:
+            assert kb.graph_size("urn:g:field-notes") == 1
+            if kb.graph_size(graph):   # it committed before the kill: whole, then dropped for the next try
+                assert kb.graph_size(graph) == size
+                kb.update(f"DROP GRAPH <{graph}>")
+            assert len(kb) == before, f"a kill at {fraction:.0%} of the run left part of its graph"
+    assert killed >= 3
+
+
+def test_the_report_says_what_was_added(small_model):
+    text = ingest_model(KnowledgeBase(), small_model, time=TIME).text()
+    lines = text.splitlines()
+    assert lines[0].startswith("added scan <")
+    counts = small_model.counts()
+    assert lines[1] == "  objects: " + ", ".join(f"{k} {v}" for k, v in counts["objects"].items())
+    assert lines[2] == "  space cells: " + ", ".join(f"{k} {v}" for k, v in counts["space_cells"].items())
+    assert f"sss:SpaceCell {len(small_model.space_cells)}" in lines[4]
+
+
+@pytest.mark.slow
+def test_the_export_opens_offline_in_the_owl_api_and_is_consistent(small_model, tmp_path):
+    import rdflib
+
+    from sss_kb.demo import load_demo_scene
+    from sss_kb.ontology import hermit_is_consistent, owl2_dl_violations
+
+    kb = KnowledgeBase()
+    load_demo_scene(kb)
+    # a corner of the scan: every kind of individual and relation, few enough for HermiT to be quick
+    corner = SemanticModel(source=small_model.source, objects=small_model.objects[:12],
+                           space_cells=small_model.space_cells[:30], crs_wkt=small_model.crs_wkt,
+                           scanner_origins=small_model.scanner_origins)
+    ingest_model(kb, corner, time=TIME, robot="https://w3id.org/sss/data/ugv-1",
+                 scanner="https://w3id.org/sss/data/scanner-1")
+    path = tmp_path / "site.owl"
+    path.write_bytes(kb.export("owl"))
+    g = rdflib.Graph().parse(path, format="xml")
+    assert not list(g.triples((None, rdflib.OWL.imports, None))), "an import would need the network"
+    assert owl2_dl_violations(path) == []
+    assert hermit_is_consistent(g)
