@@ -2,18 +2,16 @@
 
 - :mod:`.modules`: the Turtle modules in ``ontology/`` and their merged graph;
 - :mod:`.release`: the single-file release, ``ontology/release/sss.owl``;
-- :mod:`.checks`: static checks and the `sss ontology check` report;
+- :mod:`.checks`: the static checks;
+- :mod:`.report`: `sss ontology check`, the static checks and the reasoners in one report;
 - :mod:`.reasoners`: HermiT, Pellet explanations and the OWL 2 DL profile (Java).
 """
 
 from .checks import (
-    CheckReport,
     Finding,
     check_annotations,
     check_module_headers,
-    check_ontology,
     check_simple_properties,
-    data_graph_from_files,
     entity_count,
     non_simple_properties,
     static_findings,
@@ -31,6 +29,7 @@ from .modules import (
 )
 from .reasoners import ReasonerError, hermit_is_consistent, owl2_dl_violations, pellet_explain
 from .release import RELEASE_NAME, build_release, default_release_path
+from .report import CheckReport, check_ontology, data_graph_from_files
 
 __all__ = [
     "MODULES", "TOP_MODULE", "RELEASE_NAME", "OntologyError", "ReasonerError", "Finding", "CheckReport",
