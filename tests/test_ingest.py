@@ -259,3 +259,17 @@ def test_the_export_opens_offline_in_the_owl_api_and_is_consistent(small_model, 
     assert not list(g.triples((None, rdflib.OWL.imports, None))), "an import would need the network"
     assert owl2_dl_violations(path) == []
     assert hermit_is_consistent(g)
+
+
+@pytest.mark.slow
+def test_an_ingested_scan_conforms_to_the_shapes(small_model):
+    from sss_kb.rules import validate
+
+    kb = KnowledgeBase()
+    report = ingest_model(kb, small_model, time=TIME)
+    assert validate(kb.data_graph()) == []
+    # the shapes reach what was ingested: a cell given a second status is reported
+    cell = f"{report.scan}/cell-" + "-".join(map(str, small_model.space_cells[0].index))
+    kb.update(f"INSERT DATA {{ <{cell}> <https://w3id.org/sss/ontology#hasSpaceStatus> "
+              "<https://w3id.org/sss/ontology#Free>, <https://w3id.org/sss/ontology#Dangerous> }")
+    assert [v.focus for v in validate(kb.data_graph())] == [cell]

@@ -81,15 +81,8 @@ def progress_bar(quiet: bool):
 def cmd_extract(args) -> int:
     from extractors.extract import extract
     from extractors.io import write_cloud
-    from extractors.params import ExtractParams
-    from extractors.pipeline import load_pipeline
 
-    overrides = {k[5:].replace("__", "."): v for k, v in vars(args).items() if k.startswith("set__") and v is not None}
-    if args.grid:
-        overrides["area.grid"] = args.grid
-    # the pipeline file first, then the profile, then the flags: each later one wins
-    base = load_pipeline(Path(args.pipeline)) if args.pipeline else ExtractParams()
-    params = base.with_profile(args.profile).with_overrides(overrides)
+    params = pipeline_params(args)
     cloud = _read(args)
     print("parameters: " + json.dumps(params.to_dict()))
     bar, progress = progress_bar(args.quiet)
@@ -180,8 +173,6 @@ def _register_preprocess(sub) -> None:
 
 
 def _register_extract(sub) -> None:
-    from extractors.params import PROFILES, ExtractParams
-
     ex = sub.add_parser("extract", help="point cloud to semantic model: filter, normals, space cells, area "
                         "classes, segments", description="Run the paper's pipeline on a point cloud. Every "
                         "parameter can be overridden with --GROUP-NAME; the values used are printed and saved.")
@@ -192,17 +183,36 @@ def _register_extract(sub) -> None:
     ex.add_argument("--figures", metavar="DIR", help="write PNG figures (space cells, area classes on the 2D "
                     "and 3D grids, segments; top and perspective views)")
     ex.add_argument("--grid", choices=("2d", "3d"), help="area classification grid (default 3d)")
-    ex.add_argument("--profile", choices=tuple(PROFILES), default="terrestrial",
-                    help="parameter set: terrestrial (the paper's defaults) or airborne (larger radii and cells, "
-                    "ground as the lowest surface); --GROUP-NAME options override it")
-    ex.add_argument("--pipeline", metavar="PIPELINE.json", help="the stages' parameters from a pipeline file "
-                    '({"pipeline": [{"stage": "preprocess", ...}, {"stage": "space", ...}, {"stage": "area", ...}, '
-                    '{"stage": "segment", ...}]}) or from a semantic model written by --out (the pipeline it ran); '
-                    "--profile and --GROUP-NAME options apply on top")
-    ex.add_argument("--units", default=None, help="input unit (m, ft, us-ft, cm, mm or metres per unit)")
-    ex.add_argument("--quiet", action="store_true", help="no progress bar")
-    override_flags(ex, ExtractParams())
+    pipeline_options(ex)
     ex.set_defaults(func=cmd_extract)
+
+
+def pipeline_options(parser) -> None:
+    """The options that set the pipeline's parameters and its progress bar (`sss extract`, `sss ingest`)."""
+    from extractors.params import PROFILES, ExtractParams
+
+    parser.add_argument("--profile", choices=tuple(PROFILES), default="terrestrial",
+                        help="parameter set: terrestrial (the paper's defaults) or airborne (larger radii and "
+                        "cells, ground as the lowest surface); --GROUP-NAME options override it")
+    parser.add_argument("--pipeline", metavar="PIPELINE.json", help="the stages' parameters from a pipeline file "
+                        '({"pipeline": [{"stage": "preprocess", ...}, {"stage": "space", ...}, {"stage": "area", '
+                        '...}, {"stage": "segment", ...}]}) or from a semantic model written by --out (the pipeline '
+                        "it ran); --profile and --GROUP-NAME options apply on top")
+    parser.add_argument("--units", default=None, help="input unit (m, ft, us-ft, cm, mm or metres per unit)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    override_flags(parser, ExtractParams())
+
+
+def pipeline_params(args):
+    """The pipeline's parameters: the pipeline file first, then the profile, then the flags; each later one wins."""
+    from extractors.params import ExtractParams
+    from extractors.pipeline import load_pipeline
+
+    overrides = {k[5:].replace("__", "."): v for k, v in vars(args).items() if k.startswith("set__") and v is not None}
+    if getattr(args, "grid", None):
+        overrides["area.grid"] = args.grid
+    base = load_pipeline(Path(args.pipeline)) if args.pipeline else ExtractParams()
+    return base.with_profile(args.profile).with_overrides(overrides)
 
 
 def register(sub) -> None:

@@ -6,22 +6,16 @@ import json
 from pathlib import Path
 
 from .common import open_kb
-from .extract import override_flags, progress_bar
+from .extract import pipeline_options, pipeline_params, progress_bar
 
 
 def cmd_ingest(args) -> int:
-    from extractors.params import ExtractParams
-    from extractors.pipeline import load_pipeline
-
     from ..ingest import ingest_file
 
     params = None
     bar = progress = None
     if Path(args.input).suffix.lower() != ".json":
-        overrides = {k[5:].replace("__", "."): v for k, v in vars(args).items()
-                     if k.startswith("set__") and v is not None}
-        base = load_pipeline(Path(args.pipeline)) if args.pipeline else ExtractParams()
-        params = base.with_profile(args.profile).with_overrides(overrides)
+        params = pipeline_params(args)
         print("parameters: " + json.dumps(params.to_dict()))
         bar, progress = progress_bar(args.quiet)
     try:
@@ -36,8 +30,6 @@ def cmd_ingest(args) -> int:
 
 
 def register(sub) -> None:
-    from extractors.params import PROFILES, ExtractParams
-
     ig = sub.add_parser("ingest", help="a point cloud or a semantic model into the knowledge base, one graph per "
                         "scan (all or nothing)", description="Extract a point cloud (or read a model.json from "
                         "`sss extract --out`) and store its scan, objects, space cells and RCC8 relations as OWL "
@@ -49,11 +41,5 @@ def register(sub) -> None:
                     "(default: now)")
     ig.add_argument("--graph", metavar="IRI", help="named graph to write (default: the scan's own, from what was "
                     "extracted)")
-    ig.add_argument("--profile", choices=tuple(PROFILES), default="terrestrial",
-                    help="extraction parameter set for a cloud (see `sss extract --help`)")
-    ig.add_argument("--pipeline", metavar="PIPELINE.json", help="the stages' parameters for a cloud, as "
-                    "`sss extract --pipeline` reads them")
-    ig.add_argument("--units", default=None, help="the cloud's unit (m, ft, us-ft, cm, mm or metres per unit)")
-    ig.add_argument("--quiet", action="store_true", help="no progress bar")
-    override_flags(ig, ExtractParams())
+    pipeline_options(ig)   # for a cloud: the extraction's parameters
     ig.set_defaults(func=cmd_ingest)
