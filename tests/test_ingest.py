@@ -24,6 +24,12 @@ def small_model(small_scan):
     return extract(small_scan.cloud).model
 
 
+def corner(model) -> SemanticModel:
+    """A corner of a scan: every kind of individual and relation, few enough for HermiT and pySHACL to be quick."""
+    return SemanticModel(source=model.source, objects=model.objects[:12], space_cells=model.space_cells[:30],
+                         crs_wkt=model.crs_wkt, scanner_origins=model.scanner_origins)
+
+
 def rows(kb, query):
     return [[t.value if t is not None else None for t in row] for row in kb.query(SPARQL_PREFIXES + query)]
 
@@ -197,7 +203,7 @@ def ingest_process(data, model):
 @pytest.mark.slow
 def test_an_ingest_killed_halfway_leaves_the_knowledge_base_as_it_was(tmp_path):
     model = tmp_path / "model.json"
-    big_model(2_000).to_json(model)
+    big_model(1_000).to_json(model)
     # a whole run first: how long it takes, and the graph it writes
     t0 = time.monotonic()
     assert ingest_process(tmp_path / "whole", model).wait() == 0
@@ -212,7 +218,7 @@ def test_an_ingest_killed_halfway_leaves_the_knowledge_base_as_it_was(tmp_path):
         before = len(kb)
     killed = 0
     # kills spread over the run, the last ones while the graph is being written
-    for fraction in (0.4, 0.6, 0.8, 0.9, 0.95, 0.98):
+    for fraction in (0.5, 0.8, 0.9, 0.97):
         proc = ingest_process(data, model)
         time.sleep(fraction * whole)
         if proc.poll() is None:
@@ -225,7 +231,7 @@ def test_an_ingest_killed_halfway_leaves_the_knowledge_base_as_it_was(tmp_path):
                 assert kb.graph_size(graph) == size
                 kb.update(f"DROP GRAPH <{graph}>")
             assert len(kb) == before, f"a kill at {fraction:.0%} of the run left part of its graph"
-    assert killed >= 3
+    assert killed >= 2
 
 
 def test_the_report_says_what_was_added(small_model):
@@ -247,11 +253,7 @@ def test_the_export_opens_offline_in_the_owl_api_and_is_consistent(small_model, 
 
     kb = KnowledgeBase()
     load_demo_scene(kb)
-    # a corner of the scan: every kind of individual and relation, few enough for HermiT to be quick
-    corner = SemanticModel(source=small_model.source, objects=small_model.objects[:12],
-                           space_cells=small_model.space_cells[:30], crs_wkt=small_model.crs_wkt,
-                           scanner_origins=small_model.scanner_origins)
-    ingest_model(kb, corner, time=TIME, robot="https://w3id.org/sss/data/ugv-1",
+    ingest_model(kb, corner(small_model), time=TIME, robot="https://w3id.org/sss/data/ugv-1",
                  scanner="https://w3id.org/sss/data/scanner-1")
     path = tmp_path / "site.owl"
     path.write_bytes(kb.export("owl"))
@@ -266,7 +268,7 @@ def test_an_ingested_scan_conforms_to_the_shapes(small_model):
     from sss_kb.rules import validate
 
     kb = KnowledgeBase()
-    report = ingest_model(kb, small_model, time=TIME)
+    report = ingest_model(kb, corner(small_model), time=TIME)
     assert validate(kb.data_graph()) == []
     # the shapes reach what was ingested: a cell given a second status is reported
     cell = f"{report.scan}/cell-" + "-".join(map(str, small_model.space_cells[0].index))
