@@ -36,6 +36,9 @@ DATA = Namespace("https://w3id.org/sss/data/")
 GRAPH_BASE = "https://w3id.org/sss/graph/"
 ONTOLOGY_GRAPH = GRAPH_BASE + "ontology"
 INFERRED_GRAPH = GRAPH_BASE + "inferred"
+# which rule inferred each fact, and from which facts: RDF reification, kept apart from the OWL facts
+INFERRED_PROVENANCE_GRAPH = INFERRED_GRAPH + "/provenance"
+RULES = Namespace("https://w3id.org/sss/rules#")
 INGEST_GRAPH_BASE = GRAPH_BASE + "ingest/"
 
 PREFIXES = {
@@ -46,6 +49,7 @@ PREFIXES = {
     "cora": str(CORA),
     "obo": str(OBO),
     "data": str(DATA),
+    "rules": str(RULES),
     "owl": "http://www.w3.org/2002/07/owl#",
     "rdf": "http://www.w3.org/1999/02/22-rdf-syntax-ns#",
     "rdfs": "http://www.w3.org/2000/01/rdf-schema#",

@@ -106,3 +106,30 @@ class Consistency(BaseModel):
     ok: bool
     rcc8: RCC8Check
     hermit: HermitCheck
+
+
+class RuleInfo(BaseModel):
+    """One SHACL-AF inference rule: its IRI, label, order (lower runs first) and target classes."""
+
+    iri: str
+    label: str
+    order: float
+    targets: list[str]
+
+
+class RuleFacts(BaseModel):
+    """The facts one rule inferred in a run."""
+
+    rule: str
+    label: str
+    facts: int
+
+
+class RulesRun(BaseModel):
+    """A run of the rules: facts per rule, provenance triples, rounds to the fixpoint and seconds."""
+
+    rules: list[RuleFacts]
+    facts: int
+    provenance: int
+    rounds: int
+    seconds: float

@@ -31,7 +31,7 @@ def cmd_validate(args) -> int:
     from ..rules import validate
 
     with open_kb(args) as kb:
-        violations = validate(kb.data_graph())
+        violations = validate(kb.data_graph(include_inferred=True))
     for v in violations:
         print(v)
     print(f"SHACL: {len(violations)} violation(s)" if violations else "SHACL: the data conforms to rules/shapes.ttl")
@@ -76,7 +76,8 @@ def register(sub) -> None:
     ld.set_defaults(func=cmd_load)
     gr = ksub.add_parser("graphs", help="list the ingests with their source, time and robot")
     gr.set_defaults(func=cmd_graphs)
-    va = ksub.add_parser("validate", help="check the stored data against the SHACL shapes in rules/shapes.ttl")
+    va = ksub.add_parser("validate", help="check the stored and inferred data against the SHACL shapes in "
+                         "rules/shapes.ttl; exits 1 on a violation")
     va.set_defaults(func=cmd_validate)
 
     e = sub.add_parser("export", help="write the knowledge base as RDF")

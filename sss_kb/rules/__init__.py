@@ -1,5 +1,18 @@
-"""Rules over the knowledge base's data: the SHACL integrity shapes of ``rules/shapes.ttl``."""
+"""Rules over the knowledge base's data: the SHACL integrity shapes of ``rules/shapes.ttl``, the SHACL-AF
+inference rules of ``rules/inference/`` (run on Oxigraph, or by pySHACL as the baseline) and the SWRL rule of
+``rules/swrl/`` (run by Pellet)."""
 
+from .inference import (
+                        InferenceReport,
+                        Rule,
+                        RuleError,
+                        load_rules,
+                        rule_files,
+                        rules_graph,
+                        run_rules,
+                        run_rules_pyshacl,
+)
 from .shacl import Violation, shapes_path, validate
 
-__all__ = ["Violation", "shapes_path", "validate"]
+__all__ = ["InferenceReport", "Rule", "RuleError", "Violation", "load_rules", "rule_files", "rules_graph", "run_rules",
+           "run_rules_pyshacl", "shapes_path", "validate"]

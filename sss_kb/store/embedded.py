@@ -10,7 +10,16 @@ from pathlib import Path
 
 import pyoxigraph as ox
 
-from ..vocab import INFERRED_GRAPH, INGEST_GRAPH_BASE, ONTOLOGY_GRAPH, ONTOLOGY_IRI, PROV, SSS, VERSION_IRI
+from ..vocab import (
+    INFERRED_GRAPH,
+    INFERRED_PROVENANCE_GRAPH,
+    INGEST_GRAPH_BASE,
+    ONTOLOGY_GRAPH,
+    ONTOLOGY_IRI,
+    PROV,
+    SSS,
+    VERSION_IRI,
+)
 from .errors import KnowledgeBaseError, LoadError, QueryError
 from .provenance import now, provenance_quads
 from .rdf_files import parse_rdf_file, rdf_format_for
@@ -219,7 +228,7 @@ class KnowledgeBase:
         return IngestResult(graph=graph, triples=n, source=source)
 
     def _check_target_graph(self, graph: str, replace: bool) -> None:
-        if graph in (ONTOLOGY_GRAPH, INFERRED_GRAPH):
+        if graph == ONTOLOGY_GRAPH or graph == INFERRED_GRAPH or graph.startswith(INFERRED_GRAPH + "/"):
             what = "ontology" if graph == ONTOLOGY_GRAPH else "inferred facts"
             raise KnowledgeBaseError(f"<{graph}> is reserved for the {what}")
         try:
@@ -308,6 +317,9 @@ class KnowledgeBase:
         include_ontology : bool, optional
             Include the ontology graph.
 
+        The OWL format (RDF/XML for Protégé) leaves out the provenance of the inferred facts, which is
+        RDF reification and not OWL 2 DL; the other formats carry it.
+
         Returns
         -------
         data : bytes
@@ -315,6 +327,9 @@ class KnowledgeBase:
         """
         syntax = rdf_format_for("", fmt)
         graphs = [graph] if graph else [g for g in self.graphs() if include_ontology or g != ONTOLOGY_GRAPH]
+        if syntax.name == "owl" and not graph:
+            # the rules' provenance is RDF reification, which OWL 2 DL reserves: Turtle and TriG carry it
+            graphs = [g for g in graphs if g != INFERRED_PROVENANCE_GRAPH]
         quads = [q for g in graphs for q in self.store.quads_for_pattern(None, None, None, ox.NamedNode(g))]
         kwargs = {"prefixes": _prefixes()} if syntax.prefixes else {}
         if syntax.quads:
@@ -330,11 +345,15 @@ class KnowledgeBase:
         return ox.serialize(triples, format=syntax.oxigraph, **kwargs) or b""
 
     def data_graph(self, *, include_inferred: bool = False):
-        """The asserted instance data (every ingest graph, plus the default graph) as an rdflib Graph."""
+        """The asserted instance data (every ingest graph, plus the default graph) as an rdflib Graph.
+
+        ``include_inferred`` adds the rules' inferred facts (not their provenance records).
+        """
         import rdflib
 
         g = rdflib.Graph()
-        names = [n for n in self.graphs() if n != ONTOLOGY_GRAPH and (include_inferred or n != INFERRED_GRAPH)]
+        names = [n for n in self.graphs()
+                 if n not in (ONTOLOGY_GRAPH, INFERRED_PROVENANCE_GRAPH) and (include_inferred or n != INFERRED_GRAPH)]
         quads = [q for n in names for q in self.store.quads_for_pattern(None, None, None, ox.NamedNode(n))]
         quads += list(self.store.quads_for_pattern(None, None, None, ox.DefaultGraph()))
         if quads:
