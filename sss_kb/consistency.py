@@ -78,7 +78,8 @@ SELECT ?g ?s ?p ?o WHERE {
 }"""
 
 _BOXED_QUERY = """
-SELECT DISTINCT ?s WHERE { ?s <https://w3id.org/sss/ontology#hasBoundingBox> ?b }"""
+SELECT DISTINCT ?s ?cell WHERE { ?s <https://w3id.org/sss/ontology#hasBoundingBox> ?b
+  BIND (EXISTS { ?s a <https://w3id.org/sss/ontology#SpaceCell> } AS ?cell) }"""
 
 
 def asserted_facts(kb) -> list[Fact]:
@@ -128,7 +129,8 @@ def check_rcc8(kb, *, implied_dc: bool = False, max_conflicts: int = 10,
     ----------
     kb : KnowledgeBase
     implied_dc : bool, optional
-        Read a pair of individuals with bounding boxes and no stored relation as DC.
+        Read a pair of individuals with bounding boxes and no stored relation as DC; two space cells
+        excepted, whose relations to each other are the grid's and not stored.
     max_conflicts : int, optional
         Report at most this many conflicts.
     short : callable, optional
@@ -146,13 +148,18 @@ def check_rcc8(kb, *, implied_dc: bool = False, max_conflicts: int = 10,
     facts = asserted_facts(kb)
     individuals = {x for f in facts for x in (f.subject, f.object)}
     boxed: set[str] = set()
+    cells: set[str] = set()
     if implied_dc:
-        boxed = {row["s"].value for row in kb.query(_BOXED_QUERY)}
+        rows = [(row["s"].value, row["cell"].value == "true") for row in kb.query(_BOXED_QUERY)]
+        boxed = {s for s, _ in rows}
+        # the space cells' relations to each other are the grid's, not stored: never implied DC
+        cells = {s for s, cell in rows if cell}
         if len(boxed) > MAX_IMPLIED_DC:
             raise ValueError(f"implied DC over {len(boxed)} individuals with bounding boxes is too large a check "
                              f"(at most {MAX_IMPLIED_DC}: it reads every pair); run it without implied DC")
         individuals |= boxed
-    found = find_conflicts(facts, boxed=boxed, implied_dc=implied_dc, max_conflicts=max_conflicts, short=short)
+    found = find_conflicts(facts, boxed=boxed, implied_dc=implied_dc, grid=cells, max_conflicts=max_conflicts,
+                           short=short)
     return RCC8Report(individuals=len(individuals), facts=len(facts),
                       by_hand=sum(any(g == DEFAULT_GRAPH for _, g in f.sources) for f in facts),
                       implied_dc=implied_dc, consistent=found.consistent, conflicts=found.conflicts,

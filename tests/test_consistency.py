@@ -219,3 +219,29 @@ def test_implied_dc_check_by_groups_agrees_with_the_whole_network(monkeypatch):
     monkeypatch.setattr(consistency, "MAX_IMPLIED_DC", 3)
     with pytest.raises(ValueError, match="implied DC over .* individuals with bounding boxes is too large"):
         check_rcc8(kb, implied_dc=True)
+
+
+def test_two_space_cells_are_never_implied_dc():
+    """Cell-to-cell relations are the grid's and not stored: an object in one cell touching the next is fine."""
+    from sss_kb.qstrr.calculus import BASE, EC, TPP
+    from sss_kb.qstrr.conflicts import Fact, find_conflicts
+
+    stated = (("stated", "g"),)
+    facts = [Fact("object", BASE[EC], "cell-1", stated), Fact("object", BASE[TPP], "cell-2", stated)]
+    boxed = {"object", "cell-1", "cell-2"}
+    assert not find_conflicts(facts, boxed=boxed, implied_dc=True).consistent
+    assert find_conflicts(facts, boxed=boxed, implied_dc=True, grid={"cell-1", "cell-2"}).consistent
+
+
+def test_implied_dc_in_the_knowledge_base_spares_neighbouring_cells(kb):
+    from sss_kb.consistency import check_rcc8
+    from sss_kb.vocab import SPARQL_PREFIXES
+
+    boxes = "".join(f"""data:{name} sss:hasBoundingBox [ a sss:BoundingBox ; sss:minX {x0}e0 ; sss:minY 0e0 ;
+        sss:minZ 0e0 ; sss:maxX {x1}e0 ; sss:maxY 10e0 ; sss:maxZ 10e0 ] .
+""" for name, x0, x1 in (("c1", 0, 10), ("c2", 10, 20), ("car", 10, 14)))
+    kb.update(SPARQL_PREFIXES + f"""INSERT DATA {{ data:c1 a sss:SpaceCell . data:c2 a sss:SpaceCell .
+        data:car a sss:OtherObject ; sss:EC data:c1 ; sss:TPP data:c2 . {boxes} }}""")
+    assert check_rcc8(kb, implied_dc=True).consistent
+    kb.update(SPARQL_PREFIXES + "DELETE DATA { data:c2 a sss:SpaceCell }")   # no longer two cells: DC implied
+    assert not check_rcc8(kb, implied_dc=True).consistent

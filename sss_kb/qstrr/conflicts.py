@@ -124,9 +124,10 @@ class _Oracle:
     from all others can always be added far away, so it never matters.
     """
 
-    def __init__(self, stated: list[Fact], boxed: set[str], implied_dc: bool):
+    def __init__(self, stated: list[Fact], boxed: set[str], implied_dc: bool, grid: set[str] = frozenset()):
         self.implied_dc = implied_dc
         self.boxed = boxed
+        self.grid = grid
         self.stated = stated
 
     def matrix(self, facts: list[Fact], implied: bool) -> np.ndarray:
@@ -137,6 +138,8 @@ class _Oracle:
         if implied:
             b = np.array([x in self.boxed for x in names], dtype=bool)
             m[np.ix_(b, b)] = cal.BASE[cal.DC]
+            g = np.array([x in self.grid for x in names], dtype=bool)
+            m[np.ix_(g, g)] = cal.UNIVERSAL   # cells of one grid: neighbours are EC, and no fact says which
             for f in self.stated:   # a pair with a stored relation is never implied DC
                 i, j = index.get(f.subject), index.get(f.object)
                 if i is not None and j is not None:
@@ -162,7 +165,7 @@ class _Oracle:
         names = sorted({x for f in facts for x in (f.subject, f.object)} & self.boxed)
         stated = {(f.subject, f.object) for f in self.stated} | {(f.object, f.subject) for f in self.stated}
         return [Fact(a, cal.BASE[cal.DC], b, ()) for k, a in enumerate(names) for b in names[k + 1:]
-                if (a, b) not in stated]
+                if (a, b) not in stated and not (a in self.grid and b in self.grid)]
 
 
 def quickxplain(consistent: Callable[[list], bool], background: list, candidates: list) -> list:
@@ -250,7 +253,8 @@ def triangle_reason(facts: list[Fact], short: Callable[[str], str] = _angle_brac
 
 
 def find_conflicts(facts: list[Fact], *, boxed: set[str] = frozenset(), implied_dc: bool = False,
-                   max_conflicts: int = 10, short: Callable[[str], str] = _angle_brackets) -> ConflictSearch:
+                   grid: set[str] = frozenset(), max_conflicts: int = 10,
+                   short: Callable[[str], str] = _angle_brackets) -> ConflictSearch:
     """Decide a set of RCC8 facts; name a minimal set of facts for each conflict found.
 
     Networks are decided per connected group of stated facts: groups share no
@@ -265,6 +269,8 @@ def find_conflicts(facts: list[Fact], *, boxed: set[str] = frozenset(), implied_
         The regions between which DC is implied where no fact is stated (with ``implied_dc``).
     implied_dc : bool, optional
         Read a pair of boxed regions without a fact as DC (else as unconstrained).
+    grid : set of str, optional
+        Cells of a grid, whose relations to each other are not stored: a pair of them is never implied DC.
     max_conflicts : int, optional
         Stop after this many conflicts (the result says it is truncated).
     short : callable, optional
@@ -288,7 +294,7 @@ def find_conflicts(facts: list[Fact], *, boxed: set[str] = frozenset(), implied_
     >>> print(found.conflicts[0].reason)
     <a> TPP <b> and <b> TPP <c> leave only <a> {TPP NTPP} <c>, but <a> DC <c> is implied (no relation stored)
     """
-    oracle = _Oracle(facts, boxed, implied_dc)
+    oracle = _Oracle(facts, boxed, implied_dc, grid)
     found = ConflictSearch(consistent=True)
     for component in _components(facts):
         remaining = list(component)
