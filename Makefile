@@ -16,6 +16,8 @@ $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test]'
+	@# numba compiles its kernels on first use (minutes on 2 cores): once here, into its cache
+	$(PY) -m extractors.warmup
 	touch $(STAMP)
 
 # open3d needs libusb-1.0 at import time.

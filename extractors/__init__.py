@@ -8,3 +8,9 @@
 - :mod:`extractors.synthetic`: a synthetic disaster scene and its simulated scan;
 - :mod:`extractors.evaluation`: accuracy against ground truth, and figures.
 """
+
+import os as _os
+
+# numba tries TBB first, and warns on every run when the installed TBB is too old for it; OpenMP and
+# numba's own work queue need nothing more
+_os.environ.setdefault("NUMBA_THREADING_LAYER_PRIORITY", "omp workqueue tbb")

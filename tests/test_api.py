@@ -18,7 +18,7 @@ data:b9 a sss:ResidentialBuilding ; sss:hasDamageLevel sss:Collapsed ; sss:isChe
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
     data = tmp_path_factory.mktemp("kb")
-    run_sss("demo", "--no-check", data=data, check=True)
+    run_sss("demo", "--example", "--no-check", data=data, check=True)
     port = free_port()
     base = f"http://127.0.0.1:{port}"
     proc = start_server([str(BIN / "sss"), "--data", str(data), "serve", "--port", str(port),

@@ -121,12 +121,22 @@ def test_ontology_check_passes_and_build_writes(tmp_path):
 
 @pytest.mark.e2e
 @pytest.mark.slow
-def test_demo_prints_answers_and_is_repeatable(tmp_path):
+def test_the_example_scene_prints_answers_and_is_repeatable(tmp_path):
     data = tmp_path / "kb"
-    p = run_sss("demo", data=data, check=True)
+    p = run_sss("demo", "--example", data=data, check=True)
     assert "primary school" in p.stdout and "collapsed" in p.stdout
     assert "attention needed" in p.stdout and "C-1" in p.stdout
     assert "HermiT (owlready2) on ontology + scene: consistent" in p.stdout
-    again = run_sss("demo", "--no-check", data=data, check=True)
+    again = run_sss("demo", "--example", "--no-check", data=data, check=True)
     first_size = [line for line in p.stdout.splitlines() if line.strip().startswith("store:")]
     assert first_size == [line for line in again.stdout.splitlines() if line.strip().startswith("store:")]
+
+
+@pytest.mark.e2e
+@pytest.mark.slow
+def test_sss_demo_runs_the_chain_from_a_scan(tmp_path):
+    p = run_sss("demo", data=tmp_path / "kb", check=True)
+    for step in ("1. scan", "2. extract", "3. ingest", "4. rules", "5. SHACL shapes: the data conforms",
+                 "RCC8 network of", "HermiT on ontology + data: consistent", "its victim probability is now no victims",
+                 "Q1.", "Q2.", "Q3."):
+        assert step in p.stdout, step

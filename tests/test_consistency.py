@@ -144,7 +144,7 @@ def test_owl_clash_goes_to_hermit_and_to_the_rcc8_check(demo_kb_fresh):
 @pytest.mark.slow
 def test_consistency_command(tmp_path):
     data = tmp_path / "kb"
-    assert run_sss("demo", "--no-check", data=data).returncode == 0
+    assert run_sss("demo", "--example", "--no-check", data=data).returncode == 0
     p = run_sss("consistency", "--no-hermit", data=data)
     assert p.returncode == 0 and "consistent" in p.stdout and "result: OK" in p.stdout
     assert run_sss("update", "--prefixes", CONFLICT[len(SPARQL_PREFIXES):], data=data).returncode == 0

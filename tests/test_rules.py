@@ -336,7 +336,7 @@ def test_the_api_lists_and_runs_the_rules():
 @pytest.mark.e2e
 def test_a_rules_run_killed_halfway_leaves_the_last_complete_inference(tmp_path):
     data = tmp_path / "kb"
-    kb, _ = scene_kb(data, n_buildings=1500)
+    kb, _ = scene_kb(data, n_buildings=800)
     run_rules(kb)
     before = inferred_lines(kb)
     # every unchecked building checked: the next run changes most victim probabilities

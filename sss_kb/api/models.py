@@ -133,3 +133,18 @@ class RulesRun(BaseModel):
     provenance: int
     rounds: int
     seconds: float
+
+
+class ShapeViolation(BaseModel):
+    """A SHACL violation: the focus node, the property path (null for the node itself) and the message."""
+
+    focus: str
+    path: str | None
+    message: str
+
+
+class Validation(BaseModel):
+    """The data against the SHACL shapes: whether it conforms, and each violation."""
+
+    conforms: bool
+    violations: list[ShapeViolation]

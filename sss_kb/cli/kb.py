@@ -28,10 +28,13 @@ def cmd_graphs(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from ..rules import validate
+    from ..rules import validate, validate_store
 
     with open_kb(args) as kb:
-        violations = validate(kb.data_graph(include_inferred=True))
+        if args.engine == "pyshacl":
+            violations = validate(kb.data_graph(include_inferred=True))
+        else:
+            violations = validate_store(kb.store)
     for v in violations:
         print(v)
     print(f"SHACL: {len(violations)} violation(s)" if violations else "SHACL: the data conforms to rules/shapes.ttl")
@@ -78,6 +81,8 @@ def register(sub) -> None:
     gr.set_defaults(func=cmd_graphs)
     va = ksub.add_parser("validate", help="check the stored and inferred data against the SHACL shapes in "
                          "rules/shapes.ttl; exits 1 on a violation")
+    va.add_argument("--engine", choices=["oxigraph", "pyshacl"], default="oxigraph",
+                    help="run each constraint as SPARQL on the store (default), or pySHACL on a copy of the data")
     va.set_defaults(func=cmd_validate)
 
     e = sub.add_parser("export", help="write the knowledge base as RDF")

@@ -6,8 +6,8 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from rdflib import Graph
-from rdflib.namespace import SH
+from rdflib import Graph, URIRef
+from rdflib.namespace import OWL, RDF, RDFS, SH
 
 
 def shapes_path() -> Path:
@@ -27,7 +27,7 @@ def shapes_path() -> Path:
     return Path(str(resources.files("sss_kb.rule_files"))) / "shapes.ttl"
 
 
-@dataclass
+@dataclass(frozen=True)
 class Violation:
     """A SHACL violation: the focus node, the property path (if any) and the shape's message."""
 
@@ -39,11 +39,68 @@ class Violation:
         return f"{self.focus}{' ' + self.path if self.path else ''}: {self.message}"
 
 
+def with_class_closure(data: Graph, ontology: Graph) -> Graph:
+    """A copy of ``data`` with every individual typed by all the superclasses of its classes.
+
+    It is the part of RDFS inference the shapes need (a school is a building), for a fraction of its cost:
+    pySHACL's own RDFS inference over an ingested scan takes several times as long as the validation. The
+    ontology's individuals (damage levels, triage categories) come along with their classes.
+
+    Parameters
+    ----------
+    data : rdflib.Graph
+    ontology : rdflib.Graph
+
+    Returns
+    -------
+    graph : rdflib.Graph
+
+    Examples
+    --------
+    >>> from sss_kb.vocab import SSS
+    >>> onto = Graph().parse(format="turtle", data="@prefix sss: <https://w3id.org/sss/ontology#> . "
+    ...     "@prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> . "
+    ...     "sss:SchoolBuilding rdfs:subClassOf sss:PublicUseBuilding . "
+    ...     "sss:PublicUseBuilding rdfs:subClassOf sss:Building .")
+    >>> data = Graph().parse(format="turtle", data="<urn:s> a <https://w3id.org/sss/ontology#SchoolBuilding> .")
+    >>> sorted(str(c).split("#")[1] for c in with_class_closure(data, onto).objects(None, RDF.type))
+    ['Building', 'PublicUseBuilding', 'SchoolBuilding']
+    """
+    parents: dict = {}
+    for c, d in ontology.subject_objects(RDFS.subClassOf):
+        if isinstance(d, URIRef):
+            parents.setdefault(c, set()).add(d)
+    closure: dict = {}
+
+    def supers(c) -> set:
+        if c not in closure:
+            closure[c] = set()   # guards a cycle of subclasses
+            found = set()
+            for d in parents.get(c, ()):
+                found |= {d} | supers(d)
+            closure[c] = found
+        return closure[c]
+
+    out = Graph()
+    for triple in data:
+        out.add(triple)
+    for graph in (data, ontology):
+        for s, c in list(graph.subject_objects(RDF.type)):
+            if graph is ontology and c in (OWL.Class, OWL.ObjectProperty, OWL.DatatypeProperty):
+                continue
+            if graph is ontology and (c, RDF.type, OWL.Class) not in ontology:
+                continue
+            out.add((s, RDF.type, c))
+            for d in supers(c):
+                out.add((s, RDF.type, d))
+    return out
+
+
 def validate(data: Graph, ontology: Graph | None = None) -> list[Violation]:
     """SHACL violations of ``data`` against the SSS shapes; empty when it conforms.
 
-    The ontology is used for RDFS inference, so a shape on ``sss:Building``
-    also reaches schools and hospitals.
+    Every individual is typed by the superclasses of its classes first (:func:`with_class_closure`),
+    so a shape on ``sss:Building`` also reaches schools and hospitals.
 
     Parameters
     ----------
@@ -87,8 +144,8 @@ def validate(data: Graph, ontology: Graph | None = None) -> list[Violation]:
 
         ontology = merged_graph()
     shapes = Graph().parse(shapes_path(), format="turtle")
-    conforms, report, _ = pyshacl.validate(data, shacl_graph=shapes, ont_graph=ontology, inference="rdfs",
-                                           allow_warnings=True)
+    conforms, report, _ = pyshacl.validate(with_class_closure(data, ontology), shacl_graph=shapes,
+                                           inference=None, allow_warnings=True)
     if conforms:
         return []
     out = []

@@ -1,4 +1,5 @@
-"""``GET /rules`` lists the inference rules; ``POST /rules/run`` runs them into the inferred graph."""
+"""``GET /rules`` lists the inference rules; ``POST /rules/run`` runs them into the inferred graph;
+``GET /validate`` checks the data against the SHACL shapes."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ from starlette.concurrency import run_in_threadpool
 
 from ...store import KnowledgeBase
 from ..deps import get_kb
-from ..models import RuleInfo, RulesRun
+from ..models import RuleInfo, RulesRun, Validation
 
 router = APIRouter(tags=["rules"])
 
@@ -27,3 +28,13 @@ async def run(kb: KnowledgeBase = Depends(get_kb)) -> RulesRun:
 
     report = await run_in_threadpool(run_rules, kb)
     return RulesRun.model_validate(report.to_dict())
+
+
+@router.get("/validate", response_model=Validation)
+def validate(kb: KnowledgeBase = Depends(get_kb)) -> Validation:
+    """The asserted and inferred data against the SHACL shapes of ``rules/shapes.ttl``: each violation's focus
+    node, path and message (``sss kb validate``)."""
+    from ...rules import validate_store
+
+    violations = validate_store(kb.store)
+    return Validation(conforms=not violations, violations=[v.__dict__ for v in violations])
