@@ -12,7 +12,7 @@ rules' inputs, every fourth with a worksite. On the same scene, in the same run:
 
 Each engine's facts are compared with SSS's on the smaller scene.
 
-    python bench/rules.py [--buildings 1000,10000] [--baseline 60]
+    python bench/rules.py [--buildings 1000,10000] [--baseline 24] [--skip rules shapes]
 """
 
 from __future__ import annotations
@@ -73,9 +73,10 @@ def shapes_row(n: int, onto) -> list[str]:
 
     kb = scene(n)
     run_rules(kb)
-    # one building in a hundred with a second damage level, so that there is something to report
+    # one in ten of the buildings with a stated damage level gets a second one: something to report
     kb.update(SPARQL_PREFIXES + f"""INSERT {{ GRAPH <{GRAPH}> {{ ?b sss:hasDamageLevel sss:Collapsed }} }}
-        WHERE {{ ?b sss:hasDamageLevel sss:NoDamage FILTER (STRENDS(STR(?b), "00")) }}""")
+        WHERE {{ GRAPH <{GRAPH}> {{ ?b sss:hasDamageLevel ?d }}
+                 FILTER (?d != sss:Collapsed && STRENDS(STR(?b), "7")) }}""")
     t = time.perf_counter()
     ours = validate_store(kb.store)
     ours_s = time.perf_counter() - t
@@ -97,19 +98,12 @@ def table(header, rows) -> str:
     return "\n".join([line(header), "|" + "|".join("-" * (w + 2) for w in widths) + "|"] + [line(r) for r in rows])
 
 
-def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--buildings", default="1000,10000", help="scene sizes, comma-separated")
-    ap.add_argument("--baseline", type=int, default=60, help="buildings for the pySHACL rules run")
-    args = ap.parse_args(argv)
-    sizes = [int(s) for s in args.buildings.split(",")]
-    onto = merged_graph()
-
+def rules_tables(sizes: list[int], baseline: int, onto) -> None:
     print("Rules to their fixpoint, with provenance (seconds):")
     print(table(["buildings", "facts", "provenance triples", "Oxigraph in memory", "on disk, first run",
                  "on disk, rerun after one check"], [rules_row(n) for n in sizes]))
 
-    kb = scene(args.baseline)
+    kb = scene(baseline)
     run_rules(kb)
     t = time.perf_counter()
     ours = run_rules(kb)
@@ -118,13 +112,25 @@ def main(argv=None) -> None:
     theirs = run_rules_pyshacl(kb.data_graph(), onto)
     theirs_s = time.perf_counter() - t
     same = set(theirs) == inferred(kb)
-    print(f"\npySHACL SHACL-AF on {args.baseline} buildings: {theirs_s:.1f} s, SSS on Oxigraph {ours_s:.3f} s: "
+    print(f"\npySHACL SHACL-AF on {baseline} buildings: {theirs_s:.1f} s, SSS on Oxigraph {ours_s:.3f} s: "
           f"{theirs_s / ours_s:.0f} x; the same {ours.facts} facts and {ours.provenance} provenance triples: "
           f"{'yes' if same else 'NO'}")
 
-    print("\nSHACL validation of the asserted and inferred facts (seconds):")
-    print(table(["buildings", "triples", "violations", "SSS: SPARQL on Oxigraph", "pySHACL with RDFS inference",
-                 "ratio", "same focus nodes and paths"], [shapes_row(n, onto) for n in sizes]))
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--buildings", default="1000,10000", help="scene sizes, comma-separated")
+    ap.add_argument("--baseline", type=int, default=24, help="buildings for the pySHACL rules run")
+    ap.add_argument("--skip", nargs="*", default=[], choices=["rules", "shapes"])
+    args = ap.parse_args(argv)
+    sizes = [int(s) for s in args.buildings.split(",")]
+    onto = merged_graph()
+    if "rules" not in args.skip:
+        rules_tables(sizes, args.baseline, onto)
+    if "shapes" not in args.skip:
+        print("\nSHACL validation of the asserted and inferred facts (seconds):")
+        print(table(["buildings", "triples", "violations", "SSS: SPARQL on Oxigraph", "pySHACL with RDFS inference",
+                     "ratio", "same focus nodes and paths"], [shapes_row(n, onto) for n in sizes]))
 
 
 if __name__ == "__main__":

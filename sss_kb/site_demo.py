@@ -148,85 +148,12 @@ def run_site_demo(kb: KnowledgeBase, *, seed: int = 0, size: float = 90.0, point
         check), ``answers`` (each question's variables and rows), ``violations``, ``rcc8_consistent``,
         ``consistent`` (with ``check``) and ``seconds`` per step.
     """
-    from extractors.extract import extract
-    from extractors.synthetic.scanner import synthetic_scan
-
-    from .consistency import check_rcc8
-    from .ingest import ingest_model
-    from .rules import run_rules, validate_store
-    from .spatial_relations import Robot
-
-    seconds: dict[str, float] = {}
-    result: dict = {"seconds": seconds}
-
-    def step(name: str, started: float) -> None:
-        seconds[name] = time.perf_counter() - started
-
-    started = t = time.perf_counter()
-    scan = synthetic_scan(points=points, seed=seed, size=size, scanners=2)
-    step("scan", t)
+    started = time.perf_counter()
+    result: dict = {"seconds": {}}
     out(f"SSS demo: knowledge base {'in ' + str(kb.path) if kb.path else 'in memory'}")
-    out(f"  1. scan: a synthetic {size:g} x {size:g} m disaster site (seed {seed}), {len(scan.cloud)} points "
-        f"from 2 stations of {UGV.rsplit('/', 1)[-1]}")
-    t = time.perf_counter()
-    model = extract(scan.cloud).model
-    step("extract", t)
-    counts = model.counts()
-    result["counts"] = counts
-    out("  2. extract: " + ", ".join(f"{k} {v}" for k, v in counts["objects"].items()) + " | space cells "
-        + ", ".join(f"{k} {v}" for k, v in counts["space_cells"].items()))
-    t = time.perf_counter()
-    uav = Robot(UAV, *(tuple(v) for v in uav_box(model)))
-    kb.ensure_ontology()
-    report = ingest_model(kb, model, time=SCAN_TIME, robot=UGV, scanner=SCANNER, robots=(uav,))
-    kb.load_data(COMMAND_POST.encode(), "ttl", graph=COMMAND_POST_GRAPH, name="the command post's facts",
-                 replace=True)
-    step("ingest", t)
-    out(f"  3. ingest: {report.triples} triples in <{report.graph}>; the command post states the disaster time "
-        f"(daytime) and the fleet")
-    t = time.perf_counter()
-    inferred = run_rules(kb)
-    step("rules", t)
-    out("  4. rules: " + ", ".join(f"{r.label} {r.facts}" for r in inferred.rules) + " facts")
-    t = time.perf_counter()
-    violations = validate_store(kb.store)
-    step("validate", t)
-    result["violations"] = [str(v) for v in violations]
-    out(f"  5. SHACL shapes: {'the data conforms' if not violations else f'{len(violations)} violation(s)'}")
-    for v in violations[:5]:
-        out(f"       {v}")
-    t = time.perf_counter()
-    rcc8 = check_rcc8(kb, implied_dc=True)
-    result["rcc8_consistent"] = rcc8.consistent
-    line = (f"  6. consistency: RCC8 network of {rcc8.facts} relations, DC implied elsewhere: "
-            + ("consistent" if rcc8.consistent else "INCONSISTENT (run sss consistency)"))
-    if check:
-        from .ontology import check_ontology
-
-        owl = check_ontology(kb.data_graph(include_inferred=True), profile=False)
-        result["consistent"] = owl.consistent
-        line += "; HermiT on ontology + data: " + ("consistent" if owl.consistent else "INCONSISTENT")
-    step("consistency", t)
-    out(line)
-
-    before = _rows(kb, BUILDINGS)
-    out("")
-    out("Buildings by damage and victim probability (damage: no estimate from geometry yet; use: unknown "
-        "until someone states it):")
-    out(table(*before))
-    nearest = next((r[0] for r in before[1] if r[3].value == "false"), None)
-    if nearest is not None:
-        t = time.perf_counter()
-        kb.update(SPARQL_PREFIXES + f"""INSERT DATA {{ GRAPH <{COMMAND_POST_GRAPH}> {{
-            <{report.scan}/{nearest.value}> sss:isChecked true ; sss:checkedAt "2026-12-13T13:30:00Z"^^xsd:dateTime
-        }} }}""")
-        again = run_rules(kb)
-        step("recheck", t)
-        out("")
-        out(f"A team reports {nearest.value} checked; the rules run again ({again.facts} facts, "
-            f"{again.seconds:.2f} s): its victim probability is now "
-            + next(r[2].value for r in _rows(kb, BUILDINGS)[1] if r[0].value == nearest.value))
-    result["buildings"] = (before, _rows(kb, BUILDINGS))
+    scan_iri = _scan_to_knowledge(kb, seed, size, points, result, out)
+    _reason(kb, check, result, out)
+    _team_check(kb, scan_iri, result, out)
     answers = {}
     for k, (question, sparql) in enumerate(QUESTIONS, 1):
         variables, rows = _rows(kb, sparql)
@@ -235,12 +162,95 @@ def run_site_demo(kb: KnowledgeBase, *, seed: int = 0, size: float = 90.0, point
         out(f"Q{k}. {question}")
         out(table(variables, rows) if rows else "  (no answer)")
     result["answers"] = answers
-    inferred_count = kb.graph_size(INFERRED_GRAPH)
     out("")
-    out(f"{len(kb)} quads in {len(kb.graphs())} graphs ({inferred_count} inferred facts); "
-        + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items())
+    out(f"{len(kb)} quads in {len(kb.graphs())} graphs ({kb.graph_size(INFERRED_GRAPH)} inferred facts); "
+        + ", ".join(f"{k} {v:.1f} s" for k, v in result["seconds"].items())
         + f"; total {time.perf_counter() - started:.1f} s")
     return result
+
+
+def _timed(result: dict, name: str, fn, *args, **kwargs):
+    t = time.perf_counter()
+    value = fn(*args, **kwargs)
+    result["seconds"][name] = time.perf_counter() - t
+    return value
+
+
+def _scan_to_knowledge(kb, seed, size, points, result, out) -> str:
+    """Steps 1 to 3: scan, extract, ingest with the command post's facts; the scan's IRI."""
+    from extractors.extract import extract
+    from extractors.synthetic.scanner import synthetic_scan
+
+    from .ingest import ingest_model
+    from .spatial_relations import Robot
+
+    scan = _timed(result, "scan", synthetic_scan, points=points, seed=seed, size=size, scanners=2)
+    out(f"  1. scan: a synthetic {size:g} x {size:g} m disaster site (seed {seed}), {len(scan.cloud)} points "
+        f"from 2 stations of {UGV.rsplit('/', 1)[-1]}")
+    model = _timed(result, "extract", extract, scan.cloud).model
+    counts = result["counts"] = model.counts()
+    out("  2. extract: " + ", ".join(f"{k} {v}" for k, v in counts["objects"].items()) + " | space cells "
+        + ", ".join(f"{k} {v}" for k, v in counts["space_cells"].items()))
+
+    def ingest():
+        kb.ensure_ontology()
+        report = ingest_model(kb, model, time=SCAN_TIME, robot=UGV, scanner=SCANNER,
+                              robots=(Robot(UAV, *(tuple(v) for v in uav_box(model))),))
+        kb.load_data(COMMAND_POST.encode(), "ttl", graph=COMMAND_POST_GRAPH, name="the command post's facts",
+                     replace=True)
+        return report
+
+    report = _timed(result, "ingest", ingest)
+    out(f"  3. ingest: {report.triples} triples in <{report.graph}>; the command post states the disaster time "
+        f"(daytime) and the fleet")
+    return report.scan
+
+
+def _reason(kb, check: bool, result, out) -> None:
+    """Steps 4 to 6: the rules, the SHACL shapes, the RCC8 network and (with ``check``) HermiT."""
+    from .consistency import check_rcc8
+    from .rules import run_rules, validate_store
+
+    inferred = _timed(result, "rules", run_rules, kb)
+    out("  4. rules: " + ", ".join(f"{r.label} {r.facts}" for r in inferred.rules) + " facts")
+    violations = _timed(result, "validate", validate_store, kb.store)
+    result["violations"] = [str(v) for v in violations]
+    out(f"  5. SHACL shapes: {'the data conforms' if not violations else f'{len(violations)} violation(s)'}")
+    for v in violations[:5]:
+        out(f"       {v}")
+    rcc8 = _timed(result, "rcc8", check_rcc8, kb, implied_dc=True)
+    result["rcc8_consistent"] = rcc8.consistent
+    line = (f"  6. consistency: RCC8 network of {rcc8.facts} relations, DC implied elsewhere: "
+            + ("consistent" if rcc8.consistent else "INCONSISTENT (run sss consistency)"))
+    if check:
+        from .ontology import check_ontology
+
+        owl = _timed(result, "hermit", check_ontology, kb.data_graph(include_inferred=True), profile=False)
+        result["consistent"] = owl.consistent
+        line += "; HermiT on ontology + data: " + ("consistent" if owl.consistent else "INCONSISTENT")
+    out(line)
+
+
+def _team_check(kb, scan_iri: str, result, out) -> None:
+    """A team reports the nearest unchecked building checked; the rules run again."""
+    from .rules import run_rules
+
+    before = _rows(kb, BUILDINGS)
+    out("")
+    out("Buildings by damage and victim probability (damage: no estimate from geometry yet; use: unknown "
+        "until someone states it):")
+    out(table(*before))
+    nearest = next((r[0] for r in before[1] if r[3].value == "false"), None)
+    if nearest is not None:
+        kb.update(SPARQL_PREFIXES + f"""INSERT DATA {{ GRAPH <{COMMAND_POST_GRAPH}> {{
+            <{scan_iri}/{nearest.value}> sss:isChecked true ; sss:checkedAt "2026-12-13T13:30:00Z"^^xsd:dateTime
+        }} }}""")
+        again = _timed(result, "recheck", run_rules, kb)
+        out("")
+        out(f"A team reports {nearest.value} checked; the rules run again ({again.facts} facts, "
+            f"{again.seconds:.2f} s): its victim probability is now "
+            + next(r[2].value for r in _rows(kb, BUILDINGS)[1] if r[0].value == nearest.value))
+    result["buildings"] = (before, _rows(kb, BUILDINGS))
 
 
 __all__ = ["COMMAND_POST", "QUESTIONS", "run_site_demo", "uav_box"]

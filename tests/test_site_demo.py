@@ -61,3 +61,23 @@ def test_the_demo_again_on_the_same_knowledge_base_gives_the_same_one(demo):
     run_site_demo(kb, check=False, out=again.append)
     assert len(kb) == quads
     assert again[-1].split(" (")[0] == lines[-1].split(" (")[0]
+
+
+@pytest.mark.slow
+def test_the_demo_knowledge_base_exports_as_owl_2_dl_for_protege(demo, tmp_path):
+    """The whole demo knowledge base (scan, command post, inferred facts) opens offline in the OWL API.
+
+    HermiT's verdict on the same data is `sss demo`'s own step 6 (tests/test_cli.py).
+    """
+    import rdflib
+
+    from sss_kb.ontology import owl2_dl_violations
+
+    _, _, kb = demo
+    path = tmp_path / "demo.owl"
+    path.write_bytes(kb.export("owl"))
+    g = rdflib.Graph().parse(path, format="xml")
+    assert not list(g.triples((None, rdflib.OWL.imports, None)))
+    assert (None, rdflib.URIRef("https://w3id.org/sss/ontology#victimProbability"), None) in g   # inferred, kept
+    assert (None, rdflib.RDF.subject, None) not in g                                       # provenance, left out
+    assert owl2_dl_violations(path) == []

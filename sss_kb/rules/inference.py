@@ -351,7 +351,7 @@ def run_rules(kb, rules: list[Rule] | None = None) -> InferenceReport:
     with _RUN:
         if kb.path is None:
             return _run(kb.store, rules)
-        # Oxigraph on disk writes a large transaction slowly (tens of thousands of quads per second here):
+        # Oxigraph on disk writes a large transaction slowly (about 14,000 quads per second on 2 cores):
         # infer in a copy in memory, then write only what changed, in one transaction
         started = time.perf_counter()
         scratch = ox.Store()
