@@ -33,6 +33,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -52,6 +53,26 @@ RDFS_LABEL = ox.NamedNode("http://www.w3.org/2000/01/rdf-schema#label")
 NAMED_INDIVIDUAL = ox.NamedNode("http://www.w3.org/2002/07/owl#NamedIndividual")
 DCTERMS_SOURCE = ox.NamedNode("http://purl.org/dc/terms/source")   # the cloud's path, as the extraction saw it
 DCTERMS_DESCRIPTION = ox.NamedNode("http://purl.org/dc/terms/description")
+
+
+class _Terms:
+    """A namespace's terms as pyoxigraph nodes, each made once: the mapping asks for them per triple."""
+
+    def __init__(self, namespace: str):
+        self._namespace = namespace
+        self._nodes: dict[str, ox.NamedNode] = {}
+
+    def __getitem__(self, name: str) -> ox.NamedNode:
+        node = self._nodes.get(name)
+        if node is None:
+            node = self._nodes[name] = ox.NamedNode(self._namespace + name)
+        return node
+
+    __getattr__ = __getitem__
+
+
+S, G = _Terms(str(SSS)), _Terms(str(GEO))
+_DOUBLE, _COUNT, _DATE_TIME = (ox.NamedNode(XSD + n) for n in ("double", "nonNegativeInteger", "dateTime"))
 # A scan in a local metric frame (no CRS in the file) still needs a CRS IRI: without one
 # GeoSPARQL reads the coordinates as CRS84 longitudes and latitudes.
 LOCAL_CRS = "https://w3id.org/sss/crs/local"
@@ -105,10 +126,15 @@ def scan_digest(model) -> str:
     >>> scan_digest(SemanticModel(source="a.las")) == scan_digest(SemanticModel(source="b.las"))
     True
     """
-    d = model.to_dict()
-    found = {k: d[k] for k in ("objects", "space_cells", "scanner_origins", "crs_wkt", "pipeline")}
+    # the fields of model.to_dict() that say what was extracted, without asdict's deep copies
+    found = {"objects": [_fields(o) for o in model.objects], "space_cells": [_fields(c) for c in model.space_cells],
+             "scanner_origins": model.scanner_origins, "crs_wkt": model.crs_wkt, "pipeline": model.pipeline}
     text = json.dumps(found, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def _fields(item) -> dict:
+    return {f.name: getattr(item, f.name) for f in dataclasses.fields(item)}
 
 
 def crs_iri(crs_wkt: str | None) -> str:
@@ -237,15 +263,15 @@ def map_model(model, *, time: str, robot: str | None = None, scanner: str | None
         _object(w, ox.NamedNode(region.iri), obj, scan, crs)
     for cell, region in zip(model.space_cells, regions[len(model.objects):], strict=False):
         node = ox.NamedNode(region.iri)
-        w.individual(node, SSS.SpaceCell)
-        w.add(node, SSS.hasSpaceStatus, ox.NamedNode(SSS[STATUS_INDIVIDUAL[cell.status]]))
-        w.add(node, SSS.pointCount, _count(cell.points))
-        w.add(node, SSS.extractedFrom, scan)
+        w.individual(node, S.SpaceCell)
+        w.add(node, S.hasSpaceStatus, S[STATUS_INDIVIDUAL[cell.status]])
+        w.add(node, S.pointCount, _count(cell.points))
+        w.add(node, S.extractedFrom, scan)
         _box(w, node, cell.bbox_min, cell.bbox_max)
     relations = region_relations(regions, eps=eps)
     for s, name, o in relations:
-        w.add(ox.NamedNode(s), SSS[name], ox.NamedNode(o))
-        w.add(ox.NamedNode(o), SSS[CONVERSE_NAMES[name]], ox.NamedNode(s))
+        w.add(ox.NamedNode(s), S[name], ox.NamedNode(o))
+        w.add(ox.NamedNode(o), S[CONVERSE_NAMES[name]], ox.NamedNode(s))
     counts = model.counts()
     counts["relations"] = len(relations)
     return MappedScan(scan=scan.value, graph=w.graph.value, quads=w.quads, counts=counts)
@@ -263,7 +289,7 @@ class _Writer:
 
     def individual(self, node, cls) -> None:
         self.add(node, RDF_TYPE, NAMED_INDIVIDUAL)
-        self.add(node, RDF_TYPE, ox.NamedNode(cls))
+        self.add(node, RDF_TYPE, cls if isinstance(cls, ox.NamedNode) else ox.NamedNode(cls))
 
 
 def _num(v: float) -> str:
@@ -273,61 +299,61 @@ def _num(v: float) -> str:
 
 
 def _double(v: float) -> ox.Literal:
-    return ox.Literal(repr(float(v)), datatype=ox.NamedNode(XSD + "double"))
+    return ox.Literal(repr(float(v)), datatype=_DOUBLE)
 
 
 def _count(n: int) -> ox.Literal:
-    return ox.Literal(str(int(n)), datatype=ox.NamedNode(XSD + "nonNegativeInteger"))
+    return ox.Literal(str(int(n)), datatype=_COUNT)
 
 
 def _point(w: _Writer, node, cls, xyz) -> None:
     w.individual(node, cls)
-    for axis, v in zip((SSS.x, SSS.y, SSS.z), xyz, strict=True):
+    for axis, v in zip((S.x, S.y, S.z), xyz, strict=True):
         w.add(node, axis, _double(v))
 
 
 def _box(w: _Writer, owner, lo, hi) -> None:
     box = ox.NamedNode(owner.value + "-bbox")
-    w.individual(box, SSS.BoundingBox)
-    for p, v in zip((SSS.minX, SSS.minY, SSS.minZ, SSS.maxX, SSS.maxY, SSS.maxZ), (*lo, *hi), strict=True):
+    w.individual(box, S.BoundingBox)
+    for p, v in zip((S.minX, S.minY, S.minZ, S.maxX, S.maxY, S.maxZ), (*lo, *hi), strict=True):
         w.add(box, p, _double(v))
-    w.add(owner, SSS.hasBoundingBox, box)
+    w.add(owner, S.hasBoundingBox, box)
 
 
 def _object(w: _Writer, node, obj, scan, crs: str) -> None:
-    w.individual(node, SSS[CLASS_OF_AREA[obj.area_class]])
-    w.add(node, SSS.hasAreaClass, ox.NamedNode(SSS[AREA_INDIVIDUAL[obj.area_class]]))
-    w.add(node, SSS.pointCount, _count(obj.points))
-    w.add(node, SSS.extractedFrom, scan)
+    w.individual(node, S[CLASS_OF_AREA[obj.area_class]])
+    w.add(node, S.hasAreaClass, S[AREA_INDIVIDUAL[obj.area_class]])
+    w.add(node, S.pointCount, _count(obj.points))
+    w.add(node, S.extractedFrom, scan)
     _box(w, node, obj.bbox_min, obj.bbox_max)
     centroid = ox.NamedNode(node.value + "-centroid")
-    _point(w, centroid, SSS.Point3D, obj.centroid)
-    w.add(node, SSS.hasCentroid, centroid)
+    _point(w, centroid, S.Point3D, obj.centroid)
+    w.add(node, S.hasCentroid, centroid)
     footprint = ox.NamedNode(node.value + "-footprint")
-    w.individual(footprint, GEO.Geometry)
-    w.add(footprint, GEO.asWKT, ox.Literal(footprint_wkt(obj, crs), datatype=ox.NamedNode(GEO.wktLiteral)))
-    w.add(node, GEO.hasGeometry, footprint)
+    w.individual(footprint, G.Geometry)
+    w.add(footprint, G.asWKT, ox.Literal(footprint_wkt(obj, crs), datatype=G.wktLiteral))
+    w.add(node, G.hasGeometry, footprint)
 
 
 def _scan(w: _Writer, scan, base: str, model, *, time: str, robot: str | None, scanner: str | None) -> None:
-    w.individual(scan, SSS.Scan)
+    w.individual(scan, S.Scan)
     name = re.split(r"[\\/]", model.source)[-1] if model.source else "a point cloud"
     w.add(scan, RDFS_LABEL, ox.Literal(f"scan {name}"))
-    w.add(scan, SSS.scanTime, ox.Literal(time, datatype=ox.NamedNode(XSD + "dateTime")))
+    w.add(scan, S.scanTime, ox.Literal(time, datatype=_DATE_TIME))
     if model.source:
         w.add(scan, DCTERMS_SOURCE, ox.Literal(model.source))
     if scanner:
-        w.individual(ox.NamedNode(scanner), SSS.LaserScanner)
-        w.add(scan, SSS.scannedBy, ox.NamedNode(scanner))
+        w.individual(ox.NamedNode(scanner), S.LaserScanner)
+        w.add(scan, S.scannedBy, ox.NamedNode(scanner))
     if robot:
-        w.individual(ox.NamedNode(robot), SSS.Robot)
+        w.individual(ox.NamedNode(robot), S.Robot)
         if scanner:
-            w.add(ox.NamedNode(robot), SSS.carriesScanner, ox.NamedNode(scanner))
+            w.add(ox.NamedNode(robot), S.carriesScanner, ox.NamedNode(scanner))
     origins = model.scanner_origins or []
     for k, xyz in enumerate(origins):
         pose = ox.NamedNode(f"{base}station-{k}")
-        _point(w, pose, SSS.Pose, xyz)
-        w.add(scan, SSS.scannerPose if len(origins) == 1 else SSS.stationPose, pose)
+        _point(w, pose, S.Pose, xyz)
+        w.add(scan, S.scannerPose if len(origins) == 1 else S.stationPose, pose)
 
 
 def class_counts(quads: list[ox.Quad]) -> Counter:

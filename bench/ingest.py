@@ -1,0 +1,85 @@
+"""Ingest benchmark: a semantic model of N buildings into the knowledge base, as `sss ingest` stores it.
+
+Times SSS's ingest (the mapping to RDF, then one transaction into Oxigraph, in memory and on disk)
+in triples per second, beside two baselines on the same triples in the same run: rdflib parsing
+them into a Graph (the plain Python way), and Oxigraph's bulk loader (its fastest path, which is not
+atomic, so SSS does not use it for an ingest). The target is 200,000 triples per second.
+
+    python bench/ingest.py [--buildings 1000,10000,100000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+
+import pyoxigraph as ox
+import rdflib
+
+from extractors.model import SemanticModel, SemanticObject
+from sss_kb.ingest import ingest_model
+from sss_kb.store import KnowledgeBase
+
+TIME = "2026-12-17T09:00:00Z"
+
+
+def row_of_buildings(n: int) -> SemanticModel:
+    """n buildings in rows of 100, 12 m apart, each with its oriented box."""
+    objs = []
+    for i in range(n):
+        x, y = 12.0 * (i % 100), 12.0 * (i // 100)
+        objs.append(SemanticObject(id=i, area_class="building", bbox_min=[x, y, 0], bbox_max=[x + 10, y + 8, 6],
+                                   points=900, centroid=[x + 5, y + 4, 3], obb_centre=[x + 5, y + 4, 3],
+                                   obb_half=[5, 4, 3], obb_yaw_deg=0.0))
+    return SemanticModel(source=f"bench: {n} buildings", objects=objs)
+
+
+def table(header, rows) -> str:
+    widths = [max(len(h), *(len(r[k]) for r in rows)) for k, h in enumerate(header)]
+
+    def line(cells):
+        return "| " + " | ".join(c.rjust(w) for c, w in zip(cells, widths, strict=True)) + " |"
+
+    return "\n".join([line(header), "|" + "|".join("-" * (w + 2) for w in widths) + "|"] + [line(r) for r in rows])
+
+
+def measure(n: int) -> list[str]:
+    model = row_of_buildings(n)
+    memory = KnowledgeBase()
+    memory.ensure_ontology()
+    t = time.perf_counter()
+    report = ingest_model(memory, model, time=TIME)
+    in_memory = time.perf_counter() - t
+    with tempfile.TemporaryDirectory(prefix="sss-bench-") as tmp:
+        disk = KnowledgeBase(tmp)
+        disk.ensure_ontology()
+        t = time.perf_counter()
+        ingest_model(disk, model, time=TIME)
+        on_disk = time.perf_counter() - t
+        disk.close()
+    data = memory.store.dump(format=ox.RdfFormat.N_TRIPLES, from_graph=ox.NamedNode(report.graph))
+    t = time.perf_counter()
+    rdflib.Graph().parse(data=data, format="nt")
+    by_rdflib = time.perf_counter() - t
+    t = time.perf_counter()
+    ox.Store().bulk_load(data, format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(report.graph))
+    bulk = time.perf_counter() - t
+    k = report.triples
+    rate = lambda s: f"{k / s:,.0f}"  # noqa: E731
+    return [f"{n:,}", f"{k:,}", f"{report.seconds['map']:.2f}", rate(in_memory), rate(on_disk), rate(by_rdflib),
+            f"{by_rdflib / in_memory:.1f}", rate(bulk)]
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--buildings", default="1000,10000,100000", help="model sizes, comma-separated")
+    args = ap.parse_args(argv)
+    rows = [measure(int(n)) for n in args.buildings.split(",")]
+    print("Ingest, triples per second (the mapping's seconds included):")
+    print(table(["buildings", "triples", "mapping s", "SSS in memory", "SSS on disk", "rdflib parse (baseline)",
+                 "SSS in memory / rdflib", "Oxigraph bulk load, in memory"], rows))
+
+
+if __name__ == "__main__":
+    main()
