@@ -35,7 +35,8 @@ class ScannerModel:
 ANCHORS = [(0.45, 0.45), (0.6, 0.62), (0.25, 0.7), (0.72, 0.28), (0.3, 0.25), (0.5, 0.85), (0.12, 0.5), (0.88, 0.5)]
 
 
-def scanner_positions(scene: Scene, count: int, model: ScannerModel = ScannerModel()) -> np.ndarray:
+def scanner_positions(scene: Scene, count: int, model: ScannerModel = ScannerModel(), *,
+                      moved: int = 0) -> np.ndarray:
     """``count`` scanner positions on open ground, spread over the scene (deterministic).
 
     Parameters
@@ -46,6 +47,9 @@ def scanner_positions(scene: Scene, count: int, model: ScannerModel = ScannerMod
         Positions wanted; past the eight anchors they start over near the first.
     model : ScannerModel, optional
         Its ``height`` above the ground gives the positions' z.
+    moved : int, optional
+        Another value puts each position elsewhere near the same anchor (up to 10 m or so away): the
+        robot scanning the same scene again from where it stands now.
 
     Returns
     -------
@@ -60,7 +64,7 @@ def scanner_positions(scene: Scene, count: int, model: ScannerModel = ScannerMod
     >>> origins.shape, bool(np.allclose(origins[:, 2] - scene.ground_height(origins[:, 0], origins[:, 1]), 1.5))
     ((2, 3), True)
     """
-    rng = np.random.default_rng(scene.seed + 101)
+    rng = np.random.default_rng(scene.seed + 101 + 7919 * moved)
     boxes = [o for o in scene.objects if o.kind != "ground"]
     chosen = []
     for k in range(count):
@@ -189,7 +193,8 @@ class SyntheticScan:
 
 
 def synthetic_scan(points: int = 1_000_000, seed: int = 0, size: float = 150.0, scanners: int = 2,
-                   model: ScannerModel | None = None) -> SyntheticScan:
+                   model: ScannerModel | None = None, *, moved: int = 0,
+                   collapsed: tuple[int, ...] = ()) -> SyntheticScan:
     """Scan the seed's scene from ``scanners`` positions with exactly ``points`` points.
 
     The angular step is chosen from a coarse pilot scan so that the full scan
@@ -208,6 +213,10 @@ def synthetic_scan(points: int = 1_000_000, seed: int = 0, size: float = 150.0, 
         Scanner positions (see :func:`scanner_positions`).
     model : ScannerModel, optional
         The scanner; its angular step is replaced by the one that gives ``points``.
+    moved : int, optional
+        Stations elsewhere near the same anchors (see :func:`scanner_positions`): the same scene seen anew.
+    collapsed : tuple of int, optional
+        Buildings (instances) that have collapsed since (see :func:`build_scene`).
 
     Returns
     -------
@@ -225,9 +234,9 @@ def synthetic_scan(points: int = 1_000_000, seed: int = 0, size: float = 150.0, 
         raise ValueError(f"ask for at least 1000 points, got {points}")
     if scanners < 1:
         raise ValueError("at least one scanner is needed")
-    scene = build_scene(seed, size)
+    scene = build_scene(seed, size, collapsed=tuple(collapsed))
     base = model or ScannerModel()
-    origins = scanner_positions(scene, scanners, base)
+    origins = scanner_positions(scene, scanners, base, moved=moved)
     rs = raycasting_scene(scene)
     pilot_step = 1.0
     pilot = cast(scene, origins, ScannerModel(**{**asdict(base), "angular_step_deg": pilot_step}), seed=seed,
@@ -247,6 +256,8 @@ def synthetic_scan(points: int = 1_000_000, seed: int = 0, size: float = 150.0, 
                        source=f"synthetic:seed={seed}")
     params = {"points": points, "seed": seed, "size": size, "scanners": scanners,
               "angular_step_deg": round(m.angular_step_deg, 5)}
+    if moved or collapsed:   # absent from the default scans, whose ground truth stays as it was
+        params.update(moved=moved, collapsed=sorted(collapsed))
     return SyntheticScan(cloud, scene, m, params)
 
 

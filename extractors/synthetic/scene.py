@@ -12,7 +12,7 @@ order (buildings, then trees, bushes, vehicles and poles).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -58,7 +58,7 @@ class Scene:
         return terrain_height(np.asarray(x, float), np.asarray(y, float), self.hill, self.seed)
 
 
-def build_scene(seed: int = 0, size: float = 150.0) -> Scene:
+def build_scene(seed: int = 0, size: float = 150.0, *, collapsed: tuple[int, ...] = ()) -> Scene:
     """The disaster scene for ``seed``: deterministic geometry with per-triangle ground truth.
 
     Parameters
@@ -68,6 +68,10 @@ def build_scene(seed: int = 0, size: float = 150.0) -> Scene:
     size : float, optional
         Edge of the square scene, m (at least 60); the hill, the buildings
         and the number of objects scale with it.
+    collapsed : tuple of int, optional
+        Instances of buildings that have collapsed since: the same scene, with
+        those buildings rubble and everything else as it was (an aftershock
+        between two scans).
 
     Returns
     -------
@@ -82,15 +86,24 @@ def build_scene(seed: int = 0, size: float = 150.0) -> Scene:
     ('ground', ['building', 'bush', 'cable', 'ground', 'pole', 'tree', 'vehicle'])
     >>> sorted(np.unique(scene.tri_class).tolist())
     [1, 2, 5, 6]
+    >>> standing = next(o for o in scene.objects if o.kind == "building" and o.damage != "collapsed")
+    >>> after = build_scene(seed=0, size=60, collapsed=(standing.instance,))
+    >>> [o.damage for o in after.objects if o.instance == standing.instance]
+    ['collapsed']
+    >>> [o.bbox_min for o in after.objects if o.kind == "tree"] == [o.bbox_min for o in scene.objects if o.kind == "tree"]
+    True
     """
     if size < 60:
         raise ValueError(f"the scene needs at least 60 m a side, got {size}")
     s = size / 150.0
     hill = {"x": size * 0.78, "y": size * 0.76, "height": 18.0 * s, "sigma": 13.0 * s}  # steepest: 40 deg
-    layout = _Layout(np.random.default_rng(seed), size, hill, seed)
+    layout = _Layout(np.random.default_rng(seed), size, hill, seed, collapsed=tuple(collapsed))
     ground_mesh(layout.builder, size, hill, seed)
     layout.objects.append(SceneObject(1, "ground", ASPRS_GROUND, [0, 0, -1], [size, size, hill["height"] + 1]))
     layout.place_buildings()
+    unknown = set(collapsed) - {o.instance for o in layout.objects if o.kind == "building"}
+    if unknown:
+        raise ValueError(f"no building with instance {sorted(unknown)} in the scene of seed {seed}")
     layout.hang_cable()
     for kind, count, make, margin in (("tree", 22, tree, 3.5), ("bush", 25, bush, 1.5),
                                       ("vehicle", 10, vehicle, 3.0), ("pole", 8, pole, 0.5)):
@@ -102,8 +115,10 @@ def build_scene(seed: int = 0, size: float = 150.0) -> Scene:
 class _Layout:
     """The scene while it is built: the mesh so far, the objects, and the footprints to keep apart."""
 
-    def __init__(self, rng, size: float, hill: dict, seed: int):
+    def __init__(self, rng, size: float, hill: dict, seed: int, collapsed: tuple[int, ...] = ()):
         self.rng, self.size, self.hill, self.seed = rng, size, hill, seed
+        self.collapsed = collapsed
+        self.standing_before: set[int] = set()   # the buildings standing before any chosen collapse
         self.builder = MeshBuilder()
         self.objects: list[SceneObject] = []
         self.occupied: list[tuple] = []   # (x0, y0, x1, y1) footprints
@@ -138,15 +153,28 @@ class _Layout:
                                             self.seed).min())
                 obj = SceneObject(self.inst, "building", ASPRS_BUILDING, [x0, y0, base - 0.2], [x0 + w, y0 + d, base],
                                   use=use, damage=damage, levels=levels)
-                building(self.builder, obj, base, rng)
+                if damage != "collapsed":
+                    self.standing_before.add(obj.instance)
+                if obj.instance in self.collapsed and damage != "collapsed":
+                    # the building as it stood, into a mesh that is thrown away: the generator draws the same
+                    # numbers, so everything else is placed as in the scene without the collapse
+                    before = replace(obj, bbox_min=list(obj.bbox_min), bbox_max=list(obj.bbox_max))
+                    building(MeshBuilder(), before, base, rng)
+                    obj.damage = "collapsed"
+                    building(self.builder, obj, base, np.random.default_rng((self.seed, obj.instance)))
+                    footprint = before
+                else:
+                    building(self.builder, obj, base, rng)
+                    footprint = obj
                 self.objects.append(obj)
-                self.occupied.append((obj.bbox_min[0], obj.bbox_min[1], obj.bbox_max[0], obj.bbox_max[1]))
+                self.occupied.append((footprint.bbox_min[0], footprint.bbox_min[1], footprint.bbox_max[0],
+                                      footprint.bbox_max[1]))
                 self.inst += 1
                 placed += 1
 
     def hang_cable(self) -> None:
         """A 3 cm cable between the two closest standing buildings that face each other, sagging 30 cm."""
-        standing = [o for o in self.objects if o.kind == "building" and o.damage != "collapsed"]
+        standing = [o for o in self.objects if o.kind == "building" and o.instance in self.standing_before]
         best = None
         for i, p in enumerate(standing):
             for q in standing[i + 1:]:

@@ -28,7 +28,8 @@ def cmd_synth(args) -> int:
 
     t0 = time.perf_counter()
     scan = synthetic_scan(points=args.points, seed=args.seed, size=args.size, scanners=args.scanners,
-                          model=None if args.step is None else ScannerModel(angular_step_deg=args.step))
+                          model=None if args.step is None else ScannerModel(angular_step_deg=args.step),
+                          moved=args.moved, collapsed=tuple(args.collapse))
     out = Path(args.out)
     write_cloud(scan.cloud, out, processing={"stage": "synthetic scan", "params": scan.params})
     truth = out.with_suffix(".truth.json")
@@ -147,6 +148,10 @@ def _register_synth(sub) -> None:
     sy.add_argument("--size", type=float, default=150.0, help="scene edge in metres (default 150)")
     sy.add_argument("--scanners", type=int, default=3, help="scanner positions (default 3)")
     sy.add_argument("--step", type=float, default=None, help="angular step in degrees (default: from --points)")
+    sy.add_argument("--moved", type=int, default=0, metavar="K",
+                    help="scan the same scene again from other stations near the same places (K = 1, 2, ...)")
+    sy.add_argument("--collapse", type=int, action="append", default=[], metavar="INSTANCE",
+                    help="the same scene with this building (its instance in FILE.truth.json) collapsed; repeatable")
     sy.set_defaults(func=cmd_synth)
 
 
