@@ -90,7 +90,8 @@ def build_scene(seed: int = 0, size: float = 150.0, *, collapsed: tuple[int, ...
     >>> after = build_scene(seed=0, size=60, collapsed=(standing.instance,))
     >>> [o.damage for o in after.objects if o.instance == standing.instance]
     ['collapsed']
-    >>> [o.bbox_min for o in after.objects if o.kind == "tree"] == [o.bbox_min for o in scene.objects if o.kind == "tree"]
+    >>> trees = [o.bbox_min for o in scene.objects if o.kind == "tree"]
+    >>> [o.bbox_min for o in after.objects if o.kind == "tree"] == trees
     True
     """
     if size < 60:
