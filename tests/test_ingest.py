@@ -204,7 +204,15 @@ def ingest_process(data, model):
 def test_an_ingest_killed_halfway_leaves_the_knowledge_base_as_it_was(tmp_path):
     model = tmp_path / "model.json"
     big_model(1_000).to_json(model)
-    # a whole run first: how long it takes, and the graph it writes
+
+    def prepared(path):
+        with KnowledgeBase(path) as kb:   # the ontology already there, as in the runs that are killed
+            kb.ensure_ontology()
+            kb.update("INSERT DATA { GRAPH <urn:g:field-notes> { <urn:x> <urn:p> 'a victim heard' } }")
+            return len(kb)
+
+    # a whole run first, on a knowledge base like the one the killed runs see: its time, and its graph
+    prepared(tmp_path / "whole")
     t0 = time.monotonic()
     assert ingest_process(tmp_path / "whole", model).wait() == 0
     whole = time.monotonic() - t0
@@ -212,13 +220,10 @@ def test_an_ingest_killed_halfway_leaves_the_knowledge_base_as_it_was(tmp_path):
         (graph,) = [i["g"] for i in kb.ingests()]
         size = kb.graph_size(graph)
     data = tmp_path / "kb"
-    with KnowledgeBase(data) as kb:
-        kb.ensure_ontology()
-        kb.update("INSERT DATA { GRAPH <urn:g:field-notes> { <urn:x> <urn:p> 'a victim heard' } }")
-        before = len(kb)
+    before = prepared(data)
     killed = 0
     # kills spread over the run, the last ones while the graph is being written
-    for fraction in (0.5, 0.8, 0.9, 0.97):
+    for fraction in (0.4, 0.6, 0.8, 0.9, 0.97):
         proc = ingest_process(data, model)
         time.sleep(fraction * whole)
         if proc.poll() is None:
