@@ -135,7 +135,7 @@ def test_the_example_scene_prints_answers_and_is_repeatable(tmp_path):
 @pytest.mark.e2e
 @pytest.mark.slow
 def test_sss_demo_runs_the_chain_from_a_scan(tmp_path):
-    p = run_sss("demo", data=tmp_path / "kb", check=True)
+    p = run_sss("demo", "--size", "60", "--points", "80000", data=tmp_path / "kb", check=True)   # HermiT included
     for step in ("1. scan", "2. extract", "3. ingest", "4. rules", "5. SHACL shapes: the data conforms",
                  "RCC8 network of", "HermiT on ontology + data: consistent", "its victim probability is now no victims",
                  "Q1.", "Q2.", "Q3."):

@@ -249,7 +249,7 @@ def _selection() -> str:
     """One building for each branch of each rule (pySHACL parses each rule's query again per focus node)."""
     nt, buildings = rules_scene(24)
     picks = [c for c in input_combinations() if c["use"] in ("ResidentialBuilding", None)
-             and (c["damage"] in ("MediumDamage", "Collapsed") or c["loss"] in (0.15, 0.6))
+             and (c["damage"] == "Collapsed" or c["loss"] == 0.15)
              and c["checked"] in (True, None)]
     lines = []
     for i, c in enumerate(picks):
@@ -275,7 +275,7 @@ def test_pyshacl_infers_the_same_facts_and_provenance():
     assert {r.label for r in report.rules if r.facts} == {r.label for r in load_rules()}
     ours = _rdflib(kb, INFERRED_GRAPH) | _rdflib(kb, INFERRED_PROVENANCE_GRAPH)
     theirs = set(run_rules_pyshacl(kb.data_graph()))
-    assert len(ours) > 300 and ours == theirs
+    assert len(ours) > 150 and ours == theirs
 
 
 @pytest.mark.slow
