@@ -43,6 +43,8 @@ from extractors.io import read_cloud, write_las
 from extractors.preprocess import radius_filter
 from extractors.synthetic import synthetic_scan
 
+from timing import markdown_table  # bench/timing.py: the script's own folder is on the path
+
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
 
@@ -65,15 +67,7 @@ WARM = "from extractors.extract import extract; from extractors.synthetic import
 
 def table(rows, header):
     """Print a Markdown table, its columns padded to their widest cell."""
-    w = [max(len(str(r[i])) for r in [header] + rows) for i in range(len(header))]
-
-    def line(r):
-        return "| " + " | ".join(str(c).ljust(w[i]) for i, c in enumerate(r)) + " |"
-
-    print(line(header))
-    print("|" + "|".join("-" * (x + 2) for x in w) + "|")
-    for r in rows:
-        print(line(r))
+    print(markdown_table(header, rows))
 
 
 def class_rows(s, names=("ground", "building", "vegetation", "other")):

@@ -21,6 +21,8 @@ from extractors.model import SemanticModel, SemanticObject
 from sss_kb.ingest import ingest_model
 from sss_kb.store import KnowledgeBase
 
+from timing import markdown_table  # bench/timing.py: the script's own folder is on the path
+
 TIME = "2026-12-17T09:00:00Z"
 
 
@@ -33,15 +35,6 @@ def row_of_buildings(n: int) -> SemanticModel:
                                    points=900, centroid=[x + 5, y + 4, 3], obb_centre=[x + 5, y + 4, 3],
                                    obb_half=[5, 4, 3], obb_yaw_deg=0.0))
     return SemanticModel(source=f"bench: {n} buildings", objects=objs)
-
-
-def table(header, rows) -> str:
-    widths = [max(len(h), *(len(r[k]) for r in rows)) for k, h in enumerate(header)]
-
-    def line(cells):
-        return "| " + " | ".join(c.rjust(w) for c, w in zip(cells, widths, strict=True)) + " |"
-
-    return "\n".join([line(header), "|" + "|".join("-" * (w + 2) for w in widths) + "|"] + [line(r) for r in rows])
 
 
 def measure(n: int) -> list[str]:
@@ -77,8 +70,9 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     rows = [measure(int(n)) for n in args.buildings.split(",")]
     print("Ingest, triples per second (the mapping's seconds included):")
-    print(table(["buildings", "triples", "mapping s", "SSS in memory", "SSS on disk", "rdflib parse (baseline)",
-                 "SSS in memory / rdflib", "Oxigraph bulk load, in memory"], rows))
+    header = ["buildings", "triples", "mapping s", "SSS in memory", "SSS on disk", "rdflib parse (baseline)",
+              "SSS in memory / rdflib", "Oxigraph bulk load, in memory"]
+    print(markdown_table(header, rows))
 
 
 if __name__ == "__main__":

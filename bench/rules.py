@@ -30,6 +30,8 @@ from sss_kb.rules.scenes import rules_scene
 from sss_kb.store import KnowledgeBase
 from sss_kb.vocab import INFERRED_GRAPH, INFERRED_PROVENANCE_GRAPH, SPARQL_PREFIXES
 
+from timing import markdown_table  # bench/timing.py: the script's own folder is on the path
+
 GRAPH = "https://w3id.org/sss/graph/ingest/rules-scene"
 
 
@@ -92,16 +94,11 @@ def shapes_row(n: int, onto) -> list[str]:
             same]
 
 
-def table(header, rows) -> str:
-    widths = [max(len(h), *(len(r[k]) for r in rows)) for k, h in enumerate(header)]
-    line = lambda cells: "| " + " | ".join(c.rjust(w) for c, w in zip(cells, widths, strict=True)) + " |"  # noqa: E731
-    return "\n".join([line(header), "|" + "|".join("-" * (w + 2) for w in widths) + "|"] + [line(r) for r in rows])
-
-
 def rules_tables(sizes: list[int], baseline: int, onto) -> None:
     print("Rules to their fixpoint, with provenance (seconds):")
-    print(table(["buildings", "facts", "provenance triples", "Oxigraph in memory", "on disk, first run",
-                 "on disk, rerun after one check"], [rules_row(n) for n in sizes]))
+    header = ["buildings", "facts", "provenance triples", "Oxigraph in memory", "on disk, first run",
+              "on disk, rerun after one check"]
+    print(markdown_table(header, [rules_row(n) for n in sizes]))
 
     kb = scene(baseline)
     run_rules(kb)
@@ -129,8 +126,9 @@ def main(argv=None) -> None:
         rules_tables(sizes, args.baseline, onto)
     if "shapes" not in args.skip:
         print("\nSHACL validation of the asserted and inferred facts (seconds):")
-        print(table(["buildings", "triples", "violations", "SSS: SPARQL on Oxigraph", "pySHACL with RDFS inference",
-                     "ratio", "same focus nodes and paths"], [shapes_row(n, onto) for n in sizes]))
+        header = ["buildings", "triples", "violations", "SSS: SPARQL on Oxigraph", "pySHACL with RDFS inference",
+                  "ratio", "same focus nodes and paths"]
+        print(markdown_table(header, [shapes_row(n, onto) for n in sizes]))
 
 
 if __name__ == "__main__":

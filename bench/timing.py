@@ -1,4 +1,4 @@
-"""Timing shared by the benchmarks."""
+"""Timing and tables shared by the benchmarks."""
 
 import time
 
@@ -25,3 +25,13 @@ def interleaved(fns, repeat: int):
             outs[k] = fn()
             times[k].append(time.perf_counter() - t)
     return [(min(ts), sorted(ts)[len(ts) // 2], out) for ts, out in zip(times, outs, strict=True)]
+
+
+def markdown_table(header, rows) -> str:
+    """A Markdown table, its columns padded to their widest cell."""
+    w = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
+
+    def line(r):
+        return "| " + " | ".join(str(c).ljust(w[i]) for i, c in enumerate(r)) + " |"
+
+    return "\n".join([line(header), "|" + "|".join("-" * (x + 2) for x in w) + "|"] + [line(r) for r in rows])

@@ -84,9 +84,9 @@ SELECT ?class (COUNT(?o) AS ?objects) ?passable WHERE {
 
 
 def _rows(kb: KnowledgeBase, sparql: str) -> tuple[list[str], list[list]]:
-    from .results import solutions_rows
+    from .demo import answer
 
-    variables, rows = solutions_rows(kb.query(SPARQL_PREFIXES + sparql))
+    variables, rows = answer(kb, sparql)
     if "d2" in variables:   # SPARQL 1.1 has no square root: the distance is taken here, for reading
         k = variables.index("d2")
         variables = variables[:k] + ["distance_m"] + variables[k + 1:]

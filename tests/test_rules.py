@@ -247,23 +247,13 @@ def test_a_broken_rule_file_is_refused_with_its_reason(tmp_path, text, message):
 
 def _selection() -> str:
     """One building for each branch of each rule (pySHACL parses each rule's query again per focus node)."""
-    nt, buildings = rules_scene(24)
     picks = [c for c in input_combinations() if c["use"] in ("ResidentialBuilding", None)
              and (c["damage"] == "Collapsed" or c["loss"] == 0.15)
              and c["checked"] in (True, None)]
-    lines = []
-    for i, c in enumerate(picks):
-        b = f"<https://w3id.org/sss/data/pick-{i}>"
-        lines.append(f"{b} <{rdflib.RDF.type}> <{SSS}{c['use'] or 'Building'}> .")
-        if c["damage"]:
-            lines.append(f"{b} <{SSS.hasDamageLevel}> <{SSS}{c['damage']}> .")
-        if c["loss"] is not None:
-            lines.append(f"{b} <{SSS.estimatedDamageLevel}> <{SSS.LightDamage}> .")
-            lines.append(f'{b} <{SSS.heightLoss}> "{c["loss"]}"^^<http://www.w3.org/2001/XMLSchema#double> .')
-        if c["checked"]:
-            lines.append(f'{b} <{SSS.isChecked}> "true"^^<http://www.w3.org/2001/XMLSchema#boolean> .')
-    worksites = [line for line in nt.splitlines() if "worksite" in line or "victim" in line or "scenario" in line]
-    return "\n".join(lines + worksites) + "\n"
+    buildings, _ = rules_scene(combinations=picks, worksites=False)
+    nt, _ = rules_scene(24)   # its worksites: every kind of the triage matrix
+    worksites = [line for line in nt.splitlines() if "worksite" in line or "victim" in line]
+    return buildings + "\n".join(worksites) + "\n"
 
 
 @pytest.mark.slow

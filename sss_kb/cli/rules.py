@@ -27,13 +27,12 @@ def cmd_run(args) -> int:
 
 
 def cmd_swrl(args) -> int:
+    from ..ontology import merged_graph
     from ..results import shorten_iri
     from ..rules.swrl import run_swrl_pellet
 
     with open_kb(args) as kb:
         graph = kb.data_graph()
-    from ..ontology import merged_graph
-
     found = run_swrl_pellet(merged_graph() + graph)
     for building, probability in sorted(found.items()):
         print(f"{shorten_iri(building)}\t{shorten_iri(probability)}")

@@ -109,8 +109,8 @@ def run_rules(kb, rules: list[Rule] | None = None) -> InferenceReport:
     with _RUN:
         if kb.path is None:
             return _run(kb.store, rules)
-        # Oxigraph on disk writes a large transaction slowly (about 14,000 quads per second on 2 cores):
-        # infer in a copy in memory, then write only what changed, in one transaction
+        # Oxigraph on disk writes a large transaction slowly (bench/rules.py): infer in a copy in memory,
+        # then write only what changed, in one transaction
         started = time.perf_counter()
         scratch = ox.Store()
         for graph in kb.store.named_graphs():

@@ -114,13 +114,13 @@ def rules_graph(paths: list[Path] | None = None) -> Graph:
     return graph
 
 
-def _prefix_lines(graph: Graph, rule: URIRef) -> str:
-    lines = []
-    for declarations in graph.objects(rule, SH.prefixes):
+def prefix_lines(graph: Graph, node) -> str:
+    """The SPARQL PREFIX lines that a SHACL node's ``sh:prefixes`` declare (``sh:declare``), sorted, one per line."""
+    lines = set()
+    for declarations in graph.objects(node, SH.prefixes):
         for decl in graph.objects(declarations, SH.declare):
-            prefix, namespace = graph.value(decl, SH.prefix), graph.value(decl, SH.namespace)
-            lines.append(f"PREFIX {prefix}: <{namespace}>")
-    return "\n".join(sorted(set(lines)))
+            lines.add(f"PREFIX {graph.value(decl, SH.prefix)}: <{graph.value(decl, SH.namespace)}>")
+    return "\n".join(sorted(lines))
 
 
 def _iris(term) -> set:
@@ -217,7 +217,7 @@ def _load_rules(files: tuple[tuple[Path, int], ...]) -> tuple[Rule, ...]:
         if not targets:
             raise RuleError(f"shape <{shape}> of rule <{node}> has no sh:targetClass")
         order = graph.value(shape, SH.order)
-        text = _prefix_lines(graph, node) + "\n" + str(construct)
+        text = prefix_lines(graph, node) + "\n" + str(construct)
         reads, writes, fact_template, provenance_template = _reads_and_writes(text, str(node))
         rules.append(Rule(iri=str(node), label=str(graph.value(node, RDFS.label) or node), shape=str(shape),
                           order=float(order) if order is not None else 0.0, targets=targets,

@@ -47,7 +47,7 @@ def input_combinations(*, unstated: bool = True) -> list[dict]:
 
 
 def rules_scene(n_buildings: int | None = None, *, time: str = "Daytime", unstated: bool = True,
-                worksites: bool = True) -> tuple[str, list[dict]]:
+                worksites: bool = True, combinations: list[dict] | None = None) -> tuple[str, list[dict]]:
     """A scene of buildings with the rules' inputs, as N-Triples, and the inputs of each building.
 
     Parameters
@@ -60,6 +60,8 @@ def rules_scene(n_buildings: int | None = None, *, time: str = "Daytime", unstat
         Include the combinations with an unstated input.
     worksites : bool, optional
         Give every fourth building a worksite, with a live victim, a void size and a rescue effort in turn.
+    combinations : list of dict, optional
+        The inputs to cycle through, as :func:`input_combinations` gives them; all of those when None.
 
     Returns
     -------
@@ -77,7 +79,7 @@ def rules_scene(n_buildings: int | None = None, *, time: str = "Daytime", unstat
     """
     if time not in ("Daytime", "Night"):
         raise ValueError(f"the disaster time is Daytime or Night, got {time!r}")
-    combos = input_combinations(unstated=unstated)
+    combos = input_combinations(unstated=unstated) if combinations is None else combinations
     n = len(combos) if n_buildings is None else n_buildings
     base = f"{DATA}rules-scene/"
     s = f"<{SSS}"

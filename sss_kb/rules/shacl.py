@@ -42,9 +42,8 @@ class Violation:
 def with_class_closure(data: Graph, ontology: Graph) -> Graph:
     """A copy of ``data`` with every individual typed by all the superclasses of its classes.
 
-    It is the part of RDFS inference the shapes need (a school is a building), for a fraction of its cost:
-    pySHACL's own RDFS inference over an ingested scan takes several times as long as the validation. The
-    ontology's individuals (damage levels, triage categories) come along with their classes.
+    It is the part of RDFS inference the shapes need (a school is a building), without running pySHACL's
+    own. The ontology's individuals (damage levels, triage categories) come along with their classes.
 
     Parameters
     ----------

@@ -12,6 +12,7 @@ among them, as pySHACL does with the ontology mixed into the data.
 
 from __future__ import annotations
 
+import functools
 import re
 from dataclasses import dataclass
 
@@ -21,6 +22,7 @@ from rdflib.collection import Collection
 from rdflib.namespace import SH
 
 from ..vocab import INFERRED_PROVENANCE_GRAPH
+from .loading import prefix_lines
 from .shacl import Violation, shapes_path
 
 _TYPE = "<http://www.w3.org/1999/02/22-rdf-syntax-ns#type>/<http://www.w3.org/2000/01/rdf-schema#subClassOf>*"
@@ -119,14 +121,6 @@ def _conforms(g: Graph, alternative) -> str:
     return "(" + " && ".join(tests) + ")"
 
 
-def _prefixes(g: Graph, node) -> str:
-    lines = set()
-    for declarations in g.objects(node, SH.prefixes):
-        for decl in g.objects(declarations, SH.declare):
-            lines.add(f"PREFIX {g.value(decl, SH.prefix)}: <{g.value(decl, SH.namespace)}>")
-    return "\n".join(sorted(lines)) + "\n"
-
-
 def compile_shapes(shapes: Graph | None = None) -> list[Check]:
     """One SELECT per constraint of every node shape.
 
@@ -193,8 +187,14 @@ def _compile_shape(g: Graph, shape) -> list[Check]:
             raise ShapeError(f"shape <{shape}>: a SPARQL constraint must be SELECT $this WHERE {{ ... }}")
         body = _THIS.sub("?this", select.group(1))
         checks.append(Check(str(shape), None, str(g.value(constraint, SH.message) or node_message or "SPARQL"),
-                            _prefixes(g, constraint) + f"SELECT DISTINCT ?this WHERE {{\n  {focus}\n  {body} }}"))
+                            prefix_lines(g, constraint) + f"\nSELECT DISTINCT ?this WHERE {{\n  {focus}\n  {body} }}"))
     return checks
+
+
+@functools.lru_cache(maxsize=2)
+def _installed_checks(mtime_ns: int) -> list[Check]:
+    """The installed shapes, compiled once per modification time (each ``GET /validate`` asks again)."""
+    return compile_shapes()
 
 
 def validate_store(store: ox.Store, checks: list[Check] | None = None) -> list[Violation]:
@@ -222,7 +222,7 @@ def validate_store(store: ox.Store, checks: list[Check] | None = None) -> list[V
     >>> [v.message for v in validate_store(kb.store)]
     ['a checked building has a check time (sss:checkedAt)']
     """
-    checks = compile_shapes() if checks is None else checks
+    checks = _installed_checks(shapes_path().stat().st_mtime_ns) if checks is None else checks
     graphs = [g for g in store.named_graphs() if g.value != INFERRED_PROVENANCE_GRAPH] + [ox.DefaultGraph()]
     found = set()
     for check in checks:
