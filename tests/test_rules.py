@@ -282,6 +282,18 @@ def test_swrl_by_pellet_agrees_wherever_every_input_is_stated(time_of_day):
     assert {VICTIM_TRUTH_TABLE[answers(b, time_of_day)] for b in buildings} == set(shacl.values())
 
 
+def test_every_use_class_is_a_stated_subclass_of_its_victim_rule_class():
+    """Pellet binds the SWRL class atoms to union-derived types only some of the time."""
+    from sss_kb.ontology import merged_graph
+
+    graph = merged_graph()
+    rule_class = {"ResidentialOrPublicUseBuilding": ("ResidentialBuilding", "PublicUseBuilding"),
+                  "OtherUseBuilding": ("CommercialBuilding", "IndustrialBuilding", "OfficeBuilding")}
+    for union, members in rule_class.items():
+        for member in members:
+            assert (SSS[member], rdflib.RDFS.subClassOf, SSS[union]) in graph, member
+
+
 @pytest.mark.e2e
 def test_sss_rules_list_and_run(tmp_path):
     data = tmp_path / "kb"
