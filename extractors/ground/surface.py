@@ -12,20 +12,29 @@ import math
 
 import numpy as np
 
+RIM = 3   # cells: the valid cells this near a hole are the ones its interpolation reads
+
 
 def _inpaint(z: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """Fill the invalid cells of a grid: linear interpolation inside the valid cells' hull, nearest outside."""
+    """Fill the invalid cells of a grid: linear interpolation inside the valid cells' hull, nearest outside.
+
+    Only the valid cells within :data:`RIM` cells of a hole are triangulated: a hole's triangles join the
+    cells around it, and triangulating the whole grid cost most of an airborne extraction.
+    """
     if valid.all() or not valid.any():
         return z
+    from scipy import ndimage
     from scipy.interpolate import griddata
 
-    known = np.argwhere(valid)
+    rim = valid & ndimage.binary_dilation(~valid, structure=np.ones((3, 3), bool), iterations=RIM)
+    known = np.argwhere(rim)
     holes = np.argwhere(~valid)
     out = z.copy()
-    lin = griddata(known, z[valid], holes, method="linear")
+    try:
+        lin = griddata(known, z[rim], holes, method="linear")
+    except (ValueError, RuntimeError):   # too few rim cells, or all in one line: the whole grid's then
+        lin = griddata(np.argwhere(valid), z[valid], holes, method="linear")
     if np.isnan(lin).any():
-        from scipy import ndimage
-
         _, (ii, jj) = ndimage.distance_transform_edt(~valid, return_indices=True)
         near = z[ii, jj][~valid]
         lin = np.where(np.isnan(lin), near, lin)
