@@ -69,6 +69,15 @@ def _scatter(ax, view, xyz, colours, size=0.3):
         _equal_3d(ax, xyz)
 
 
+def _class_rgba(codes: np.ndarray) -> np.ndarray:
+    """Each point's class colour as RGBA rows: matplotlib reads an array at once, hex strings one by one."""
+    from matplotlib.colors import to_rgba
+
+    values, inverse = np.unique(np.asarray(codes, dtype=np.int64), return_inverse=True)
+    table = np.array([to_rgba(CLASS_COLOURS.get(int(v), ("", "#000000"))[1]) for v in values])
+    return table[inverse.reshape(-1)]
+
+
 def _equal_3d(ax, xyz):
     lo, hi = xyz.min(axis=0), xyz.max(axis=0)
     ax.set_box_aspect(np.maximum(hi - lo, 1e-3))
@@ -115,8 +124,7 @@ def class_figure(path, xyz, codes_2d, codes_3d, view: str = "top", limit: int = 
     fig = plt.figure(figsize=(13, 6))
     for k, (codes, title) in enumerate(((codes_2d, "2D grid"), (codes_3d, "3D grid"))):
         ax = _axes(fig, view, (1, 2, k + 1))
-        colours = [CLASS_COLOURS.get(int(c), ("", "#000000"))[1] for c in codes[idx]]
-        _scatter(ax, view, xyz[idx], colours)
+        _scatter(ax, view, xyz[idx], _class_rgba(codes[idx]))
         ax.set_title(f"area classes, {title}")
         _legend(ax, CLASS_COLOURS.values())
     return _save(plt, fig, path)
