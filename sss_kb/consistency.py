@@ -78,8 +78,11 @@ SELECT ?g ?s ?p ?o WHERE {
 }"""
 
 _BOXED_QUERY = """
-SELECT DISTINCT ?s ?cell WHERE { ?s <https://w3id.org/sss/ontology#hasBoundingBox> ?b
-  BIND (EXISTS { ?s a <https://w3id.org/sss/ontology#SpaceCell> } AS ?cell) }"""
+SELECT DISTINCT ?s ?cell ?g WHERE {
+  { GRAPH ?g { ?s <https://w3id.org/sss/ontology#hasBoundingBox> ?b } }
+  UNION { ?s <https://w3id.org/sss/ontology#hasBoundingBox> ?b }
+  BIND (EXISTS { { ?s a <https://w3id.org/sss/ontology#SpaceCell> }
+                UNION { GRAPH ?h { ?s a <https://w3id.org/sss/ontology#SpaceCell> } } } AS ?cell) }"""
 
 
 def asserted_facts(kb) -> list[Fact]:
@@ -129,8 +132,9 @@ def check_rcc8(kb, *, implied_dc: bool = False, max_conflicts: int = 10,
     ----------
     kb : KnowledgeBase
     implied_dc : bool, optional
-        Read a pair of individuals with bounding boxes and no stored relation as DC; two space cells
-        excepted, whose relations to each other are the grid's and not stored.
+        Read a pair of individuals with bounding boxes in one graph and no stored relation as DC; two space
+        cells excepted, whose relations to each other are the grid's and not stored. Boxes in two graphs (two
+        scans' observations, or a scan's and the site's) were never related, so no DC is implied between them.
     max_conflicts : int, optional
         Report at most this many conflicts.
     short : callable, optional
@@ -149,17 +153,21 @@ def check_rcc8(kb, *, implied_dc: bool = False, max_conflicts: int = 10,
     individuals = {x for f in facts for x in (f.subject, f.object)}
     boxed: set[str] = set()
     cells: set[str] = set()
+    frame: dict[str, str] = {}
     if implied_dc:
-        rows = [(row["s"].value, row["cell"].value == "true") for row in kb.query(_BOXED_QUERY)]
-        boxed = {s for s, _ in rows}
+        rows = [(row["s"].value, row["cell"].value == "true", row["g"].value if row["g"] is not None else "")
+                for row in kb.query(_BOXED_QUERY, union=False)]
+        boxed = {s for s, _, _ in rows}
         # the space cells' relations to each other are the grid's, not stored: never implied DC
-        cells = {s for s, cell in rows if cell}
+        cells = {s for s, cell, _ in rows if cell}
+        # each graph's relations come from its own boxes (one scan's, the site's): DC is implied within one
+        frame = {s: g for s, _, g in rows}
         if len(boxed) > MAX_IMPLIED_DC:
             raise ValueError(f"implied DC over {len(boxed)} individuals with bounding boxes is too large a check "
                              f"(at most {MAX_IMPLIED_DC}: it reads every pair); run it without implied DC")
         individuals |= boxed
-    found = find_conflicts(facts, boxed=boxed, implied_dc=implied_dc, grid=cells, max_conflicts=max_conflicts,
-                           short=short)
+    found = find_conflicts(facts, boxed=boxed, implied_dc=implied_dc, grid=cells, frame=frame if implied_dc else None,
+                           max_conflicts=max_conflicts, short=short)
     return RCC8Report(individuals=len(individuals), facts=len(facts),
                       by_hand=sum(any(g == DEFAULT_GRAPH for _, g in f.sources) for f in facts),
                       implied_dc=implied_dc, consistent=found.consistent, conflicts=found.conflicts,

@@ -1,11 +1,12 @@
 """Ingest a scan: a point cloud (extracted here) or a saved semantic model into the knowledge base.
 
-One scan is one named graph (:func:`~sss_kb.mapping.scan_graph`), written in
-one Oxigraph transaction with its PROV-O record: it commits entirely or not at
-all, so a process killed halfway leaves the knowledge base as it was. The
-graph's name derives from what the extraction found, so ingesting the same
-scan again replaces its graph with the same individuals instead of adding a
-second copy.
+One scan is one named graph (:func:`~sss_kb.mapping.scan_graph`) holding what
+it observed; the site graph holds each object once across scans
+(:mod:`sss_kb.site`). Both are written in one Oxigraph transaction with the
+scan's PROV-O record: an ingest commits entirely or not at all, so a process
+killed halfway leaves the knowledge base as it was. The graph's name derives
+from what the extraction found, so ingesting the same scan again replaces its
+graph with the same individuals instead of adding a second copy.
 """
 
 from __future__ import annotations
@@ -15,9 +16,13 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .mapping import class_counts, map_model
+import numpy as np
+
+from .mapping import class_counts, crs_iri, footprint_wkt, map_model, map_site, scan_base, scan_digest
+from .site import MIN_IOU, fuse, object_identity, read_site
+from .spatial_relations import object_iri
 from .store.provenance import now
-from .vocab import SSS
+from .vocab import SITE_GRAPH, SSS
 
 
 @dataclass
@@ -36,6 +41,11 @@ class IngestReport:
         Individuals per SSS class.
     replaced : bool
         True when the same scan was there already and its graph was replaced.
+    identities : dict
+        Each object id of the scan to the IRI of the site's object it observes.
+    site : dict
+        ``matched`` (objects seen before), ``new``, ``unseen`` (the site's objects this scan did not see) and
+        ``height_loss`` (object IRI to the fraction of height it lost, for the buildings found lower).
     seconds : dict
         ``extract`` (when a cloud was given), ``map`` and ``store``.
     """
@@ -46,6 +56,8 @@ class IngestReport:
     counts: dict
     classes: Counter
     replaced: bool
+    identities: dict[int, str] = field(default_factory=dict)
+    site: dict = field(default_factory=dict)
     seconds: dict = field(default_factory=dict)
 
     def text(self) -> str:
@@ -54,15 +66,19 @@ class IngestReport:
         lines = [f"{verb} scan <{self.scan}> in graph <{self.graph}>: {self.triples} triples",
                  "  objects: " + ", ".join(f"{k} {v}" for k, v in self.counts["objects"].items()),
                  "  space cells: " + ", ".join(f"{k} {v}" for k, v in self.counts["space_cells"].items()),
-                 f"  RCC8 relations: {self.counts['relations']} (stored both ways; DC implied elsewhere)",
+                 f"  RCC8 relations in the scan: {self.counts['relations']} (stored both ways; DC implied elsewhere)",
                  "  individuals: " + ", ".join(f"sss:{k} {v}" for k, v in sorted(self.classes.items())),
-                 "  seconds: " + ", ".join(f"{k} {v:.2f}" for k, v in self.seconds.items())]
+                 f"  site: {self.site['matched']} objects seen before, {self.site['new']} new, "
+                 f"{self.site['unseen']} not seen in this scan"]
+        lines += [f"  height lost: <{iri}> {loss:.0%}" for iri, loss in sorted(self.site["height_loss"].items())]
+        lines.append("  seconds: " + ", ".join(f"{k} {v:.2f}" for k, v in self.seconds.items()))
         return "\n".join(lines)
 
 
 def ingest_model(kb, model, *, time: str | None = None, robot: str | None = None, scanner: str | None = None,
-                 robots=(), graph: str | None = None, seconds: dict | None = None) -> IngestReport:
-    """Map a semantic model to RDF and store it as one ingest.
+                 robots=(), graph: str | None = None, xyz=None, min_iou: float = MIN_IOU,
+                 seconds: dict | None = None) -> IngestReport:
+    """Map a semantic model to RDF and store it as one ingest, its objects joined to the site's.
 
     Parameters
     ----------
@@ -78,6 +94,11 @@ def ingest_model(kb, model, *, time: str | None = None, robot: str | None = None
         Robots on the site as boxes, related to the objects and cells by RCC8.
     graph : str, optional
         The named graph to write to, in place of the scan's own; it may hold only this same scan already.
+    xyz : (n, 3) array, optional
+        The scan's points in the model's coordinates: how high they reach inside the footprint of a building
+        this scan found in no object tells the height it lost (:mod:`sss_kb.site`).
+    min_iou : float, optional
+        The least footprint overlap of the same object in two scans.
     seconds : dict, optional
         Earlier stages' times to report beside ``map`` and ``store``.
 
@@ -96,20 +117,37 @@ def ingest_model(kb, model, *, time: str | None = None, robot: str | None = None
     >>> again = ingest_model(kb, SemanticModel(source="scan.las", objects=[hut]), time="2026-01-01T10:00:00Z")
     >>> first.classes["Building"], again.replaced, again.graph == first.graph, len(kb.ingests())
     (1, True, True, 1)
+    >>> moved = SemanticObject(id=4, area_class="building", bbox_min=[0.2, 0, 0], bbox_max=[6, 4.1, 3], points=700,
+    ...                        centroid=[3, 2, 1.5])
+    >>> later = ingest_model(kb, SemanticModel(source="scan-2.las", objects=[moved]), time="2026-01-01T12:00:00Z")
+    >>> later.site["matched"], later.site["new"], later.classes["Building"]
+    (1, 0, 1)
     """
     seconds = dict(seconds or {})
     t0 = _time.perf_counter()
-    mapped = map_model(model, time=_date_time(time) if time else now(), robot=robot, scanner=scanner, robots=robots)
+    time = _date_time(time) if time else now()
+    digest = scan_digest(model)
+    crs = crs_iri(model.crs_wkt)
+    base = scan_base(digest)
+    fusion = fuse(read_site(kb), model, observations={o.id: object_iri(base, o) for o in model.objects},
+                  new_iris={o.id: object_identity(digest, o) for o in model.objects}, time=time,
+                  footprints={o.id: footprint_wkt(o, crs) for o in model.objects}, xyz=xyz, min_iou=min_iou)
+    mapped = map_model(model, time=time, robot=robot, scanner=scanner, robots=robots, identities=fusion.identities)
+    site = map_site(fusion.objects)
     seconds["map"] = _time.perf_counter() - t0
     t0 = _time.perf_counter()
     graph = graph or mapped.graph
     # the same scan again replaces its graph; a graph holding anything else is refused, never overwritten
     replaced = kb.graph_size(graph) > 0 and _holds_scan(kb, graph, mapped.scan)
     result = kb.ingest_quads(mapped.quads, source=mapped.scan, graph=graph, robot=robot, scanner=scanner,
-                             replace=replaced)
+                             replace=replaced, rewrite={SITE_GRAPH: site})
     seconds["store"] = _time.perf_counter() - t0
+    scanned = set(fusion.identities.values())
+    classes = class_counts(mapped.quads) + class_counts([q for q in site if q.subject.value in scanned])
     return IngestReport(graph=graph, scan=mapped.scan, triples=result.triples, counts=mapped.counts,
-                        classes=class_counts(mapped.quads), replaced=replaced, seconds=seconds)
+                        classes=classes, replaced=replaced, seconds=seconds, identities=fusion.identities,
+                        site={"matched": fusion.matched, "new": fusion.new, "unseen": fusion.unseen,
+                              "height_loss": fusion.height_loss})
 
 
 def _holds_scan(kb, graph: str, scan: str) -> bool:
@@ -168,6 +206,8 @@ def ingest_file(kb, path, *, params=None, units: str | None = None, progress=Non
     from extractors.model import SemanticModel
 
     path = Path(path)
+    if kwargs.get("time"):
+        _date_time(kwargs["time"])   # a bad time is named before a long extraction, not after it
     if path.suffix.lower() == ".json":
         model = SemanticModel.from_json(path)
         return ingest_model(kb, model, **kwargs)
@@ -177,4 +217,5 @@ def ingest_file(kb, path, *, params=None, units: str | None = None, progress=Non
     t0 = _time.perf_counter()
     cloud = read_cloud(path, units=units)
     ex = extract(cloud, params, progress=progress)
-    return ingest_model(kb, ex.model, seconds={"extract": _time.perf_counter() - t0}, **kwargs)
+    world = ex.xyz + np.asarray(cloud.offset, dtype=float)
+    return ingest_model(kb, ex.model, xyz=world, seconds={"extract": _time.perf_counter() - t0}, **kwargs)

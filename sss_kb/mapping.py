@@ -6,20 +6,27 @@ What one scan adds, all in the scan's own named graph:
   ``sss:LaserScanner`` (a ``sosa:Sensor``) that a robot (a ``sosa:Platform``)
   carries, and the scanner's pose (with several stations, one
   ``sss:stationPose`` each);
-- each object, an individual of its area class (``sss:Ground``,
-  ``sss:Building``, ``sss:Vegetation``, ``sss:OtherObject``) with its point
-  count, centroid, axis-aligned box (whose z bounds are its height range), and a
-  GeoSPARQL footprint: ``geo:hasGeometry`` a ``geo:Geometry`` whose
-  ``geo:asWKT`` is the oriented box's outline, the CRS IRI inside the literal
-  (GeoSPARQL 1.1); ``sss:extractedFrom`` the scan;
+- each object as the scan saw it, an ``sss:ObjectObservation`` whose
+  ``sosa:hasFeatureOfInterest`` is the object, with its point count, centroid,
+  axis-aligned box (whose z bounds are its height range), and a GeoSPARQL
+  footprint: ``geo:hasGeometry`` a ``geo:Geometry`` whose ``geo:asWKT`` is the
+  oriented box's outline, the CRS IRI inside the literal (GeoSPARQL 1.1);
+  the object ``sss:extractedFrom`` the scan;
 - each space cell, an ``sss:SpaceCell`` with its status and box;
-- the RCC8 relations between objects, cells and robots
+- the RCC8 relations between the observations, cells and robots
   (:func:`~sss_kb.spatial_relations.region_relations`), both ways, DC implied.
+
+The object itself, an individual of its area class (``sss:Ground``,
+``sss:Building``, ``sss:Vegetation``, ``sss:OtherObject``), lives in the site
+graph, one individual across scans (:mod:`sss_kb.site`); :func:`map_site` writes
+it with the geometry of its latest observation and its RCC8 relations to the
+other objects.
 
 IRIs are deterministic: they derive from :func:`scan_digest`, a hash of what the
 extraction found, so the same scan ingested twice names the same individuals in
-the same graph. An object is ``data:scan/DIGEST/object-ID``, a cell
-``data:scan/DIGEST/cell-I-J-K``.
+the same graph. An observation is ``data:scan/DIGEST/object-ID``, a cell
+``data:scan/DIGEST/cell-I-J-K``, an object first seen in that scan
+``data:CLASS/DIGEST-ID``.
 
 Examples
 --------
@@ -27,8 +34,8 @@ Examples
 >>> obj = SemanticObject(id=0, area_class="building", bbox_min=[0, 0, 0], bbox_max=[10, 8, 6], points=5000,
 ...                      centroid=[5, 4, 3])
 >>> mapped = map_model(SemanticModel(source="scan.las", objects=[obj]), time="2026-01-01T10:00:00Z")
->>> mapped.counts["objects"]["building"], len(mapped.quads) > 20
-(1, True)
+>>> mapped.counts["objects"]["building"], len(mapped.quads) > 20, mapped.identities[0].split("/")[-2]
+(1, True, 'building')
 """
 
 from __future__ import annotations
@@ -44,8 +51,9 @@ from dataclasses import dataclass, field
 import pyoxigraph as ox
 
 from .qstrr.relations import CONVERSE_NAMES
-from .spatial_relations import EPS, Robot, model_regions, region_relations
-from .vocab import DATA, GEO, INGEST_GRAPH_BASE, SSS
+from .site import SiteObject, object_identity
+from .spatial_relations import EPS, Region, Robot, model_regions, region_relations
+from .vocab import DATA, GEO, INGEST_GRAPH_BASE, SITE_GRAPH, SOSA, SSS
 
 XSD = "http://www.w3.org/2001/XMLSchema#"
 RDF_TYPE = ox.NamedNode("http://www.w3.org/1999/02/22-rdf-syntax-ns#type")
@@ -72,6 +80,7 @@ class _Terms:
 
 
 S, G = _Terms(str(SSS)), _Terms(str(GEO))
+HAS_FEATURE_OF_INTEREST = ox.NamedNode(f"{SOSA}hasFeatureOfInterest")
 _DOUBLE, _COUNT, _DATE_TIME = (ox.NamedNode(XSD + n) for n in ("double", "nonNegativeInteger", "dateTime"))
 # A scan in a local metric frame (no CRS in the file) still needs a CRS IRI: without one
 # GeoSPARQL reads the coordinates as CRS84 longitudes and latitudes.
@@ -100,12 +109,15 @@ class MappedScan:
     counts : dict
         Objects per area class, cells per space status, and ``relations`` (stored RCC8 facts, each way
         counted once).
+    identities : dict
+        Object id to the IRI of the object it observes.
     """
 
     scan: str
     graph: str
     quads: list[ox.Quad] = field(default_factory=list)
     counts: dict = field(default_factory=dict)
+    identities: dict[int, str] = field(default_factory=dict)
 
 
 def scan_digest(model) -> str:
@@ -210,7 +222,7 @@ def footprint_wkt(obj, crs: str = LOCAL_CRS) -> str:
     else:
         (x0, y0), (x1, y1) = obj.bbox_min[:2], obj.bbox_max[:2]
         corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
-    ring = ", ".join(f"{_num(x)} {_num(y)}" for x, y in corners + corners[:1])
+    ring = ", ".join(f"{wkt_number(x)} {wkt_number(y)}" for x, y in corners + corners[:1])
     return f"<{crs}> POLYGON(({ring}))"
 
 
@@ -219,9 +231,15 @@ def scan_graph(digest: str) -> str:
     return f"{INGEST_GRAPH_BASE}scan-{digest}"
 
 
+def scan_base(digest: str) -> str:
+    """The IRI prefix of a scan's observations and cells: ``data:scan/DIGEST/``."""
+    return f"{DATA}scan/{digest}/"
+
+
 def map_model(model, *, time: str, robot: str | None = None, scanner: str | None = None,
-              robots: tuple[Robot, ...] = (), eps: float = EPS) -> MappedScan:
-    """The quads of a semantic model: the scan, its objects, its space cells and their RCC8 relations.
+              robots: tuple[Robot, ...] = (), eps: float = EPS,
+              identities: dict[int, str] | None = None) -> MappedScan:
+    """The quads of a semantic model: the scan, its observations, its space cells and their RCC8 relations.
 
     Parameters
     ----------
@@ -235,6 +253,9 @@ def map_model(model, *, time: str, robot: str | None = None, scanner: str | None
         Robots on the site as boxes, related to the objects and cells as well.
     eps : float, optional
         Bounds this close, in metres, are equal in the RCC8 relations.
+    identities : dict, optional
+        Object id to the IRI of the site's object it observes (:func:`sss_kb.site.fuse`); by default
+        each object is new (:func:`sss_kb.site.object_identity`).
 
     Returns
     -------
@@ -252,7 +273,9 @@ def map_model(model, *, time: str, robot: str | None = None, scanner: str | None
     """
     digest = scan_digest(model)
     w = _Writer(scan_graph(digest))
-    base = f"{DATA}scan/{digest}/"
+    base = scan_base(digest)
+    if identities is None:
+        identities = {o.id: object_identity(digest, o) for o in model.objects}
     scan = ox.NamedNode(f"{DATA}scan/{digest}")
     _scan(w, scan, base, model, time=time, robot=robot, scanner=scanner)
     crs = crs_iri(model.crs_wkt)
@@ -260,7 +283,7 @@ def map_model(model, *, time: str, robot: str | None = None, scanner: str | None
         w.add(ox.NamedNode(crs), DCTERMS_DESCRIPTION, ox.Literal(model.crs_wkt))
     regions = model_regions(model, base=base, robots=robots)
     for obj, region in zip(model.objects, regions, strict=False):
-        _object(w, ox.NamedNode(region.iri), obj, scan, crs)
+        _observation(w, ox.NamedNode(region.iri), obj, scan, crs, ox.NamedNode(identities[obj.id]))
     for cell, region in zip(model.space_cells, regions[len(model.objects):], strict=False):
         node = ox.NamedNode(region.iri)
         w.individual(node, S.SpaceCell)
@@ -274,7 +297,50 @@ def map_model(model, *, time: str, robot: str | None = None, scanner: str | None
         w.add(ox.NamedNode(o), S[CONVERSE_NAMES[name]], ox.NamedNode(s))
     counts = model.counts()
     counts["relations"] = len(relations)
-    return MappedScan(scan=scan.value, graph=w.graph.value, quads=w.quads, counts=counts)
+    return MappedScan(scan=scan.value, graph=w.graph.value, quads=w.quads, counts=counts, identities=identities)
+
+
+def map_site(objects: list[SiteObject], *, eps: float = EPS) -> list[ox.Quad]:
+    """The site graph's quads: each object with its latest geometry, and their RCC8 relations.
+
+    Parameters
+    ----------
+    objects : list of SiteObject
+        The site's objects (:attr:`sss_kb.site.Fusion.objects`).
+    eps : float, optional
+        Bounds this close, in metres, are equal in the RCC8 relations.
+
+    Returns
+    -------
+    quads : list of pyoxigraph.Quad
+        In :data:`~sss_kb.vocab.SITE_GRAPH`.
+
+    Examples
+    --------
+    >>> a = SiteObject("https://w3id.org/sss/data/building/a", "building", (0, 0, 0), (10, 8, 6), (5, 4, 3), 800,
+    ...                "POLYGON((0 0, 10 0, 10 8, 0 8, 0 0))", "https://w3id.org/sss/data/scan/d/object-0",
+    ...                "2026-01-01T10:00:00+00:00", height_loss=0.5)
+    >>> b = SiteObject("https://w3id.org/sss/data/building/b", "building", (10, 0, 0), (20, 8, 6), (15, 4, 3), 800,
+    ...                "POLYGON((10 0, 20 0, 20 8, 10 8, 10 0))", "https://w3id.org/sss/data/scan/d/object-1",
+    ...                "2026-01-01T10:00:00+00:00")
+    >>> quads = map_site([a, b])
+    >>> sorted({q.predicate.value.split("#")[-1] for q in quads if q.object.value.endswith("/b")})
+    ['EC']
+    """
+    w = _Writer(SITE_GRAPH)
+    for o in objects:
+        node = ox.NamedNode(o.iri)
+        w.individual(node, S[CLASS_OF_AREA[o.area_class]])
+        w.add(node, S.hasAreaClass, S[AREA_INDIVIDUAL[o.area_class]])
+        _geometry(w, node, o)
+        w.add(node, S.latestObservation, ox.NamedNode(o.latest))
+        if o.height_loss is not None:
+            w.add(node, S.heightLoss, _double(o.height_loss))
+    regions = [Region(o.iri, "object", o.bbox_min, o.bbox_max) for o in objects]
+    for s, name, o in region_relations(regions, eps=eps):
+        w.add(ox.NamedNode(s), S[name], ox.NamedNode(o))
+        w.add(ox.NamedNode(o), S[CONVERSE_NAMES[name]], ox.NamedNode(s))
+    return w.quads
 
 
 class _Writer:
@@ -292,7 +358,7 @@ class _Writer:
         self.add(node, RDF_TYPE, cls if isinstance(cls, ox.NamedNode) else ox.NamedNode(cls))
 
 
-def _num(v: float) -> str:
+def wkt_number(v: float) -> str:
     """A coordinate in WKT: millimetres, no trailing zeros."""
     text = f"{v:.3f}".rstrip("0").rstrip(".")
     return "0" if text == "-0" else text
@@ -320,18 +386,25 @@ def _box(w: _Writer, owner, lo, hi) -> None:
     w.add(owner, S.hasBoundingBox, box)
 
 
-def _object(w: _Writer, node, obj, scan, crs: str) -> None:
-    w.individual(node, S[CLASS_OF_AREA[obj.area_class]])
-    w.add(node, S.hasAreaClass, S[AREA_INDIVIDUAL[obj.area_class]])
-    w.add(node, S.pointCount, _count(obj.points))
+def _observation(w: _Writer, node, obj, scan, crs: str, identity) -> None:
+    w.individual(node, S.ObjectObservation)
+    w.add(node, HAS_FEATURE_OF_INTEREST, identity)
     w.add(node, S.extractedFrom, scan)
-    _box(w, node, obj.bbox_min, obj.bbox_max)
+    w.add(identity, S.extractedFrom, scan)
+    _geometry(w, node, SiteObject(identity.value, obj.area_class, obj.bbox_min, obj.bbox_max, obj.centroid,
+                                  obj.points, footprint_wkt(obj, crs), node.value, ""))
+
+
+def _geometry(w: _Writer, node, o: SiteObject) -> None:
+    """Point count, box, centroid and footprint of an object or of one observation of it."""
+    w.add(node, S.pointCount, _count(o.points))
+    _box(w, node, o.bbox_min, o.bbox_max)
     centroid = ox.NamedNode(node.value + "-centroid")
-    _point(w, centroid, S.Point3D, obj.centroid)
+    _point(w, centroid, S.Point3D, o.centroid)
     w.add(node, S.hasCentroid, centroid)
     footprint = ox.NamedNode(node.value + "-footprint")
     w.individual(footprint, G.Geometry)
-    w.add(footprint, G.asWKT, ox.Literal(footprint_wkt(obj, crs), datatype=G.wktLiteral))
+    w.add(footprint, G.asWKT, ox.Literal(o.footprint, datatype=G.wktLiteral))
     w.add(node, G.hasGeometry, footprint)
 
 

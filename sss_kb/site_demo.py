@@ -49,7 +49,7 @@ SELECT ?building ?damage ?probability ?checked ?d2 WHERE {
   BIND (COALESCE(?pl, "none") AS ?probability)
   BIND (COALESCE(?c, false) AS ?checked)
   BIND ((?x - ?sx) * (?x - ?sx) + (?y - ?sy) * (?y - ?sy) AS ?d2)
-  BIND (REPLACE(STR(?b), "^.*/", "") AS ?building)
+  BIND (STRAFTER(STR(?b), STR(data:)) AS ?building)
 } ORDER BY DESC(COALESCE(?rank, -1)) ?d2"""
 
 QUESTIONS: list[tuple[str, str]] = [
@@ -63,7 +63,7 @@ SELECT ?building ?probability ?damage ?d2 WHERE {
   OPTIONAL { ?b sss:hasDamageLevel/rdfs:label ?d }
   BIND (COALESCE(?d, "not estimated") AS ?damage)
   BIND ((?x - ?sx) * (?x - ?sx) + (?y - ?sy) * (?y - ?sy) AS ?d2)
-  BIND (REPLACE(STR(?b), "^.*/", "") AS ?building)
+  BIND (STRAFTER(STR(?b), STR(data:)) AS ?building)
 } ORDER BY DESC(?rank) ?d2"""),
     ("Which space cells around the UAV need attention?", f"""
 SELECT ?cell ?relation ?status ?attention WHERE {{
@@ -144,16 +144,16 @@ def run_site_demo(kb: KnowledgeBase, *, seed: int = 0, size: float = 90.0, point
     Returns
     -------
     result : dict
-        ``counts`` (objects per class, cells per status), ``buildings`` (the table before and after the
-        check), ``answers`` (each question's variables and rows), ``violations``, ``rcc8_consistent``,
-        ``consistent`` (with ``check``) and ``seconds`` per step.
+        ``counts`` (objects per class, cells per status), ``individuals`` (per SSS class), ``buildings``
+        (the table before and after the check), ``answers`` (each question's variables and rows),
+        ``violations``, ``rcc8_consistent``, ``consistent`` (with ``check``) and ``seconds`` per step.
     """
     started = time.perf_counter()
     result: dict = {"seconds": {}}
     out(f"SSS demo: knowledge base {'in ' + str(kb.path) if kb.path else 'in memory'}")
-    scan_iri = _scan_to_knowledge(kb, seed, size, points, result, out)
+    _scan_to_knowledge(kb, seed, size, points, result, out)
     _reason(kb, check, result, out)
-    _team_check(kb, scan_iri, result, out)
+    _team_check(kb, result, out)
     answers = {}
     for k, (question, sparql) in enumerate(QUESTIONS, 1):
         variables, rows = _rows(kb, sparql)
@@ -176,8 +176,8 @@ def _timed(result: dict, name: str, fn, *args, **kwargs):
     return value
 
 
-def _scan_to_knowledge(kb, seed, size, points, result, out) -> str:
-    """Steps 1 to 3: scan, extract, ingest with the command post's facts; the scan's IRI."""
+def _scan_to_knowledge(kb, seed, size, points, result, out) -> None:
+    """Steps 1 to 3: scan, extract, ingest with the command post's facts."""
     from extractors.extract import extract
     from extractors.synthetic.scanner import synthetic_scan
 
@@ -201,9 +201,10 @@ def _scan_to_knowledge(kb, seed, size, points, result, out) -> str:
         return report
 
     report = _timed(result, "ingest", ingest)
-    out(f"  3. ingest: {report.triples} triples in <{report.graph}>; the command post states the disaster time "
+    result["individuals"] = dict(report.classes)
+    out(f"  3. ingest: {report.triples} triples in <{report.graph}>, {report.classes['Building']} buildings on "
+        f"the site; the command post states the disaster time "
         f"(daytime) and the fleet")
-    return report.scan
 
 
 def _reason(kb, check: bool, result, out) -> None:
@@ -231,7 +232,7 @@ def _reason(kb, check: bool, result, out) -> None:
     out(line)
 
 
-def _team_check(kb, scan_iri: str, result, out) -> None:
+def _team_check(kb, result, out) -> None:
     """A team reports the nearest unchecked building checked; the rules run again."""
     from .rules import run_rules
 
@@ -243,7 +244,7 @@ def _team_check(kb, scan_iri: str, result, out) -> None:
     nearest = next((r[0] for r in before[1] if r[3].value == "false"), None)
     if nearest is not None:
         kb.update(SPARQL_PREFIXES + f"""INSERT DATA {{ GRAPH <{COMMAND_POST_GRAPH}> {{
-            <{scan_iri}/{nearest.value}> sss:isChecked true ; sss:checkedAt "2026-12-13T13:30:00Z"^^xsd:dateTime
+            <{DATA}{nearest.value}> sss:isChecked true ; sss:checkedAt "2026-12-13T13:30:00Z"^^xsd:dateTime
         }} }}""")
         again = _timed(result, "recheck", run_rules, kb)
         out("")

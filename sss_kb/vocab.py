@@ -40,6 +40,8 @@ INFERRED_GRAPH = GRAPH_BASE + "inferred"
 INFERRED_PROVENANCE_GRAPH = INFERRED_GRAPH + "/provenance"
 RULES = Namespace("https://w3id.org/sss/rules#")
 INGEST_GRAPH_BASE = GRAPH_BASE + "ingest/"
+# the site as the scans together show it: one individual per object, with its latest geometry
+SITE_GRAPH = GRAPH_BASE + "site"
 
 PREFIXES = {
     "sss": str(SSS),

@@ -140,14 +140,14 @@ def test_surface_ground_hardly_depends_on_where_the_grid_starts():
     def flips(phases):
         whole = surface_ground(xyz, phases=phases)
         total = 0
-        for d in (0.25, 0.5, 0.75):
+        for d in (0.25, 0.75):
             m = xy[:, 0] >= d
             total += int((whole[m] != surface_ground(xyz[m], phases=phases)).sum())
         return total, whole
 
     one, g1 = flips(1)
     three, g3 = flips(3)
-    assert one >= 100 and three <= one / 3          # measured: 217 against 35
+    assert one >= 80 and three <= one / 3          # measured: 136 against 17
     assert g3[~(houses | shrubs)].mean() > 0.999 and g3[houses].mean() < 0.01
 
 

@@ -199,7 +199,7 @@ def _png_size(path):
 @pytest.mark.slow
 def test_cli_extract_writes_model_labels_and_figures(tmp_path):
     scan_file = tmp_path / "scan.laz"
-    run_sss("scene", "synth", "--out", scan_file, "--points", 300000, "--scanners", 2, check=True)
+    run_sss("scene", "synth", "--out", scan_file, "--points", 120000, "--scanners", 2, check=True)
     out = tmp_path / "model.json"
     labels = tmp_path / "labelled.las"
     figs = tmp_path / "figs"

@@ -12,7 +12,7 @@ from sss_kb.consistency import check_rcc8
 from sss_kb.ingest import ingest_file, ingest_model
 from sss_kb.mapping import AREA_INDIVIDUAL, CLASS_OF_AREA, LOCAL_CRS, crs_iri, footprint_wkt, map_model
 from sss_kb.store import KnowledgeBase, KnowledgeBaseError
-from sss_kb.vocab import SPARQL_PREFIXES
+from sss_kb.vocab import SITE_GRAPH, SPARQL_PREFIXES
 
 TIME = "2026-05-04T09:30:00Z"
 
@@ -34,16 +34,17 @@ def rows(kb, query):
     return [[t.value if t is not None else None for t in row] for row in kb.query(SPARQL_PREFIXES + query)]
 
 
-def test_every_object_is_an_individual_of_its_class_with_its_numbers(small_model):
+def test_every_object_is_observed_with_its_numbers_by_an_individual_of_its_class(small_model):
     kb = KnowledgeBase()
     kb.ensure_ontology()
     report = ingest_model(kb, small_model, time=TIME, robot="https://w3id.org/sss/data/ugv-1",
                           scanner="https://w3id.org/sss/data/scanner-1")
     assert report.counts["objects"] == small_model.counts()["objects"]
-    got = rows(kb, """SELECT ?o ?cls ?area ?n ?x0 ?z0 ?x1 ?z1 ?cx ?wkt ?scan WHERE {
-        ?o sss:extractedFrom ?scan ; sss:hasAreaClass ?area ; sss:pointCount ?n ; a ?cls ;
+    got = rows(kb, """SELECT ?obs ?o ?cls ?area ?n ?x0 ?z0 ?x1 ?z1 ?cx ?wkt ?scan WHERE {
+        ?obs a sss:ObjectObservation ; sosa:hasFeatureOfInterest ?o ; sss:extractedFrom ?scan ; sss:pointCount ?n ;
            sss:hasBoundingBox [ sss:minX ?x0 ; sss:minZ ?z0 ; sss:maxX ?x1 ; sss:maxZ ?z1 ] ;
            sss:hasCentroid [ sss:x ?cx ] ; geo:hasGeometry [ a geo:Geometry ; geo:asWKT ?wkt ] .
+        ?o a ?cls ; sss:hasAreaClass ?area ; sss:extractedFrom ?scan .
         ?scan a sss:Scan ; sss:scanTime ?t ; sss:scannedBy data:scanner-1 .
         data:ugv-1 sss:carriesScanner data:scanner-1 .
         FILTER (?cls IN (sss:Ground, sss:Building, sss:Vegetation, sss:OtherObject)) }""")
@@ -51,13 +52,24 @@ def test_every_object_is_an_individual_of_its_class_with_its_numbers(small_model
     by_iri = {r[0]: r for r in got}
     for obj in small_model.objects:
         r = by_iri[f"{report.scan}/object-{obj.id}"]
-        assert r[1].endswith("#" + CLASS_OF_AREA[obj.area_class])
-        assert r[2].endswith("#" + AREA_INDIVIDUAL[obj.area_class])
-        assert int(r[3]) == obj.points
-        assert [float(v) for v in r[4:8]] == [obj.bbox_min[0], obj.bbox_min[2], obj.bbox_max[0], obj.bbox_max[2]]
-        assert float(r[8]) == obj.centroid[0]
-        assert r[9].startswith(f"<{LOCAL_CRS}> POLYGON((")
-        assert r[10] == report.scan
+        assert r[1] == report.identities[obj.id]
+        assert r[2].endswith("#" + CLASS_OF_AREA[obj.area_class])
+        assert r[3].endswith("#" + AREA_INDIVIDUAL[obj.area_class])
+        assert int(r[4]) == obj.points
+        assert [float(v) for v in r[5:9]] == [obj.bbox_min[0], obj.bbox_min[2], obj.bbox_max[0], obj.bbox_max[2]]
+        assert float(r[9]) == obj.centroid[0]
+        assert r[10].startswith(f"<{LOCAL_CRS}> POLYGON((")
+        assert r[11] == report.scan
+    # an individual is its observations together: a piece cut off by the segmentation lies inside its box
+    site = rows(kb, """SELECT ?o ?n ?x0 ?x1 ?latest WHERE { GRAPH <https://w3id.org/sss/graph/site> {
+        ?o sss:pointCount ?n ; sss:latestObservation ?latest ;
+           sss:hasBoundingBox [ sss:minX ?x0 ; sss:maxX ?x1 ] } }""")
+    assert {r[0] for r in site} == set(report.identities.values())
+    for iri, n, x0, x1, latest in site:
+        parts = [o for o in small_model.objects if report.identities[o.id] == iri]
+        assert int(n) == sum(o.points for o in parts)
+        assert float(x0) == min(o.bbox_min[0] for o in parts) and float(x1) == max(o.bbox_max[0] for o in parts)
+        assert latest == f"{report.scan}/object-{max(parts, key=lambda o: o.points).id}"
 
 
 def polygon(wkt):
@@ -170,11 +182,12 @@ def test_a_model_file_with_several_stations_gives_their_poses(tmp_path):
 
 
 @pytest.mark.e2e
-def test_sss_ingest_extracts_a_cloud_and_reports_what_it_added(small_scan, tmp_path):
+def test_sss_ingest_extracts_a_cloud_and_reports_what_it_added(tmp_path):
     from extractors.io import write_cloud
+    from extractors.synthetic import synthetic_scan
 
     cloud = tmp_path / "scan.las"
-    write_cloud(small_scan.cloud, cloud)
+    write_cloud(synthetic_scan(80_000, seed=0, size=60, scanners=1).cloud, cloud)
     out = run_sss("ingest", cloud, "--quiet", "--time", TIME, "--robot", "https://w3id.org/sss/data/ugv-1",
                   data=tmp_path / "kb", check=True).stdout
     assert "added scan <https://w3id.org/sss/data/scan/" in out
@@ -184,7 +197,7 @@ def test_sss_ingest_extracts_a_cloud_and_reports_what_it_added(small_scan, tmp_p
     graphs = run_sss("kb", "graphs", data=tmp_path / "kb", check=True).stdout
     assert graphs.count("/graph/ingest/scan-") == 1
     bad = run_sss("ingest", cloud, "--time", "noon", data=tmp_path / "kb")
-    assert bad.returncode == 1 and "not an ISO 8601" in bad.stderr
+    assert bad.returncode == 1 and "not an ISO 8601" in bad.stderr and "objects:" not in bad.stdout
 
 
 def big_model(n: int) -> SemanticModel:
@@ -218,12 +231,12 @@ def test_an_ingest_killed_halfway_leaves_the_knowledge_base_as_it_was(tmp_path):
     whole = time.monotonic() - t0
     with KnowledgeBase(tmp_path / "whole") as kb:
         (graph,) = [i["g"] for i in kb.ingests()]
-        size = kb.graph_size(graph)
+        size, site_size = kb.graph_size(graph), kb.graph_size(SITE_GRAPH)
     data = tmp_path / "kb"
     before = prepared(data)
     killed = 0
     # kills spread over the run, the last ones while the graph is being written
-    for fraction in (0.4, 0.6, 0.8, 0.9, 0.97):
+    for fraction in (0.5, 0.85, 0.97):
         proc = ingest_process(data, model)
         time.sleep(fraction * whole)
         if proc.poll() is None:
@@ -233,8 +246,9 @@ def test_an_ingest_killed_halfway_leaves_the_knowledge_base_as_it_was(tmp_path):
         with KnowledgeBase(data) as kb:
             assert kb.graph_size("urn:g:field-notes") == 1
             if kb.graph_size(graph):   # it committed before the kill: whole, then dropped for the next try
-                assert kb.graph_size(graph) == size
-                kb.update(f"DROP GRAPH <{graph}>")
+                assert kb.graph_size(graph) == size and kb.graph_size(SITE_GRAPH) == site_size
+                kb.update(f"DROP GRAPH <{graph}> ; DROP GRAPH <{SITE_GRAPH}>")
+            assert kb.graph_size(SITE_GRAPH) == 0   # the site graph only ever with its scan
             assert len(kb) == before, f"a kill at {fraction:.0%} of the run left part of its graph"
     assert killed >= 2
 

@@ -19,7 +19,9 @@ def test_every_object_and_cell_of_the_extraction_is_in_the_knowledge_base(demo):
         "SELECT ?k (COUNT(?o) AS ?n) WHERE { ?o a ?k . ?o <https://w3id.org/sss/ontology#extractedFrom> ?s } "
         "GROUP BY ?k")}
     objects = result["counts"]["objects"]
-    assert by_class["Building"] == objects["building"] > 0
+    # one observation per object; a piece the segmentation cut off a building is one individual with it
+    assert by_class["ObjectObservation"] == sum(objects.values())
+    assert 0 < by_class["Building"] == result["individuals"]["Building"] <= objects["building"]
     assert by_class["SpaceCell"] == sum(result["counts"]["space_cells"].values())
 
 
@@ -45,7 +47,7 @@ def test_the_command_posts_questions_have_answers(demo):
     result, _, _ = demo
     answers = result["answers"]
     unchecked = answers[QUESTIONS[0][0]][1]
-    assert len(unchecked) == result["counts"]["objects"]["building"] - 1
+    assert len(unchecked) == result["individuals"]["Building"] - 1
     distances = [float(r[3]) for r in unchecked]
     assert distances == sorted(distances)   # all low: nearest first
     cells = answers[QUESTIONS[1][0]][1]

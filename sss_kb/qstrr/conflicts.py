@@ -124,11 +124,16 @@ class _Oracle:
     from all others can always be added far away, so it never matters.
     """
 
-    def __init__(self, stated: list[Fact], boxed: set[str], implied_dc: bool, grid: set[str] = frozenset()):
+    def __init__(self, stated: list[Fact], boxed: set[str], implied_dc: bool, grid: set[str] = frozenset(),
+                 frame: dict[str, str] | None = None):
         self.implied_dc = implied_dc
         self.boxed = boxed
         self.grid = grid
+        self.frame = frame or {}
         self.stated = stated
+
+    def _same_frame(self, a: str, b: str) -> bool:
+        return self.frame.get(a) == self.frame.get(b)
 
     def matrix(self, facts: list[Fact], implied: bool) -> np.ndarray:
         names = sorted({x for f in facts for x in (f.subject, f.object)})
@@ -137,7 +142,10 @@ class _Oracle:
         m = np.full((n, n), cal.UNIVERSAL, dtype=np.uint8)
         if implied:
             b = np.array([x in self.boxed for x in names], dtype=bool)
-            m[np.ix_(b, b)] = cal.BASE[cal.DC]
+            frames = [self.frame.get(x) for x in names]
+            for fr in {frames[k] for k in np.flatnonzero(b)}:   # DC only within one frame
+                sel = b & np.array([f == fr for f in frames], dtype=bool)
+                m[np.ix_(sel, sel)] = cal.BASE[cal.DC]
             g = np.array([x in self.grid for x in names], dtype=bool)
             m[np.ix_(g, g)] = cal.UNIVERSAL   # cells of one grid: neighbours are EC, and no fact says which
             for f in self.stated:   # a pair with a stored relation is never implied DC
@@ -165,7 +173,7 @@ class _Oracle:
         names = sorted({x for f in facts for x in (f.subject, f.object)} & self.boxed)
         stated = {(f.subject, f.object) for f in self.stated} | {(f.object, f.subject) for f in self.stated}
         return [Fact(a, cal.BASE[cal.DC], b, ()) for k, a in enumerate(names) for b in names[k + 1:]
-                if (a, b) not in stated and not (a in self.grid and b in self.grid)]
+                if (a, b) not in stated and not (a in self.grid and b in self.grid) and self._same_frame(a, b)]
 
 
 def quickxplain(consistent: Callable[[list], bool], background: list, candidates: list) -> list:
@@ -253,7 +261,7 @@ def triangle_reason(facts: list[Fact], short: Callable[[str], str] = _angle_brac
 
 
 def find_conflicts(facts: list[Fact], *, boxed: set[str] = frozenset(), implied_dc: bool = False,
-                   grid: set[str] = frozenset(), max_conflicts: int = 10,
+                   grid: set[str] = frozenset(), frame: dict[str, str] | None = None, max_conflicts: int = 10,
                    short: Callable[[str], str] = _angle_brackets) -> ConflictSearch:
     """Decide a set of RCC8 facts; name a minimal set of facts for each conflict found.
 
@@ -271,6 +279,9 @@ def find_conflicts(facts: list[Fact], *, boxed: set[str] = frozenset(), implied_
         Read a pair of boxed regions without a fact as DC (else as unconstrained).
     grid : set of str, optional
         Cells of a grid, whose relations to each other are not stored: a pair of them is never implied DC.
+    frame : dict, optional
+        Boxed region to the frame its box belongs to (the graph whose relations were computed from it): DC is
+        implied only between regions of one frame. One frame for all when None.
     max_conflicts : int, optional
         Stop after this many conflicts (the result says it is truncated).
     short : callable, optional
@@ -294,7 +305,7 @@ def find_conflicts(facts: list[Fact], *, boxed: set[str] = frozenset(), implied_
     >>> print(found.conflicts[0].reason)
     <a> TPP <b> and <b> TPP <c> leave only <a> {TPP NTPP} <c>, but <a> DC <c> is implied (no relation stored)
     """
-    oracle = _Oracle(facts, boxed, implied_dc, grid)
+    oracle = _Oracle(facts, boxed, implied_dc, grid, frame)
     found = ConflictSearch(consistent=True)
     for component in _components(facts):
         remaining = list(component)

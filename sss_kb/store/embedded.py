@@ -17,6 +17,7 @@ from ..vocab import (
     ONTOLOGY_GRAPH,
     ONTOLOGY_IRI,
     PROV,
+    SITE_GRAPH,
     SSS,
     VERSION_IRI,
 )
@@ -165,9 +166,11 @@ class KnowledgeBase:
             raise LoadError(f"{path}: holds named graphs of its own; load it with `sss kb load` into one graph "
                             "per file, or split it")
         source = source or path.resolve().as_uri()
+        g = ox.NamedNode(graph)
+        quads = [q if q.graph_name == g else ox.Quad(q.subject, q.predicate, q.object, g) for q in quads]
         n = len(quads)
         quads += provenance_quads(graph, source, started=started, robot=robot, scanner=scanner, triples=n)
-        self._commit(graph, quads, replace)
+        self._commit(quads, [graph] if replace and self.graph_size(graph) > 0 else [])
         return IngestResult(graph=graph, triples=n, source=source)
 
     def load_data(self, data: bytes, fmt: str, *, name: str = "request body", graph: str | None = None,
@@ -202,10 +205,15 @@ class KnowledgeBase:
                 raise LoadError(str(exc).replace(str(path), name)) from None
 
     def ingest_quads(self, quads: list[ox.Quad], *, source: str, graph: str | None = None,
-                     robot: str | None = None, scanner: str | None = None, replace: bool = False) -> IngestResult:
+                     robot: str | None = None, scanner: str | None = None, replace: bool = False,
+                     rewrite: dict[str, list[ox.Quad]] | None = None) -> IngestResult:
         """Add already-built quads as one ingest, in one transaction; each goes to the ingest graph.
 
-        Parameters are those of :meth:`load_file`, with the quads in place of a file.
+        Parameters are those of :meth:`load_file`, with the quads in place of a file, and:
+
+        rewrite : dict, optional
+            Graphs derived from every ingest (the site graph) to their new content, replaced in the same
+            transaction.
 
         Examples
         --------
@@ -224,12 +232,19 @@ class KnowledgeBase:
         quads = [ox.Quad(q.subject, q.predicate, q.object, g) for q in quads]
         n = len(quads)
         quads += provenance_quads(graph, source, started=started, robot=robot, scanner=scanner, triples=n)
-        self._commit(graph, quads, replace)
+        drop = [graph] if replace and self.graph_size(graph) > 0 else []
+        for name, derived in (rewrite or {}).items():
+            d = ox.NamedNode(name)
+            quads += [ox.Quad(q.subject, q.predicate, q.object, d) for q in derived]
+            if self.graph_size(name) > 0:
+                drop.append(name)
+        self._commit(quads, drop)
         return IngestResult(graph=graph, triples=n, source=source)
 
     def _check_target_graph(self, graph: str, replace: bool) -> None:
-        if graph == ONTOLOGY_GRAPH or graph == INFERRED_GRAPH or graph.startswith(INFERRED_GRAPH + "/"):
-            what = "ontology" if graph == ONTOLOGY_GRAPH else "inferred facts"
+        if graph in (ONTOLOGY_GRAPH, INFERRED_GRAPH, SITE_GRAPH) or graph.startswith(INFERRED_GRAPH + "/"):
+            what = {ONTOLOGY_GRAPH: "ontology", SITE_GRAPH: "site's objects, which sss ingest writes"}.get(
+                graph, "inferred facts")
             raise KnowledgeBaseError(f"<{graph}> is reserved for the {what}")
         try:
             ox.NamedNode(graph)
@@ -238,12 +253,17 @@ class KnowledgeBase:
         if not replace and self.graph_size(graph) > 0:
             raise KnowledgeBaseError(f"graph <{graph}> already holds data; pass replace=True (--replace) to replace it")
 
-    def _commit(self, graph: str, quads: list[ox.Quad], replace: bool) -> None:
-        if replace and self.graph_size(graph) > 0:
-            body = "\n".join(f"{q.subject} {q.predicate} {q.object} ." for q in quads)
-            self.store.update(f"DROP SILENT GRAPH <{graph}> ;\nINSERT DATA {{ GRAPH <{graph}> {{\n{body}\n}} }}")
-        else:
+    def _commit(self, quads: list[ox.Quad], drop: list[str]) -> None:
+        """Drop the graphs ``drop`` and add the quads, in one transaction."""
+        if not drop:
             self.store.extend(quads)  # atomic in Oxigraph
+            return
+        by_graph: dict[str, list[str]] = {}
+        for q in quads:
+            by_graph.setdefault(str(q.graph_name), []).append(f"{q.subject} {q.predicate} {q.object} .")
+        drops = "".join(f"DROP SILENT GRAPH <{name}> ;\n" for name in drop)
+        body = "\n".join(f"GRAPH {name} {{\n" + "\n".join(lines) + "\n}" for name, lines in by_graph.items())
+        self.store.update(f"{drops}INSERT DATA {{\n{body}\n}}")
 
     # -- reading ------------------------------------------------------------
     def graph_size(self, graph: str) -> int:
