@@ -9,8 +9,8 @@ and the RCC8 relations to the other objects, all from one geometry each, so the
 site's network stays consistent however the boxes of two scans differ.
 
 A new scan's objects are matched to the site's by the overlap of their
-footprints, class by class, one to one (:func:`extractors.change.footprint_iou`,
-at least ``min_iou``, the total overlap largest). A match is the same individual
+footprints, class by class, one to one (IoU at least ``min_iou``, the total
+overlap largest). A match is the same individual
 with one more observation; an unmatched object is a new individual; an object
 the scan did not see keeps its latest observation. A scan older than an
 object's latest observation adds its observation but leaves the geometry.
@@ -32,7 +32,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from extractors.change import footprint_iou, height_loss_in_footprints
+from extractors.change import height_loss_in_footprints
 from extractors.model import SemanticModel, SemanticObject
 
 from .vocab import DATA, GEO, SITE_GRAPH, SSS
@@ -155,12 +155,16 @@ def fuse(site: list[SiteObject], model, *, observations: dict[int, str], new_iri
     views: dict[str, list] = {}          # site IRI to this scan's objects that observe it
     new = 0
     for area_class in sorted({o.area_class for o in model.objects}):
-        parent = _pieces([o for o in model.objects if o.area_class == area_class], min_cover)
-        ours = [o for o in model.objects if o.area_class == area_class and parent[o.id] == o.id]
+        members = [o for o in model.objects if o.area_class == area_class]
+        parent = _pieces(members, min_cover)
+        pieces: dict[int, list] = {}
+        for o in members:
+            pieces.setdefault(parent[o.id], []).append(o)
+        ours = [o for o in members if parent[o.id] == o.id]
         theirs = [o for o in site if o.area_class == area_class]
         same = _same_objects(theirs, ours, min_iou, min_cover) if theirs else {}
         for obj in ours:
-            parts = [o for o in model.objects if o.area_class == area_class and parent[o.id] == obj.id]
+            parts = pieces[obj.id]
             known = same.get(obj.id)
             if known is None:
                 iri = new_iris[obj.id]
@@ -205,39 +209,87 @@ def _pieces(objs: list, min_cover: float) -> dict[int, int]:
     if len(objs) < 2:
         return parent
     lo, hi = _flat(objs)
-    cover = _inside(lo, hi, lo, hi)   # row k: how much of k lies inside each other one (a wall strip at its edge)
-    inter = cover * np.prod(hi - lo, axis=1)[:, None]
-    for k in range(1, len(objs)):
-        inside = [m for m in range(k) if parent[objs[m].id] == objs[m].id and cover[k, m] >= min_cover]
+    k, m = _meeting(lo, hi, lo, hi)
+    keep = m < k                                  # only a larger object can hold a piece
+    k, m = k[keep], m[keep]
+    inter = _overlap(lo[k], hi[k], lo[m] - SLIVER, hi[m] + SLIVER)   # a wall strip just outside counts
+    cover = inter / np.prod(hi[k] - lo[k], axis=1)
+    held: dict[int, list] = {}
+    for a, b, c, v in zip(k.tolist(), m.tolist(), cover.tolist(), inter.tolist(), strict=True):
+        if c >= min_cover:
+            held.setdefault(a, []).append((v, b))
+    for a in range(1, len(objs)):
+        inside = [(v, b) for v, b in held.get(a, ()) if parent[objs[b].id] == objs[b].id]
         if inside:
-            parent[objs[k].id] = objs[max(inside, key=lambda m: inter[k, m])].id
+            parent[objs[a].id] = objs[max(inside)[1]].id
     return parent
 
 
 def _same_objects(theirs: list[SiteObject], ours: list, min_iou: float, min_cover: float) -> dict[int, SiteObject]:
     """The scan's object id to the site object it is.
 
-    First one to one by footprint IoU, the total overlap largest; then each object left over joins the site
-    object it overlaps most, when either footprint lies at least ``min_cover`` inside the other.
+    First one to one by footprint IoU (at least ``min_iou``), the total overlap largest; then each object left
+    over joins the site object it overlaps most, when either footprint lies at least ``min_cover`` inside the
+    other. Only footprints that meet are compared (an R-tree), so a site of many thousand buildings costs
+    what its neighbours do, not the square of its size.
     """
     a0, a1 = _flat(theirs)
     b0, b1 = _flat(ours)
-    iou = footprint_iou(a0, a1, b0, b1)
-    rows, cols = linear_sum_assignment(-iou)
-    out = {ours[j].id: theirs[i] for i, j in zip(rows, cols, strict=True) if iou[i, j] >= min_iou}
-    inter = np.prod(np.clip(np.minimum(a1[:, None], b1[None]) - np.maximum(a0[:, None], b0[None]), 0, None), axis=2)
-    cover = np.maximum(_inside(b0, b1, a0, a1).T, _inside(a0, a1, b0, b1))   # either way round
-    for j, obj in enumerate(ours):
-        if obj.id not in out and cover[:, j].max() >= min_cover:
-            out[obj.id] = theirs[int(np.argmax(np.where(cover[:, j] >= min_cover, inter[:, j], -1)))]
+    i, j = _meeting(a0, a1, b0, b1)
+    inter = _overlap(a0[i], a1[i], b0[j], b1[j])
+    area_a, area_b = np.prod(a1 - a0, axis=1), np.prod(b1 - b0, axis=1)
+    iou = inter / (area_a[i] + area_b[j] - inter)
+    out = {ours[c].id: theirs[r] for r, c in _assignment(i, j, iou, min_iou, len(theirs))}
+    cover = np.maximum(_overlap(b0[j], b1[j], a0[i] - SLIVER, a1[i] + SLIVER) / area_b[j],
+                       _overlap(a0[i], a1[i], b0[j] - SLIVER, b1[j] + SLIVER) / area_a[i])   # either way round
+    best: dict[int, tuple[float, int]] = {}
+    for r, c, v, cv in zip(i.tolist(), j.tolist(), inter.tolist(), cover.tolist(), strict=True):
+        if cv >= min_cover and ours[c].id not in out and (c not in best or v > best[c][0]):
+            best[c] = (v, r)
+    out.update({ours[c].id: theirs[r] for c, (_, r) in best.items()})
     return out
 
 
-def _inside(lo: np.ndarray, hi: np.ndarray, lo2: np.ndarray, hi2: np.ndarray) -> np.ndarray:
-    """(m, n): the share of footprint k of the first set inside footprint l of the second, grown by a sliver."""
-    inter = np.prod(np.clip(np.minimum(hi[:, None], hi2[None] + SLIVER) - np.maximum(lo[:, None], lo2[None] - SLIVER),
-                            0, None), axis=2)
-    return inter / np.prod(hi - lo, axis=1)[:, None]
+def _assignment(i: np.ndarray, j: np.ndarray, iou: np.ndarray, min_iou: float, n_rows: int):
+    """One-to-one pairs (row, column) of IoU at least ``min_iou``, the total largest, solved per connected group."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    ok = iou >= min_iou
+    i, j, iou = i[ok], j[ok], iou[ok]
+    if not len(i):
+        return []
+    cols = np.unique(j)
+    col_of = {c: k for k, c in enumerate(cols.tolist())}
+    jj = np.array([col_of[c] for c in j.tolist()]) + n_rows
+    n = n_rows + len(cols)
+    _, label = connected_components(coo_matrix((np.ones(len(i)), (i, jj)), shape=(n, n)), directed=False)
+    out = []
+    for g in np.unique(label[i]):
+        sel = label[i] == g
+        rows, r_idx = np.unique(i[sel], return_inverse=True)
+        cs, c_idx = np.unique(j[sel], return_inverse=True)
+        m = np.zeros((len(rows), len(cs)))
+        m[r_idx, c_idx] = iou[sel]
+        for r, c in zip(*linear_sum_assignment(-m), strict=True):
+            if m[r, c] >= min_iou:
+                out.append((int(rows[r]), int(cs[c])))
+    return out
+
+
+def _meeting(lo: np.ndarray, hi: np.ndarray, lo2: np.ndarray, hi2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs (k, l) of footprints of the two sets that meet once the first is grown by a sliver."""
+    import shapely
+
+    grown = shapely.box(lo[:, 0] - SLIVER, lo[:, 1] - SLIVER, hi[:, 0] + SLIVER, hi[:, 1] + SLIVER)
+    tree = shapely.STRtree(shapely.box(lo2[:, 0], lo2[:, 1], hi2[:, 0], hi2[:, 1]))
+    k, m = tree.query(grown, predicate="intersects")
+    return k.astype(np.int64), m.astype(np.int64)
+
+
+def _overlap(lo: np.ndarray, hi: np.ndarray, lo2: np.ndarray, hi2: np.ndarray) -> np.ndarray:
+    """The area two rows of boxes share, row by row."""
+    return np.prod(np.clip(np.minimum(hi, hi2) - np.maximum(lo, lo2), 0, None), axis=1)
 
 
 def _flat(objects) -> tuple[np.ndarray, np.ndarray]:
@@ -285,15 +337,22 @@ def _as_model(objects: list[SiteObject]) -> SemanticModel:
 _SITE_QUERY = f"""
 PREFIX sss: <{SSS}>
 PREFIX geo: <{GEO}>
-SELECT ?o ?area ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 ?cx ?cy ?cz ?n ?wkt ?obs ?time ?loss WHERE {{
+SELECT ?o ?area ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 ?cx ?cy ?cz ?n ?wkt ?obs ?loss WHERE {{
   GRAPH <{SITE_GRAPH}> {{
     ?o sss:hasAreaClass ?area ; sss:pointCount ?n ; sss:latestObservation ?obs ;
-       sss:hasBoundingBox [ sss:minX ?x0 ; sss:minY ?y0 ; sss:minZ ?z0 ; sss:maxX ?x1 ; sss:maxY ?y1 ; sss:maxZ ?z1 ] ;
-       sss:hasCentroid [ sss:x ?cx ; sss:y ?cy ; sss:z ?cz ] ;
-       geo:hasGeometry [ geo:asWKT ?wkt ] .
+       sss:hasBoundingBox ?box ; sss:hasCentroid ?c ; geo:hasGeometry ?g .
+    ?box sss:minX ?x0 ; sss:minY ?y0 ; sss:minZ ?z0 ; sss:maxX ?x1 ; sss:maxY ?y1 ; sss:maxZ ?z1 .
+    ?c sss:x ?cx ; sss:y ?cy ; sss:z ?cz .
+    ?g geo:asWKT ?wkt .
     OPTIONAL {{ ?o sss:heightLoss ?loss }}
   }}
-  ?obs sss:extractedFrom [ sss:scanTime ?time ] .
+}}"""
+
+# when each observation was made: its scan's time, in the scan's graph
+_OBSERVATION_TIMES = f"""
+PREFIX sss: <{SSS}>
+SELECT ?obs ?time WHERE {{
+  GRAPH ?g {{ ?obs a sss:ObjectObservation ; sss:extractedFrom ?scan . ?scan sss:scanTime ?time }}
 }}"""
 
 AREA_OF_INDIVIDUAL = {"GroundArea": "ground", "BuildingArea": "building", "VegetationArea": "vegetation",
@@ -302,14 +361,15 @@ AREA_OF_INDIVIDUAL = {"GroundArea": "ground", "BuildingArea": "building", "Veget
 
 def read_site(kb) -> list[SiteObject]:
     """The site's objects as the knowledge base holds them, sorted by IRI."""
+    times = {row["obs"].value: row["time"].value for row in kb.query(_OBSERVATION_TIMES, union=False)}
     out = []
-    for row in kb.query(_SITE_QUERY):
+    for row in kb.query(_SITE_QUERY, union=False):
         num = [float(row[k].value) for k in ("x0", "y0", "z0", "x1", "y1", "z1", "cx", "cy", "cz")]
         area = AREA_OF_INDIVIDUAL[row["area"].value.removeprefix(str(SSS))]
         loss = row["loss"]
         out.append(SiteObject(iri=row["o"].value, area_class=area, bbox_min=tuple(num[0:3]),
                               bbox_max=tuple(num[3:6]), centroid=tuple(num[6:9]), points=int(row["n"].value),
-                              footprint=row["wkt"].value, latest=row["obs"].value, time=row["time"].value,
+                              footprint=row["wkt"].value, latest=row["obs"].value, time=times[row["obs"].value],
                               height_loss=None if loss is None else float(loss.value)))
     return sorted(out, key=lambda o: o.iri)
 

@@ -229,13 +229,13 @@ class KnowledgeBase:
         graph = graph or self.new_ingest_graph()
         self._check_target_graph(graph, replace)
         g = ox.NamedNode(graph)
-        quads = [ox.Quad(q.subject, q.predicate, q.object, g) for q in quads]
+        quads = [q if q.graph_name == g else ox.Quad(q.subject, q.predicate, q.object, g) for q in quads]
         n = len(quads)
         quads += provenance_quads(graph, source, started=started, robot=robot, scanner=scanner, triples=n)
         drop = [graph] if replace and self.graph_size(graph) > 0 else []
         for name, derived in (rewrite or {}).items():
             d = ox.NamedNode(name)
-            quads += [ox.Quad(q.subject, q.predicate, q.object, d) for q in derived]
+            quads += [q if q.graph_name == d else ox.Quad(q.subject, q.predicate, q.object, d) for q in derived]
             if self.graph_size(name) > 0:
                 drop.append(name)
         self._commit(quads, drop)
