@@ -1,9 +1,10 @@
 """Ingest benchmark: a semantic model of N buildings into the knowledge base, as `sss ingest` stores it.
 
-Times SSS's ingest (the mapping to RDF, then one transaction into Oxigraph, in memory and on disk)
-in triples per second, beside two baselines on the same triples in the same run: rdflib parsing
-them into a Graph (the plain Python way), and Oxigraph's bulk loader (its fastest path, which is not
-atomic, so SSS does not use it for an ingest). The target is 200,000 triples per second.
+Times SSS's ingest (the mapping to RDF and the join to the site, then one transaction into
+Oxigraph, in memory and on disk) in triples per second, the scan's graph and the site graph
+counted, beside two baselines on the same triples in the same run: rdflib parsing them into a
+Graph (the plain Python way), and Oxigraph's bulk loader (its fastest path, which is not atomic, so
+SSS does not use it for an ingest). The target is 200,000 triples per second.
 
     python bench/ingest.py [--buildings 1000,10000,100000]
 """
@@ -20,6 +21,7 @@ import rdflib
 from extractors.model import SemanticModel, SemanticObject
 from sss_kb.ingest import ingest_model
 from sss_kb.store import KnowledgeBase
+from sss_kb.vocab import SITE_GRAPH
 
 from timing import markdown_table  # bench/timing.py: the script's own folder is on the path
 
@@ -51,14 +53,15 @@ def measure(n: int) -> list[str]:
         ingest_model(disk, model, time=TIME)
         on_disk = time.perf_counter() - t
         disk.close()
-    data = memory.store.dump(format=ox.RdfFormat.N_TRIPLES, from_graph=ox.NamedNode(report.graph))
+    data = b"".join(memory.store.dump(format=ox.RdfFormat.N_TRIPLES, from_graph=ox.NamedNode(g))
+                    for g in (report.graph, SITE_GRAPH))
     t = time.perf_counter()
     rdflib.Graph().parse(data=data, format="nt")
     by_rdflib = time.perf_counter() - t
     t = time.perf_counter()
     ox.Store().bulk_load(data, format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(report.graph))
     bulk = time.perf_counter() - t
-    k = report.triples
+    k = report.triples + memory.graph_size(SITE_GRAPH)
     rate = lambda s: f"{k / s:,.0f}"  # noqa: E731
     return [f"{n:,}", f"{k:,}", f"{report.seconds['map']:.2f}", rate(in_memory), rate(on_disk), rate(by_rdflib),
             f"{by_rdflib / in_memory:.1f}", rate(bulk)]

@@ -3,6 +3,10 @@
 A kernel compiles on its first call, which takes a couple of minutes on two cores for the whole
 pipeline; ``make install`` runs this so that the first ``sss extract`` (or ``sss demo``) in the field
 does not. ``python -m extractors.warmup`` runs it by hand.
+
+Besides each profile's pipeline it runs the documented examples of the modules that hold kernels:
+they call the kernels directly, with the types a caller passes them, and each new type of argument
+is another compilation (on a clean machine those were over a minute of the test suite).
 """
 
 from __future__ import annotations
@@ -43,6 +47,32 @@ def compile_kernels(profiles: tuple[str, ...] | None = None) -> dict[str, float]
     return seconds
 
 
+KERNEL_PACKAGES = ("extractors.grid", "extractors.preprocess", "extractors.area", "extractors.segment",
+                   "extractors.ground", "extractors.space", "sss_kb.qstrr")
+
+
+def compile_examples(packages: tuple[str, ...] = KERNEL_PACKAGES) -> float:
+    """Run the docstring examples of the packages' modules once (quietly), for the kernels they call.
+
+    Returns
+    -------
+    seconds : float
+    """
+    import doctest
+    import importlib
+    import pkgutil
+
+    started = time.perf_counter()
+    for name in packages:
+        package = importlib.import_module(name)
+        modules = [package] + [importlib.import_module(f"{name}.{m.name}")
+                               for m in pkgutil.iter_modules(getattr(package, "__path__", []))]
+        for module in modules:
+            doctest.testmod(module, report=False, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    return time.perf_counter() - started
+
+
 if __name__ == "__main__":
     for profile, took in compile_kernels().items():
         print(f"numba kernels for the {profile} profile: {took:.1f} s")
+    print(f"numba kernels of the documented examples: {compile_examples():.1f} s")

@@ -236,7 +236,7 @@ def test_an_ingest_killed_halfway_leaves_the_knowledge_base_as_it_was(tmp_path):
     before = prepared(data)
     killed = 0
     # kills spread over the run, the last ones while the graph is being written
-    for fraction in (0.5, 0.85, 0.97):
+    for fraction in (0.3, 0.55, 0.8, 0.95):
         proc = ingest_process(data, model)
         time.sleep(fraction * whole)
         if proc.poll() is None:
