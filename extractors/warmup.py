@@ -47,6 +47,37 @@ def compile_kernels(profiles: tuple[str, ...] | None = None) -> dict[str, float]
     return seconds
 
 
+def compile_large_cloud_paths() -> float:
+    """Build the Morton grid the ways a large cloud does: paged in during the sort, and as a float32 frame.
+
+    A small scan takes neither path, so a user's first large scan would compile them.
+
+    Returns
+    -------
+    seconds : float
+    """
+    import numpy as np
+
+    from .grid import MortonGrid
+    from .grid import sort as sort_module
+    from .preprocess import estimate_normals
+
+    started = time.perf_counter()
+    xyz = np.random.default_rng(0).uniform(0, 300, (20_000, 3))
+    paging = sort_module.PAGE_IN_POINTS
+    try:
+        for page_in in (paging, 1):
+            sort_module.PAGE_IN_POINTS = page_in
+            MortonGrid(xyz, 1.0, depth=6)
+            MortonGrid(xyz, 1.0, depth=6, local=True)
+            MortonGrid(xyz, 1.0, depth=6, local=True,
+                       warm=[np.empty(30_000, np.float32), np.empty((20_000, 3), np.float32)])
+            estimate_normals(xyz[:5000] * 0.01)
+    finally:
+        sort_module.PAGE_IN_POINTS = paging
+    return time.perf_counter() - started
+
+
 KERNEL_PACKAGES = ("extractors.grid", "extractors.preprocess", "extractors.area", "extractors.segment",
                    "extractors.ground", "extractors.space", "sss_kb.qstrr")
 
@@ -75,4 +106,5 @@ def compile_examples(packages: tuple[str, ...] = KERNEL_PACKAGES) -> float:
 if __name__ == "__main__":
     for profile, took in compile_kernels().items():
         print(f"numba kernels for the {profile} profile: {took:.1f} s")
+    print(f"numba kernels for large clouds: {compile_large_cloud_paths():.1f} s")
     print(f"numba kernels of the documented examples: {compile_examples():.1f} s")
