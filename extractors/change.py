@@ -32,9 +32,20 @@ class Match:
     @property
     def height_loss(self) -> float:
         """The fraction of its height the object lost, from 0 (none, or it grew) to 1."""
-        if self.height_before <= 0:
-            return 0.0
-        return max(0.0, min(1.0, (self.height_before - self.height_after) / self.height_before))
+        return height_loss(self.height_before, self.height_after)
+
+
+def height_loss(before: float, after: float) -> float:
+    """The fraction of the height ``before`` that ``after`` lost, from 0 (none, or it grew) to 1.
+
+    Examples
+    --------
+    >>> height_loss(12.0, 3.0), height_loss(6.0, 7.0), height_loss(0.0, 1.0)
+    (0.75, 0.0, 0.0)
+    """
+    if before <= 0:
+        return 0.0
+    return float(max(0.0, min(1.0, (before - after) / before)))
 
 
 def footprint_iou(a_min: np.ndarray, a_max: np.ndarray, b_min: np.ndarray, b_max: np.ndarray) -> np.ndarray:
@@ -159,4 +170,4 @@ def height_loss_in_footprints(before, xyz: np.ndarray, *, area_class: str = "bui
     return out
 
 
-__all__ = ["Match", "footprint_iou", "height_loss_in_footprints", "match_objects"]
+__all__ = ["Match", "footprint_iou", "height_loss", "height_loss_in_footprints", "match_objects"]

@@ -6,7 +6,7 @@ does not. ``python -m extractors.warmup`` runs it by hand.
 
 Besides each profile's pipeline it runs the documented examples of the modules that hold kernels:
 they call the kernels directly, with the types a caller passes them, and each new type of argument
-is another compilation (on a clean machine those were over a minute of the test suite).
+is another compilation.
 """
 
 from __future__ import annotations

@@ -129,16 +129,18 @@ def ingest_model(kb, model, *, time: str | None = None, robot: str | None = None
     digest = scan_digest(model)
     crs = crs_iri(model.crs_wkt)
     base = scan_base(digest)
+    footprints = {o.id: footprint_wkt(o, crs) for o in model.objects}
     fusion = fuse(read_site(kb), model, observations={o.id: object_iri(base, o) for o in model.objects},
                   new_iris={o.id: object_identity(digest, o) for o in model.objects}, time=time,
-                  footprints={o.id: footprint_wkt(o, crs) for o in model.objects}, xyz=xyz, min_iou=min_iou)
-    mapped = map_model(model, time=time, robot=robot, scanner=scanner, robots=robots, identities=fusion.identities)
+                  footprints=footprints, crs=crs, xyz=xyz, min_iou=min_iou)
+    mapped = map_model(model, time=time, robot=robot, scanner=scanner, robots=robots, identities=fusion.identities,
+                       digest=digest, footprints=footprints)
     site = map_site(fusion.objects)
     seconds["map"] = _time.perf_counter() - t0
     t0 = _time.perf_counter()
     graph = graph or mapped.graph
     # the same scan again replaces its graph; a graph holding anything else is refused, never overwritten
-    replaced = kb.graph_size(graph) > 0 and _holds_scan(kb, graph, mapped.scan)
+    replaced = kb.holds_data(graph) and _holds_scan(kb, graph, mapped.scan)
     result = kb.ingest_quads(mapped.quads, source=mapped.scan, graph=graph, robot=robot, scanner=scanner,
                              replace=replaced, rewrite={SITE_GRAPH: site})
     seconds["store"] = _time.perf_counter() - t0

@@ -237,8 +237,8 @@ def scan_base(digest: str) -> str:
 
 
 def map_model(model, *, time: str, robot: str | None = None, scanner: str | None = None,
-              robots: tuple[Robot, ...] = (), eps: float = EPS,
-              identities: dict[int, str] | None = None) -> MappedScan:
+              robots: tuple[Robot, ...] = (), eps: float = EPS, identities: dict[int, str] | None = None,
+              digest: str | None = None, footprints: dict[int, str] | None = None) -> MappedScan:
     """The quads of a semantic model: the scan, its observations, its space cells and their RCC8 relations.
 
     Parameters
@@ -256,6 +256,9 @@ def map_model(model, *, time: str, robot: str | None = None, scanner: str | None
     identities : dict, optional
         Object id to the IRI of the site's object it observes (:func:`sss_kb.site.fuse`); by default
         each object is new (:func:`sss_kb.site.object_identity`).
+    digest, footprints : optional
+        The model's :func:`scan_digest` and each object's :func:`footprint_wkt`, when the caller has them
+        already.
 
     Returns
     -------
@@ -271,7 +274,7 @@ def map_model(model, *, time: str, robot: str | None = None, scanner: str | None
     >>> mapped.counts["space_cells"]
     {'free': 0, 'dangerous': 1, 'attention_needed': 0, 'unknown': 0}
     """
-    digest = scan_digest(model)
+    digest = digest or scan_digest(model)
     w = _Writer(scan_graph(digest))
     base = scan_base(digest)
     if identities is None:
@@ -281,9 +284,11 @@ def map_model(model, *, time: str, robot: str | None = None, scanner: str | None
     crs = crs_iri(model.crs_wkt)
     if crs.startswith(WKT_CRS):
         w.add(ox.NamedNode(crs), DCTERMS_DESCRIPTION, ox.Literal(model.crs_wkt))
+    if footprints is None:
+        footprints = {o.id: footprint_wkt(o, crs) for o in model.objects}
     regions = model_regions(model, base=base, robots=robots)
     for obj, region in zip(model.objects, regions, strict=False):
-        _observation(w, ox.NamedNode(region.iri), obj, scan, crs, ox.NamedNode(identities[obj.id]))
+        _observation(w, ox.NamedNode(region.iri), obj, scan, footprints[obj.id], ox.NamedNode(identities[obj.id]))
     for cell, region in zip(model.space_cells, regions[len(model.objects):], strict=False):
         node = ox.NamedNode(region.iri)
         w.individual(node, S.SpaceCell)
@@ -386,13 +391,13 @@ def _box(w: _Writer, owner, lo, hi) -> None:
     w.add(owner, S.hasBoundingBox, box)
 
 
-def _observation(w: _Writer, node, obj, scan, crs: str, identity) -> None:
+def _observation(w: _Writer, node, obj, scan, footprint: str, identity) -> None:
     w.individual(node, S.ObjectObservation)
     w.add(node, HAS_FEATURE_OF_INTEREST, identity)
     w.add(node, S.extractedFrom, scan)
     w.add(identity, S.extractedFrom, scan)
     _geometry(w, node, SiteObject(identity.value, obj.area_class, obj.bbox_min, obj.bbox_max, obj.centroid,
-                                  obj.points, footprint_wkt(obj, crs), node.value, ""))
+                                  obj.points, footprint, node.value, ""))
 
 
 def _geometry(w: _Writer, node, o: SiteObject) -> None:

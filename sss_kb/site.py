@@ -32,7 +32,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from extractors.change import height_loss_in_footprints
+from extractors.change import height_loss, height_loss_in_footprints
 from extractors.model import SemanticModel, SemanticObject
 
 from .vocab import DATA, GEO, SITE_GRAPH, SSS
@@ -102,8 +102,8 @@ def _compound(old: float | None, now: float) -> float:
 
 
 def fuse(site: list[SiteObject], model, *, observations: dict[int, str], new_iris: dict[int, str], time: str,
-         footprints: dict[int, str], xyz: np.ndarray | None = None, min_iou: float = MIN_IOU,
-         min_cover: float = MIN_COVER, min_loss: float = 0.05) -> Fusion:
+         footprints: dict[int, str], crs: str | None = None, xyz: np.ndarray | None = None,
+         min_iou: float = MIN_IOU, min_cover: float = MIN_COVER, min_loss: float = 0.05) -> Fusion:
     """Join a scan's objects to the site's.
 
     Parameters
@@ -120,6 +120,9 @@ def fuse(site: list[SiteObject], model, *, observations: dict[int, str], new_iri
         The scan's time, xsd:dateTime.
     footprints : dict
         Object id to its footprint's WKT literal text.
+    crs : str, optional
+        The CRS IRI of the footprint of an object seen in several pieces (their union's box); the local
+        frame's when None.
     xyz : (n, 3) array, optional
         The scan's points in the model's coordinates, to measure the buildings it found in no object.
     min_iou : float, optional
@@ -168,7 +171,7 @@ def fuse(site: list[SiteObject], model, *, observations: dict[int, str], new_iri
             known = same.get(obj.id)
             if known is None:
                 iri = new_iris[obj.id]
-                by_iri[iri] = _observed(parts, observations, time, footprints, iri)
+                by_iri[iri] = _observed(parts, observations, time, footprints, iri, crs)
                 new += 1
             else:
                 iri = known.iri
@@ -178,9 +181,9 @@ def fuse(site: list[SiteObject], model, *, observations: dict[int, str], new_iri
         known = by_iri[iri]
         if when < _when(known.time):   # an older scan: more observations, the geometry stays
             continue
-        observed = _observed(objs, observations, time, footprints, iri)
+        observed = _observed(objs, observations, time, footprints, iri, crs)
         total = known.height_loss
-        loss = _loss(known.height, observed.height)
+        loss = height_loss(known.height, observed.height)
         if known.area_class == "building" and loss >= min_loss:
             total = losses[iri] = _compound(known.height_loss, loss)
         by_iri[iri] = replace(observed, height_loss=total)
@@ -301,30 +304,26 @@ def _flat(objects) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _observed(objs: list, observations: dict[int, str], time: str, footprints: dict[int, str],
-              iri: str) -> SiteObject:
+              iri: str, crs: str | None) -> SiteObject:
     """An object as one scan saw it, in one object of the scan or in several pieces (their union)."""
     lo = np.min([o.bbox_min for o in objs], axis=0)
     hi = np.max([o.bbox_max for o in objs], axis=0)
     points = np.array([o.points for o in objs], dtype=float)
     centroid = (np.array([o.centroid for o in objs], dtype=float) * points[:, None]).sum(axis=0) / max(points.sum(), 1)
     main = max(objs, key=lambda o: o.points)
-    footprint = footprints[main.id] if len(objs) == 1 else _box_wkt(footprints[main.id], lo, hi)
+    footprint = footprints[main.id] if len(objs) == 1 else _box_wkt(lo, hi, crs)
     return SiteObject(iri=iri, area_class=main.area_class, bbox_min=tuple(map(float, lo)),
                       bbox_max=tuple(map(float, hi)), centroid=tuple(map(float, centroid)), points=int(points.sum()),
                       footprint=footprint, latest=observations[main.id], time=time)
 
 
-def _box_wkt(like: str, lo, hi) -> str:
-    """The axis-aligned outline of ``lo``-``hi`` as WKT, in the CRS that the literal ``like`` names."""
-    from .mapping import wkt_number  # mapping writes the site, so it is imported late
+def _box_wkt(lo, hi, crs: str | None) -> str:
+    """The axis-aligned outline of ``lo``-``hi`` as a WKT literal's text (:func:`~sss_kb.mapping.footprint_wkt`)."""
+    from .mapping import footprint_wkt  # mapping writes the site, so it is imported late
 
-    crs = like[:like.index(">") + 1] + " " if like.startswith("<") else ""
-    corners = [(lo[0], lo[1]), (hi[0], lo[1]), (hi[0], hi[1]), (lo[0], hi[1]), (lo[0], lo[1])]
-    return crs + "POLYGON((" + ", ".join(f"{wkt_number(x)} {wkt_number(y)}" for x, y in corners) + "))"
-
-
-def _loss(before: float, after: float) -> float:
-    return 0.0 if before <= 0 else float(max(0.0, min(1.0, (before - after) / before)))
+    box = SemanticObject(id=-1, area_class="other", bbox_min=list(lo), bbox_max=list(hi), points=0,
+                         centroid=list((np.asarray(lo) + np.asarray(hi)) / 2))
+    return footprint_wkt(box, crs) if crs else footprint_wkt(box)
 
 
 def _as_model(objects: list[SiteObject]) -> SemanticModel:

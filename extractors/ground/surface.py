@@ -19,7 +19,7 @@ def _inpaint(z: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """Fill the invalid cells of a grid: linear interpolation inside the valid cells' hull, nearest outside.
 
     Only the valid cells within :data:`RIM` cells of a hole are triangulated: a hole's triangles join the
-    cells around it, and triangulating the whole grid cost most of an airborne extraction.
+    cells around it, and triangulating the whole grid would be most of an airborne extraction's time.
     """
     if valid.all() or not valid.any():
         return z

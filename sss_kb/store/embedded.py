@@ -170,7 +170,7 @@ class KnowledgeBase:
         quads = [q if q.graph_name == g else ox.Quad(q.subject, q.predicate, q.object, g) for q in quads]
         n = len(quads)
         quads += provenance_quads(graph, source, started=started, robot=robot, scanner=scanner, triples=n)
-        self._commit(quads, [graph] if replace and self.graph_size(graph) > 0 else [])
+        self._commit(quads, [graph] if replace and self.holds_data(graph) else [])
         return IngestResult(graph=graph, triples=n, source=source)
 
     def load_data(self, data: bytes, fmt: str, *, name: str = "request body", graph: str | None = None,
@@ -232,11 +232,11 @@ class KnowledgeBase:
         quads = [q if q.graph_name == g else ox.Quad(q.subject, q.predicate, q.object, g) for q in quads]
         n = len(quads)
         quads += provenance_quads(graph, source, started=started, robot=robot, scanner=scanner, triples=n)
-        drop = [graph] if replace and self.graph_size(graph) > 0 else []
+        drop = [graph] if replace and self.holds_data(graph) else []
         for name, derived in (rewrite or {}).items():
             d = ox.NamedNode(name)
             quads += [q if q.graph_name == d else ox.Quad(q.subject, q.predicate, q.object, d) for q in derived]
-            if self.graph_size(name) > 0:
+            if self.holds_data(name):
                 drop.append(name)
         self._commit(quads, drop)
         return IngestResult(graph=graph, triples=n, source=source)
@@ -250,7 +250,7 @@ class KnowledgeBase:
             ox.NamedNode(graph)
         except ValueError as exc:
             raise KnowledgeBaseError(f"graph name {graph!r} is not an absolute IRI: {exc}") from None
-        if not replace and self.graph_size(graph) > 0:
+        if not replace and self.holds_data(graph):
             raise KnowledgeBaseError(f"graph <{graph}> already holds data; pass replace=True (--replace) to replace it")
 
     def _commit(self, quads: list[ox.Quad], drop: list[str]) -> None:
@@ -266,6 +266,10 @@ class KnowledgeBase:
         self.store.update(f"{drops}INSERT DATA {{\n{body}\n}}")
 
     # -- reading ------------------------------------------------------------
+    def holds_data(self, graph: str) -> bool:
+        """Whether the named graph holds any triple (without counting them all)."""
+        return next(iter(self.store.quads_for_pattern(None, None, None, ox.NamedNode(graph))), None) is not None
+
     def graph_size(self, graph: str) -> int:
         """How many triples the named graph holds."""
         return sum(1 for _ in self.store.quads_for_pattern(None, None, None, ox.NamedNode(graph)))
