@@ -4,7 +4,9 @@ Times SSS's ingest (the mapping to RDF and the join to the site, then one transa
 Oxigraph, in memory and on disk) in triples per second, the scan's graph and the site graph
 counted, beside two baselines on the same triples in the same run: rdflib parsing them into a
 Graph (the plain Python way), and Oxigraph's bulk loader (its fastest path, which is not atomic, so
-SSS does not use it for an ingest). The target is 200,000 triples per second.
+SSS does not use it for an ingest). The target is 200,000 triples per second. Then a rescan of
+the same site two hours later, every building 2 m lower, into the same in-memory store: its seconds
+with every building joined to its individual (no new one) and its height loss recorded.
 
     python bench/ingest.py [--buildings 1000,10000,100000]
 """
@@ -12,6 +14,7 @@ SSS does not use it for an ingest). The target is 200,000 triples per second.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import tempfile
 import time
 
@@ -26,6 +29,7 @@ from sss_kb.vocab import SITE_GRAPH
 from timing import markdown_table  # bench/timing.py: the script's own folder is on the path
 
 TIME = "2026-12-17T09:00:00Z"
+RESCAN_TIME = "2026-12-17T11:00:00Z"
 
 
 def row_of_buildings(n: int) -> SemanticModel:
@@ -62,9 +66,15 @@ def measure(n: int) -> list[str]:
     ox.Store().bulk_load(data, format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(report.graph))
     bulk = time.perf_counter() - t
     k = report.triples + memory.graph_size(SITE_GRAPH)
+    lower = SemanticModel(source=f"bench: {n} buildings, rescanned", objects=[
+        dataclasses.replace(o, bbox_max=[o.bbox_max[0], o.bbox_max[1], 4.0]) for o in model.objects])
+    t = time.perf_counter()
+    again = ingest_model(memory, lower, time=RESCAN_TIME)
+    rescan = time.perf_counter() - t
+    joined = again.site["matched"] == n and again.site["new"] == 0 and len(again.site["height_loss"]) == n
     rate = lambda s: f"{k / s:,.0f}"  # noqa: E731
     return [f"{n:,}", f"{k:,}", f"{report.seconds['map']:.2f}", rate(in_memory), rate(on_disk), rate(by_rdflib),
-            f"{by_rdflib / in_memory:.1f}", rate(bulk)]
+            f"{by_rdflib / in_memory:.1f}", rate(bulk), f"{rescan:.1f} s" + ("" if joined else " (NOT all joined)")]
 
 
 def main(argv=None) -> None:
@@ -74,7 +84,7 @@ def main(argv=None) -> None:
     rows = [measure(int(n)) for n in args.buildings.split(",")]
     print("Ingest, triples per second (the mapping's seconds included):")
     header = ["buildings", "triples", "mapping s", "SSS in memory", "SSS on disk", "rdflib parse (baseline)",
-              "SSS in memory / rdflib", "Oxigraph bulk load, in memory"]
+              "SSS in memory / rdflib", "Oxigraph bulk load, in memory", "rescan, in memory"]
     print(markdown_table(header, rows))
 
 
