@@ -1,7 +1,7 @@
 """The extraction: the pipeline's stages run in order on one cloud, then the semantic model.
 
 The stages (:data:`~extractors.pipeline.REGISTRY`: preprocess, space, area,
-segment) are functions of their own modules; this one runs them in order,
+segment, damage) are functions of their own modules; this one runs them in order,
 records the parameters, the pipeline and the timings, and builds the
 :class:`SemanticModel`.
 """
@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .area import AreaResult
+from .damage import DamageResult
 from .model import SemanticModel, SemanticObject, SpaceCell
 from .params import PROFILES, STAGES, ExtractParams
 from .pipeline import REGISTRY, StageData, load_pipeline, pipeline_record
@@ -41,6 +42,7 @@ class Extraction:
     area: AreaResult
     segments: Segments
     params: ExtractParams
+    damage: DamageResult | None = None
 
     def labelled_cloud(self, cloud: PointCloud) -> PointCloud:
         """The kept points of ``cloud`` with their ASPRS class, object (1-based; 0 for none) and normal."""
@@ -81,7 +83,7 @@ def extract(cloud: PointCloud, params=None, progress=None) -> Extraction:
     >>> ex.model.counts()["objects"], bool((ex.codes == AREA_CODES["ground"]).all())
     ({'ground': 1, 'building': 0, 'vegetation': 0, 'other': 0}, True)
     >>> [stage["stage"] for stage in ex.model.pipeline]
-    ['preprocess', 'space', 'area', 'segment']
+    ['preprocess', 'space', 'area', 'segment', 'damage']
     """
     if params is None:
         p = ExtractParams()
@@ -97,7 +99,7 @@ def extract(cloud: PointCloud, params=None, progress=None) -> Extraction:
         stage.run(data, getattr(p, stage.name))
         timings[stage.name] = time.perf_counter() - t
     t = _start("model", progress)
-    model = build_model(cloud, data.segments, data.space, p)
+    model = build_model(cloud, data.segments, data.space, p, damage=data.damage)
     timings["model"] = time.perf_counter() - t
     codes = data.segments.codes
     model.stats = {
@@ -111,7 +113,16 @@ def extract(cloud: PointCloud, params=None, progress=None) -> Extraction:
         "seconds": {k: round(v, 3) for k, v in timings.items()},
     }
     return Extraction(model, data.prep.keep, data.xyz, codes, data.segments.labels, data.prep.normals, data.prep,
-                      data.space, data.area, data.segments, p)
+                      data.space, data.area, data.segments, p, data.damage)
+
+
+def _damage(damage: DamageResult | None, i: int) -> dict | None:
+    """Object ``i``'s damage estimate as the model saves it, None when it has none."""
+    state = None if damage is None else damage.state_name(i)
+    if state is None:
+        return None
+    return {"state": state, "wall_share": round(float(damage.wall_share[i]), 3),
+            "roofline": None if np.isnan(damage.roofline[i]) else round(float(damage.roofline[i]), 3)}
 
 
 def _start(stage: str, progress) -> float:
@@ -120,7 +131,8 @@ def _start(stage: str, progress) -> float:
     return time.perf_counter()
 
 
-def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: ExtractParams) -> SemanticModel:
+def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: ExtractParams,
+                damage: DamageResult | None = None) -> SemanticModel:
     """The semantic model, in world coordinates, from the segments and space cells.
 
     Parameters
@@ -133,6 +145,8 @@ def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: Extr
         The space stage's cells.
     params : ExtractParams
         The parameters that ran, saved as ``params`` and as the pipeline record.
+    damage : DamageResult, optional
+        The damage stage's estimates, saved on the buildings that have one.
 
     Returns
     -------
@@ -150,7 +164,7 @@ def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: Extr
             id=i, area_class=CODE_TO_CLASS[int(seg.area_class[i])], bbox_min=w(seg.bbox_min[i]),
             bbox_max=w(seg.bbox_max[i]), points=int(seg.count[i]), centroid=w(seg.centroid[i]),
             obb_centre=w(seg.obb_centre[i]), obb_half=[round(float(x), 3) for x in seg.obb_half[i]],
-            obb_yaw_deg=round(float(np.degrees(seg.obb_yaw[i])), 2)))
+            obb_yaw_deg=round(float(np.degrees(seg.obb_yaw[i])), 2), damage=_damage(damage, i)))
     cells = []
     status = space.status
     for i, j, k in np.ndindex(status.shape):

@@ -4,10 +4,12 @@ Plain dataclasses with a JSON round trip, so that ``sss extract`` can write a
 model that a later ``sss kb`` step (or any other tool) reads back exactly.
 Coordinates are world coordinates in metres (the cloud's offset added back).
 
-The JSON's ``format`` is ``sss-semantic-model/2``: version 1 plus
+The JSON's ``format`` is ``sss-semantic-model/3``: version 1 plus
 ``pipeline``, the stages that ran with all their parameters
-(:func:`~extractors.pipeline.pipeline_record`). Version 1 files still read,
-with ``pipeline`` None.
+(:func:`~extractors.pipeline.pipeline_record`), and (version 3) each
+building's ``damage``: its state and the measures that gave it
+(:mod:`extractors.damage`). Earlier files still read, with ``pipeline`` and
+``damage`` None.
 """
 
 from __future__ import annotations
@@ -18,8 +20,9 @@ from pathlib import Path
 
 AREA_CLASSES = ("ground", "building", "vegetation", "other")
 SPACE_STATUSES = ("free", "dangerous", "attention_needed", "unknown")
-FORMAT = "sss-semantic-model/2"
-READABLE_FORMATS = ("sss-semantic-model/1", FORMAT)
+DAMAGE_STATES = ("intact", "damaged", "collapsed")   # what one scan's geometry tells (extractors.damage)
+FORMAT = "sss-semantic-model/3"
+READABLE_FORMATS = ("sss-semantic-model/1", "sss-semantic-model/2", FORMAT)
 
 
 @dataclass
@@ -35,10 +38,15 @@ class SemanticObject:
     obb_centre: list[float] | None = None   # oriented box: horizontal PCA axes, vertical z
     obb_half: list[float] | None = None     # half extents along (major, minor, z)
     obb_yaw_deg: float | None = None        # major axis, degrees from +x toward +y
+    # a building's estimate: {"state": one of DAMAGE_STATES, "wall_share": ..., "roofline": ...}
+    damage: dict | None = None
 
     def __post_init__(self):
         if self.area_class not in AREA_CLASSES:
             raise ValueError(f"unknown area class {self.area_class!r}; expected one of {AREA_CLASSES}")
+        if self.damage is not None and self.damage.get("state") not in DAMAGE_STATES:
+            raise ValueError(f"object {self.id}: unknown damage state {self.damage.get('state')!r}; expected one "
+                             f"of {DAMAGE_STATES}")
 
 
 @dataclass
@@ -89,7 +97,7 @@ class SemanticModel:
     >>> model = SemanticModel(source="scan.las", objects=[obj], pipeline=[{"stage": "segment", "distance": 0.2}])
     >>> text = model.to_json()
     >>> SemanticModel.from_json(text) == model, json.loads(text)["format"]
-    (True, 'sss-semantic-model/2')
+    (True, 'sss-semantic-model/3')
     >>> model.counts()["objects"]
     {'ground': 0, 'building': 1, 'vegetation': 0, 'other': 0}
     """
@@ -112,7 +120,7 @@ class SemanticModel:
         """The model of a dict from :meth:`to_dict` (or of a version 1 file); ValueError naming what is wrong."""
         if d.get("format") not in READABLE_FORMATS:
             raise ValueError(f"not a semantic model: format is {d.get('format')!r}, expected {FORMAT!r} "
-                             f"(or {READABLE_FORMATS[0]!r})")
+                             f"(or {' or '.join(map(repr, READABLE_FORMATS[:-1]))})")
         d = {k: v for k, v in d.items() if k != "format"}
         try:
             d["objects"] = [SemanticObject(**o) for o in d.get("objects", [])]

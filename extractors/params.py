@@ -293,6 +293,63 @@ class SegmentParams:
         return asdict(self)
 
 
+@dataclass(frozen=True)
+class DamageParams:
+    """Parameters of :func:`~extractors.damage.estimate_damage`: each building's damage from its own points.
+
+    A standing building is mostly walls, and its roofline (the top of each wall, seen from the street)
+    is straight; rubble has no walls, and a broken or sagging roof breaks the roofline. The estimate
+    tells the three states a terrestrial scan can: intact (no or light damage), damaged (medium or
+    heavy) and collapsed. A scan from above sees roofs and no walls, so the airborne profile turns
+    it off.
+
+    Attributes
+    ----------
+    enabled : bool
+        Estimate the damage (False: no building gets an estimate).
+    min_points : int
+        A building with fewer points is too little seen to judge: no estimate.
+    wall_max_nz : float
+        A point whose normal has a vertical component below this (|n_z|) lies on a wall.
+    collapsed_wall_share : float
+        A building with a smaller share of wall points is collapsed: a pile, not walls.
+    side_band : float
+        The points within this distance (m) of a side of the footprint rectangle are that side's facade.
+    column : float
+        The width (m) of the facade columns whose highest point traces the roofline.
+    min_columns : int
+        A side with fewer columns seen is not judged.
+    roofline_tolerance : float
+        A column whose top lies farther (m) than this from its side's median top breaks the roofline.
+    damaged_roofline : float
+        A standing building with a larger share of broken columns (mean over its sides) is damaged.
+    """
+
+    enabled: bool = True
+    min_points: int = 500
+    wall_max_nz: float = 0.3
+    collapsed_wall_share: float = 0.6
+    side_band: float = 1.0
+    column: float = 0.5
+    min_columns: int = 4
+    roofline_tolerance: float = 0.1
+    damaged_roofline: float = 0.4
+
+    def __post_init__(self):
+        for name in ("side_band", "column", "roofline_tolerance"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"damage {name} must be positive, got {getattr(self, name)}")
+        for name in ("wall_max_nz", "collapsed_wall_share", "damaged_roofline"):
+            if not 0 <= getattr(self, name) <= 1:
+                raise ValueError(f"damage {name} must lie in [0, 1], got {getattr(self, name)}")
+        if self.min_points < 1 or self.min_columns < 1:
+            raise ValueError("damage min_points and min_columns must be at least 1")
+
+    def to_dict(self) -> dict:
+        """The parameters by name, as the model and the processing records save them."""
+        return asdict(self)
+
+
 # Parameter sets for the two kinds of scan. The defaults (the paper's values) suit a terrestrial
 # scanner: millimetre noise, a few cm between points. An airborne scan has a point or two per
 # square metre, so the radii and cells grow, and its ground is found as the lowest surface.
@@ -303,9 +360,10 @@ PROFILES = {
         "area.cell": 8.0, "area.cell_height": 8.0, "area.min_cell_points": 30,
         "area.ground_method": "surface", "area.ground_extension": False, "area.ground_link": 4.0,
         "segment.distance": 1.5, "segment.merge_gap": 1.0,
+        "damage.enabled": False,
     },
 }
-STAGES = ("preprocess", "space", "area", "segment", "model")
+STAGES = ("preprocess", "space", "area", "segment", "damage", "model")
 
 
 @dataclass(frozen=True)
@@ -331,9 +389,10 @@ class ExtractParams:
     space: SpaceParams = field(default_factory=SpaceParams)
     area: AreaParams = field(default_factory=AreaParams)
     segment: SegmentParams = field(default_factory=SegmentParams)
+    damage: DamageParams = field(default_factory=DamageParams)
 
     def to_dict(self) -> dict:
-        """``{"preprocess": {...}, "space": {...}, "area": {...}, "segment": {...}}``, each group's ``to_dict()``."""
+        """``{"preprocess": {...}, ..., "damage": {...}}``, each group's ``to_dict()``."""
         return {f.name: getattr(self, f.name).to_dict() for f in fields(self)}
 
     @classmethod

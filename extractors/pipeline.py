@@ -10,7 +10,8 @@ A pipeline document, in the manner of PDAL's::
     ]}
 
 Each stage of :data:`REGISTRY` appears once, in the registry's order, since
-each takes what the ones before it produced. Its other keys are parameters of
+each takes what the ones before it produced; an optional stage (damage) may
+be left out, and runs with its defaults. Its other keys are parameters of
 its parameter class (:mod:`extractors.params`); a parameter left out keeps its
 default. :func:`~extractors.extract.extract` runs the stages in order, and
 every :class:`~extractors.model.SemanticModel` records the stages it ran with
@@ -32,8 +33,9 @@ from typing import Any, get_type_hints
 import numpy as np
 
 from .area import AreaResult, classify_area
+from .damage import DamageResult, estimate_damage
 from .grid import gather_rows
-from .params import PROFILES, AreaParams, ExtractParams, PreprocessParams, SegmentParams, SpaceParams
+from .params import PROFILES, AreaParams, DamageParams, ExtractParams, PreprocessParams, SegmentParams, SpaceParams
 from .pointcloud import PointCloud
 from .preprocess import PreprocessResult, preprocess
 from .segment import Segments, segment
@@ -56,15 +58,21 @@ class StageData:
     space: SpaceGrid | None = None
     area: AreaResult | None = None
     segments: Segments | None = None
+    damage: DamageResult | None = None
 
 
 @dataclass(frozen=True)
 class Stage:
-    """A named stage: its parameter class and the function that runs it, ``run(data, params)``."""
+    """A named stage: its parameter class and the function that runs it, ``run(data, params)``.
+
+    An optional stage may be left out of a pipeline document (its defaults apply): a stage added after
+    documents were saved, so that they still run.
+    """
 
     name: str
     params: type
     run: Callable[[StageData, Any], None]
+    optional: bool = False
 
 
 def run_preprocess(data: StageData, p: PreprocessParams) -> None:
@@ -100,13 +108,21 @@ def run_segment(data: StageData, p: SegmentParams) -> None:
                             origins=data.cloud.scanner_origins)
 
 
+def run_damage(data: StageData, p: DamageParams) -> None:
+    """Each building's damage state from its wall share and roofline."""
+    seg = data.segments
+    data.damage = estimate_damage(data.xyz, data.prep.normals, seg.labels, seg.area_class, p)
+
+
 # The stages in the order they run: radius filter and normals; space cells (free, dangerous, attention
-# needed, unknown); area classes (ground, building, vegetation, other); objects by seed growth.
+# needed, unknown); area classes (ground, building, vegetation, other); objects by seed growth; each
+# building's damage state.
 REGISTRY = {stage.name: stage for stage in (
     Stage("preprocess", PreprocessParams, run_preprocess),
     Stage("space", SpaceParams, run_space),
     Stage("area", AreaParams, run_area),
     Stage("segment", SegmentParams, run_segment),
+    Stage("damage", DamageParams, run_damage, optional=True),
 )}
 ORDER = ", ".join(REGISTRY)
 
@@ -132,7 +148,7 @@ def pipeline_record(params: ExtractParams) -> list[dict]:
     --------
     >>> record = pipeline_record(ExtractParams().with_overrides({"segment.distance": 0.25}))
     >>> [s["stage"] for s in record], record[3]["distance"], record[2]["major_fraction"]
-    (['preprocess', 'space', 'area', 'segment'], 0.25, None)
+    (['preprocess', 'space', 'area', 'segment', 'damage'], 0.25, None)
     """
     return [{"stage": name, **asdict(getattr(params, name))} for name in REGISTRY]
 
@@ -288,10 +304,10 @@ def _check_order(where: str, names: list[str]) -> None:
         if names.count(name) > 1:
             raise PipelineError(f"{where}: stage {name!r} appears {names.count(name)} times; a pipeline runs "
                                 f"{ORDER}, each once")
-    missing = [name for name in REGISTRY if name not in names]
+    missing = [name for name in REGISTRY if name not in names and not REGISTRY[name].optional]
     if missing:
         raise PipelineError(f"{where}: missing stage(s) {', '.join(missing)}; a pipeline runs {ORDER}, each once")
-    if names != list(REGISTRY):
+    if names != [name for name in REGISTRY if name in names]:
         raise PipelineError(f"{where}: stages out of order: {', '.join(names)}; each stage takes what the ones "
                             f"before it made, so they run as {ORDER}")
 

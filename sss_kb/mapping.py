@@ -19,8 +19,8 @@ What one scan adds, all in the scan's own named graph:
 The object itself, an individual of its area class (``sss:Ground``,
 ``sss:Building``, ``sss:Vegetation``, ``sss:OtherObject``), lives in the site
 graph, one individual across scans (:mod:`sss_kb.site`); :func:`map_site` writes
-it with the geometry of its latest observation and its RCC8 relations to the
-other objects.
+it with the geometry of its latest observation, a building's estimated damage
+level, and its RCC8 relations to the other objects.
 
 IRIs are deterministic: they derive from :func:`scan_digest`, a hash of what the
 extraction found, so the same scan ingested twice names the same individuals in
@@ -51,7 +51,7 @@ from dataclasses import dataclass, field
 import pyoxigraph as ox
 
 from .qstrr.relations import CONVERSE_NAMES
-from .site import SiteObject, object_identity
+from .site import LEVEL_OF_STATE, SiteObject, object_identity
 from .spatial_relations import EPS, Region, Robot, model_regions, region_relations
 from .vocab import DATA, GEO, INGEST_GRAPH_BASE, SITE_GRAPH, SOSA, SSS
 
@@ -341,6 +341,8 @@ def map_site(objects: list[SiteObject], *, eps: float = EPS) -> list[ox.Quad]:
         w.add(node, S.latestObservation, ox.NamedNode(o.latest))
         if o.height_loss is not None:
             w.add(node, S.heightLoss, _double(o.height_loss))
+        if o.damage is not None and o.area_class == "building":
+            w.add(node, S.estimatedDamageLevel, S[LEVEL_OF_STATE[o.damage]])
     regions = [Region(o.iri, "object", o.bbox_min, o.bbox_max) for o in objects]
     for s, name, o in region_relations(regions, eps=eps):
         w.add(ox.NamedNode(s), S[name], ox.NamedNode(o))

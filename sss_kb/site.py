@@ -22,6 +22,11 @@ a building does not grow back. A collapsed building seldom comes out of the
 later scan as one object, so for a building not matched, the later points
 inside its footprint tell how high it still reaches
 (:func:`extractors.change.height_loss_in_footprints`), when the points are given.
+
+A building's damage state estimated from a scan's geometry (:mod:`extractors.damage`) is recorded as
+``sss:estimatedDamageLevel``, the least level the state spans (intact: none; damaged: medium;
+collapsed: collapsed), the most severe that any of its observations showed: the damage update rule
+raises it with the height lost, and a team's own statement overrules both.
 """
 
 from __future__ import annotations
@@ -33,7 +38,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from extractors.change import height_loss, height_loss_in_footprints
-from extractors.model import SemanticModel, SemanticObject
+from extractors.model import DAMAGE_STATES, SemanticModel, SemanticObject
 
 from .vocab import DATA, GEO, SITE_GRAPH, SSS
 
@@ -56,6 +61,7 @@ class SiteObject:
     latest: str                             # IRI of its latest observation
     time: str                               # xsd:dateTime of the scan that made it
     height_loss: float | None = None
+    damage: str | None = None               # the most severe state its observations' geometry showed
 
     @property
     def height(self) -> float:
@@ -179,14 +185,16 @@ def fuse(site: list[SiteObject], model, *, observations: dict[int, str], new_iri
             identities.update({o.id: iri for o in parts})
     for iri, objs in views.items():
         known = by_iri[iri]
+        damage = worst_damage([known.damage, *(o.damage and o.damage["state"] for o in objs)])
         if when < _when(known.time):   # an older scan: more observations, the geometry stays
+            by_iri[iri] = replace(known, damage=damage)
             continue
         observed = _observed(objs, observations, time, footprints, iri, crs)
         total = known.height_loss
         loss = height_loss(known.height, observed.height)
         if known.area_class == "building" and loss >= min_loss:
             total = losses[iri] = _compound(known.height_loss, loss)
-        by_iri[iri] = replace(observed, height_loss=total)
+        by_iri[iri] = replace(observed, height_loss=total, damage=damage)
     unseen = [o for o in site if o.iri not in views]
     if xyz is not None and len(xyz):
         later = [o for o in unseen if o.area_class == "building" and when >= _when(o.time)]
@@ -199,6 +207,16 @@ def fuse(site: list[SiteObject], model, *, observations: dict[int, str], new_iri
     objects = sorted(by_iri.values(), key=lambda o: o.iri)
     return Fusion(identities=identities, objects=objects, matched=len(model.objects) - new, new=new,
                   unseen=len(unseen), height_loss=losses)
+
+
+def worst_damage(states) -> str | None:
+    """The most severe of damage states (None among them ignored): damage a scan saw stays, as rubble does.
+
+    >>> worst_damage([None, "intact", "collapsed", "damaged"]), worst_damage([None])
+    ('collapsed', None)
+    """
+    seen = [s for s in states if s is not None]
+    return max(seen, key=DAMAGE_STATES.index) if seen else None
 
 
 def _pieces(objs: list, min_cover: float) -> dict[int, int]:
@@ -312,9 +330,11 @@ def _observed(objs: list, observations: dict[int, str], time: str, footprints: d
     centroid = (np.array([o.centroid for o in objs], dtype=float) * points[:, None]).sum(axis=0) / max(points.sum(), 1)
     main = max(objs, key=lambda o: o.points)
     footprint = footprints[main.id] if len(objs) == 1 else _box_wkt(lo, hi, crs)
+    # the main piece's estimate: a fragment's few points tell little about the building
+    damage = main.damage["state"] if main.damage else None
     return SiteObject(iri=iri, area_class=main.area_class, bbox_min=tuple(map(float, lo)),
                       bbox_max=tuple(map(float, hi)), centroid=tuple(map(float, centroid)), points=int(points.sum()),
-                      footprint=footprint, latest=observations[main.id], time=time)
+                      footprint=footprint, latest=observations[main.id], time=time, damage=damage)
 
 
 def _box_wkt(lo, hi, crs: str | None) -> str:
@@ -336,7 +356,7 @@ def _as_model(objects: list[SiteObject]) -> SemanticModel:
 _SITE_QUERY = f"""
 PREFIX sss: <{SSS}>
 PREFIX geo: <{GEO}>
-SELECT ?o ?area ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 ?cx ?cy ?cz ?n ?wkt ?obs ?loss WHERE {{
+SELECT ?o ?area ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 ?cx ?cy ?cz ?n ?wkt ?obs ?loss ?damage WHERE {{
   GRAPH <{SITE_GRAPH}> {{
     ?o sss:hasAreaClass ?area ; sss:pointCount ?n ; sss:latestObservation ?obs ;
        sss:hasBoundingBox ?box ; sss:hasCentroid ?c ; geo:hasGeometry ?g .
@@ -344,6 +364,7 @@ SELECT ?o ?area ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 ?cx ?cy ?cz ?n ?wkt ?obs ?loss WHERE {{
     ?c sss:x ?cx ; sss:y ?cy ; sss:z ?cz .
     ?g geo:asWKT ?wkt .
     OPTIONAL {{ ?o sss:heightLoss ?loss }}
+    OPTIONAL {{ ?o sss:estimatedDamageLevel ?damage }}
   }}
 }}"""
 
@@ -353,6 +374,10 @@ PREFIX sss: <{SSS}>
 SELECT ?obs ?time WHERE {{
   GRAPH ?g {{ ?obs a sss:ObjectObservation ; sss:extractedFrom ?scan . ?scan sss:scanTime ?time }}
 }}"""
+
+# a damage state is recorded as the least level it spans: intact (none or light), damaged (medium or heavy)
+LEVEL_OF_STATE = {"intact": "NoDamage", "damaged": "MediumDamage", "collapsed": "Collapsed"}
+STATE_OF_LEVEL = {level: state for state, level in LEVEL_OF_STATE.items()}
 
 AREA_OF_INDIVIDUAL = {"GroundArea": "ground", "BuildingArea": "building", "VegetationArea": "vegetation",
                       "OtherArea": "other"}
@@ -365,12 +390,14 @@ def read_site(kb) -> list[SiteObject]:
     for row in kb.query(_SITE_QUERY, union=False):
         num = [float(row[k].value) for k in ("x0", "y0", "z0", "x1", "y1", "z1", "cx", "cy", "cz")]
         area = AREA_OF_INDIVIDUAL[row["area"].value.removeprefix(str(SSS))]
-        loss = row["loss"]
+        loss, damage = row["loss"], row["damage"]
         out.append(SiteObject(iri=row["o"].value, area_class=area, bbox_min=tuple(num[0:3]),
                               bbox_max=tuple(num[3:6]), centroid=tuple(num[6:9]), points=int(row["n"].value),
                               footprint=row["wkt"].value, latest=row["obs"].value, time=times[row["obs"].value],
-                              height_loss=None if loss is None else float(loss.value)))
+                              height_loss=None if loss is None else float(loss.value),
+                              damage=None if damage is None else STATE_OF_LEVEL.get(
+                                  damage.value.removeprefix(str(SSS)))))
     return sorted(out, key=lambda o: o.iri)
 
 
-__all__ = ["MIN_IOU", "Fusion", "SiteObject", "fuse", "object_identity", "read_site"]
+__all__ = ["LEVEL_OF_STATE", "MIN_IOU", "Fusion", "SiteObject", "fuse", "object_identity", "read_site", "worst_damage"]

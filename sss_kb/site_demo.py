@@ -238,8 +238,8 @@ def _team_check(kb, result, out) -> None:
 
     before = _rows(kb, BUILDINGS)
     out("")
-    out("Buildings by damage and victim probability (damage: no estimate from geometry yet; use: unknown "
-        "until someone states it):")
+    out("Buildings by damage and victim probability (damage: estimated from the scan's geometry; use: "
+        "unknown until someone states it):")
     out(table(*before))
     nearest = next((r[0] for r in before[1] if r[3].value == "false"), None)
     if nearest is not None:

@@ -161,3 +161,20 @@ def test_a_building_that_collapsed_between_two_scans_lost_its_height(first):
 def test_a_building_that_is_not_in_the_scene_cannot_collapse():
     with pytest.raises(ValueError, match="no building with instance"):
         synthetic_scan(2000, seed=SEED, size=60, scanners=1, collapsed=(999,))
+
+
+def test_the_scan_tells_collapsed_buildings_from_standing_ones(first):
+    """Each building matched to a true one by footprint has an estimate, collapsed exactly when it is.
+
+    Telling damaged from intact is measured over twelve scenes by bench/damage.py (docs/benchmarks.md).
+    """
+    from extractors.evaluation import damage_confusion
+
+    scan, model, _ = first
+    off = scan.cloud.offset
+    truth = [(list(o.bbox_min + off), list(o.bbox_max + off), o.damage) for o in scan.scene.objects
+             if o.kind == "building"]
+    c = damage_confusion(truth, model.objects)
+    assert c["matched"] >= 5 and {level for level, _ in c["counts"]} >= {"none", "collapsed"}
+    for (level, estimate), _ in c["counts"].items():
+        assert estimate != "none" and (estimate == "collapsed") == (level == "collapsed")

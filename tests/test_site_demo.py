@@ -34,9 +34,12 @@ def test_the_checks_pass(demo):
 def test_a_building_reported_checked_has_no_victims_after_the_rules_rerun(demo):
     result, lines, _ = demo
     (variables, before), (_, after) = result["buildings"]
-    probability = variables.index("probability")
-    # no damage and no use known from a scan alone: an unsearched building is low, never "no victims"
-    assert {r[probability].value for r in before} == {"low"}
+    probability, damage = variables.index("probability"), variables.index("damage")
+    # a scan tells damage, not use: an unsearched building the scan shows collapsed is medium (damage,
+    # unchecked, daytime), the others low; never "no victims"
+    assert {(r[damage].value, r[probability].value) for r in before} <= {
+        ("collapsed", "medium"), ("none", "low"), ("medium", "low"), ("not estimated", "low")}
+    assert {r[damage].value for r in before} >= {"collapsed", "none"}
     first = {r[0].value: r[probability].value for r in before}
     changed = [(r[0].value, r[probability].value) for r in after if first[r[0].value] != r[probability].value]
     assert len(changed) == 1 and changed[0][1] == "no victims"
@@ -48,8 +51,9 @@ def test_the_command_posts_questions_have_answers(demo):
     answers = result["answers"]
     unchecked = answers[QUESTIONS[0][0]][1]
     assert len(unchecked) == result["individuals"]["Building"] - 1
-    distances = [float(r[3]) for r in unchecked]
-    assert distances == sorted(distances)   # all low: nearest first
+    rank = {"medium": 0, "low": 1}
+    order = [(rank[r[1].value], float(r[3])) for r in unchecked]
+    assert order == sorted(order)   # highest probability first, then nearest first
     cells = answers[QUESTIONS[1][0]][1]
     assert cells and cells[0][2].value == "attention needed" and cells[0][3].value == "yes"
     passable = {r[0].value: r[2].value for r in answers[QUESTIONS[2][0]][1]}

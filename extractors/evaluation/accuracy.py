@@ -155,3 +155,55 @@ def reference_mask(cloud_world: np.ndarray, reference_world: np.ndarray, decimal
     in_reference = np.zeros(int(inverse.max()) + 1 if len(inverse) else 0, dtype=bool)
     in_reference[inverse[len(qa):]] = True
     return in_reference[inverse[: len(qa)]]
+
+
+# The paper's damage levels and the state one scan's geometry can tell for each (extractors.damage).
+STATE_OF_LEVEL = {"none": "intact", "light": "intact", "medium": "damaged", "heavy": "damaged",
+                  "collapsed": "collapsed"}
+
+
+def damage_confusion(truth: list[tuple], objects, min_iou: float = 0.5) -> dict:
+    """Damage estimates against the true levels, on the buildings matched one to one by footprint.
+
+    Parameters
+    ----------
+    truth : list of (bbox_min, bbox_max, level)
+        The true buildings: their boxes and damage levels (keys of :data:`STATE_OF_LEVEL`).
+    objects : list of SemanticObject
+        The extraction's objects; buildings are paired with the true ones by footprint IoU (at least
+        ``min_iou``, the total largest).
+    min_iou : float, optional
+
+    Returns
+    -------
+    confusion : dict
+        ``{(level, estimate): count}`` over the matched buildings, the estimate a state or "none"; and
+        ``matched``, ``right`` (the estimate is the level's state) and ``truth`` (buildings in the truth).
+
+    Examples
+    --------
+    >>> from extractors.model import SemanticObject
+    >>> objs = [SemanticObject(id=0, area_class="building", bbox_min=[0, 0, 0], bbox_max=[10, 8, 3], points=900,
+    ...                        centroid=[5, 4, 1], damage={"state": "collapsed", "wall_share": 0.3, "roofline": 0.7})]
+    >>> c = damage_confusion([([0.5, 0, 0], [10, 8, 9], "collapsed"), ([40, 0, 0], [50, 8, 9], "none")], objs)
+    >>> c["counts"], c["matched"], c["right"], c["truth"]
+    ({('collapsed', 'collapsed'): 1}, 1, 1, 2)
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    from ..change import footprint_iou
+
+    buildings = [o for o in objects if o.area_class == "building"]
+    counts: dict[tuple[str, str], int] = {}
+    right = 0
+    if truth and buildings:
+        iou = footprint_iou(np.array([t[0] for t in truth]), np.array([t[1] for t in truth]),
+                            np.array([o.bbox_min for o in buildings]), np.array([o.bbox_max for o in buildings]))
+        for r, c in zip(*linear_sum_assignment(-iou), strict=True):
+            if iou[r, c] < min_iou:
+                continue
+            level = truth[r][2]
+            estimate = buildings[c].damage["state"] if buildings[c].damage else "none"
+            counts[(level, estimate)] = counts.get((level, estimate), 0) + 1
+            right += estimate == STATE_OF_LEVEL[level]
+    return {"counts": counts, "matched": sum(counts.values()), "right": right, "truth": len(truth)}

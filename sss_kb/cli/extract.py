@@ -82,6 +82,7 @@ def progress_bar(quiet: bool):
 def cmd_extract(args) -> int:
     from extractors.extract import extract
     from extractors.io import write_cloud
+    from extractors.model import DAMAGE_STATES
 
     params = pipeline_params(args)
     cloud = _read(args)
@@ -96,6 +97,11 @@ def cmd_extract(args) -> int:
     print(f"kept {st['kept_points']} of {st['input_points']} points; classes "
           + ", ".join(f"{k} {v}" for k, v in st["points_per_class"].items()))
     print("objects: " + ", ".join(f"{k} {v}" for k, v in ex.model.counts()["objects"].items()))
+    if params.damage.enabled:
+        states = [o.damage["state"] for o in ex.model.objects if o.damage]
+        judged = sum(o.area_class == "building" for o in ex.model.objects)
+        print(f"building damage (of {judged}): " + ", ".join(
+            f"{s} {states.count(s)}" for s in DAMAGE_STATES) + f", not judged {judged - len(states)}")
     print(f"space cells ({params.space.cell:g} m): " + ", ".join(f"{k} {v}" for k, v in st["space"].items()))
     print("seconds: " + ", ".join(f"{k} {v}" for k, v in st["seconds"].items()))
     if args.out:
