@@ -202,9 +202,11 @@ def estimate_damage(xyz: np.ndarray, normals: np.ndarray, labels: np.ndarray, ar
     if not p.enabled:
         return DamageResult(state, wall_share, roofline)
     labels = np.asarray(labels)
-    buildings = np.flatnonzero(np.asarray(area_class) == AREA_CODES["building"])
-    in_building = np.flatnonzero(np.isin(labels, buildings))
-    order = in_building[np.argsort(labels[in_building], kind="stable")]
+    is_building = np.r_[False, np.asarray(area_class) == AREA_CODES["building"]]   # by label + 1: -1 is none
+    in_building = np.flatnonzero(is_building[labels + 1])
+    # a stable sort of 16-bit keys is a radix sort
+    keys = labels[in_building].astype(np.int16 if m < 2**15 else np.int64)
+    order = in_building[np.argsort(keys, kind="stable")]
     ids, starts = np.unique(labels[order], return_index=True)
     bounds = np.r_[starts, len(order)]
     for k, obj in enumerate(ids.tolist()):
