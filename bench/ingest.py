@@ -2,9 +2,10 @@
 
 Times SSS's ingest (the mapping to RDF and the join to the site, then one transaction into
 Oxigraph, in memory and on disk) in triples per second, the scan's graph and the site graph
-counted, beside two baselines on the same triples in the same run: rdflib parsing them into a
-Graph (the plain Python way), and Oxigraph's bulk loader (its fastest path, which is not atomic, so
-SSS does not use it for an ingest). The target is 200,000 triples per second. Then a rescan of
+counted, beside baselines on the same triples in the same run: rdflib parsing them into a Graph
+(the plain Python way); Oxigraph loading the N-Triples in one transaction, with no mapping at all
+(the most an atomic ingest into it can do); and Oxigraph's bulk loader (its fastest path, which is
+not atomic, so SSS does not use it for an ingest). The target is 200,000 triples per second. Then a rescan of
 the same site two hours later, every building 2 m lower, into the same in-memory store: its seconds
 with every building joined to its individual (no new one) and its height loss recorded.
 
@@ -63,6 +64,9 @@ def measure(n: int) -> list[str]:
     rdflib.Graph().parse(data=data, format="nt")
     by_rdflib = time.perf_counter() - t
     t = time.perf_counter()
+    ox.Store().load(data, format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(report.graph))
+    load = time.perf_counter() - t
+    t = time.perf_counter()
     ox.Store().bulk_load(data, format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(report.graph))
     bulk = time.perf_counter() - t
     k = report.triples + memory.graph_size(SITE_GRAPH)
@@ -74,7 +78,8 @@ def measure(n: int) -> list[str]:
     joined = again.site["matched"] == n and again.site["new"] == 0 and len(again.site["height_loss"]) == n
     rate = lambda s: f"{k / s:,.0f}"  # noqa: E731
     return [f"{n:,}", f"{k:,}", f"{report.seconds['map']:.2f}", rate(in_memory), rate(on_disk), rate(by_rdflib),
-            f"{by_rdflib / in_memory:.1f}", rate(bulk), f"{rescan:.1f} s" + ("" if joined else " (NOT all joined)")]
+            f"{by_rdflib / in_memory:.1f}", rate(load), f"{load / in_memory:.2f}", rate(bulk),
+            f"{rescan:.1f} s" + ("" if joined else " (NOT all joined)")]
 
 
 def main(argv=None) -> None:
@@ -84,7 +89,8 @@ def main(argv=None) -> None:
     rows = [measure(int(n)) for n in args.buildings.split(",")]
     print("Ingest, triples per second (the mapping's seconds included):")
     header = ["buildings", "triples", "mapping s", "SSS in memory", "SSS on disk", "rdflib parse (baseline)",
-              "SSS in memory / rdflib", "Oxigraph bulk load, in memory", "rescan, in memory"]
+              "SSS in memory / rdflib", "Oxigraph load, one transaction", "SSS / Oxigraph load",
+              "Oxigraph bulk load, in memory", "rescan, in memory"]
     print(markdown_table(header, rows))
 
 

@@ -141,11 +141,12 @@ def ingest_model(kb, model, *, time: str | None = None, robot: str | None = None
     graph = graph or mapped.graph
     # the same scan again replaces its graph; a graph holding anything else is refused, never overwritten
     replaced = kb.holds_data(graph) and _holds_scan(kb, graph, mapped.scan)
-    result = kb.ingest_quads(mapped.quads, source=mapped.scan, graph=graph, robot=robot, scanner=scanner,
-                             replace=replaced, rewrite={SITE_GRAPH: site})
+    result = kb.ingest_lines(mapped.lines, source=mapped.scan, graph=graph, robot=robot, scanner=scanner,
+                             replace=replaced, rewrite={SITE_GRAPH: site.lines})
     seconds["store"] = _time.perf_counter() - t0
     scanned = set(fusion.identities.values())
-    classes = class_counts(mapped.quads) + class_counts([q for q in site if q.subject.value in scanned])
+    classes = class_counts(mapped.classes) + class_counts(
+        {node: cls for node, cls in site.classes.items() if node in scanned})
     return IngestReport(graph=graph, scan=mapped.scan, triples=result.triples, counts=mapped.counts,
                         classes=classes, replaced=replaced, seconds=seconds, identities=fusion.identities,
                         site={"matched": fusion.matched, "new": fusion.new, "unseen": fusion.unseen,

@@ -55,33 +55,36 @@ from .site import LEVEL_OF_STATE, SiteObject, object_identity
 from .spatial_relations import EPS, Region, Robot, model_regions, region_relations
 from .vocab import DATA, GEO, INGEST_GRAPH_BASE, SITE_GRAPH, SOSA, SSS
 
+# Terms are N-Triples text: the mapping writes hundreds of thousands of triples, and text costs a
+# fraction of a pyoxigraph Quad per triple; the store parses it in one transaction.
 XSD = "http://www.w3.org/2001/XMLSchema#"
-RDF_TYPE = ox.NamedNode("http://www.w3.org/1999/02/22-rdf-syntax-ns#type")
-RDFS_LABEL = ox.NamedNode("http://www.w3.org/2000/01/rdf-schema#label")
-NAMED_INDIVIDUAL = ox.NamedNode("http://www.w3.org/2002/07/owl#NamedIndividual")
-DCTERMS_SOURCE = ox.NamedNode("http://purl.org/dc/terms/source")   # the cloud's path, as the extraction saw it
-DCTERMS_DESCRIPTION = ox.NamedNode("http://purl.org/dc/terms/description")
+RDF_TYPE = "<http://www.w3.org/1999/02/22-rdf-syntax-ns#type>"
+RDFS_LABEL = "<http://www.w3.org/2000/01/rdf-schema#label>"
+NAMED_INDIVIDUAL = "<http://www.w3.org/2002/07/owl#NamedIndividual>"
+DCTERMS_SOURCE = "<http://purl.org/dc/terms/source>"   # the cloud's path, as the extraction saw it
+DCTERMS_DESCRIPTION = "<http://purl.org/dc/terms/description>"
 
 
 class _Terms:
-    """A namespace's terms as pyoxigraph nodes, each made once: the mapping asks for them per triple."""
+    """A namespace's terms as N-Triples IRIs, each made once: the mapping asks for them per triple."""
 
     def __init__(self, namespace: str):
         self._namespace = namespace
-        self._nodes: dict[str, ox.NamedNode] = {}
+        self._nodes: dict[str, str] = {}
 
-    def __getitem__(self, name: str) -> ox.NamedNode:
+    def __getitem__(self, name: str) -> str:
         node = self._nodes.get(name)
         if node is None:
-            node = self._nodes[name] = ox.NamedNode(self._namespace + name)
+            node = self._nodes[name] = f"<{self._namespace}{name}>"
         return node
 
     __getattr__ = __getitem__
 
 
 S, G = _Terms(str(SSS)), _Terms(str(GEO))
-HAS_FEATURE_OF_INTEREST = ox.NamedNode(f"{SOSA}hasFeatureOfInterest")
-_DOUBLE, _COUNT, _DATE_TIME = (ox.NamedNode(XSD + n) for n in ("double", "nonNegativeInteger", "dateTime"))
+HAS_FEATURE_OF_INTEREST = f"<{SOSA}hasFeatureOfInterest>"
+_DOUBLE, _COUNT, _DATE_TIME = (f"<{XSD}{n}>" for n in ("double", "nonNegativeInteger", "dateTime"))
+_SSS_CLASS = f"<{SSS}"
 # A scan in a local metric frame (no CRS in the file) still needs a CRS IRI: without one
 # GeoSPARQL reads the coordinates as CRS84 longitudes and latitudes.
 LOCAL_CRS = "https://w3id.org/sss/crs/local"
@@ -97,15 +100,19 @@ STATUS_INDIVIDUAL = {"free": "Free", "dangerous": "Dangerous", "attention_needed
 
 @dataclass
 class MappedScan:
-    """The quads of one scan and what they hold.
+    """The triples of one scan and what they hold.
 
     Attributes
     ----------
     scan : str
         The scan's IRI.
     graph : str
-        The named graph the quads go to (one per scan).
-    quads : list of pyoxigraph.Quad
+        The named graph the triples go to (one per scan).
+    lines : list of str
+        The triples as N-Triples text: each line one statement or several separated by " .\\n", without
+        the final " ." (:func:`sss_kb.store.embedded.triple_count` counts them).
+    classes : dict
+        Each individual (IRI) the scan's graph types with an SSS class, to that class's local name.
     counts : dict
         Objects per area class, cells per space status, and ``relations`` (stored RCC8 facts, each way
         counted once).
@@ -115,9 +122,43 @@ class MappedScan:
 
     scan: str
     graph: str
-    quads: list[ox.Quad] = field(default_factory=list)
+    lines: list[str] = field(default_factory=list)
+    classes: dict[str, str] = field(default_factory=dict)
     counts: dict = field(default_factory=dict)
     identities: dict[int, str] = field(default_factory=dict)
+
+    @property
+    def quads(self) -> list[ox.Quad]:
+        """The triples as pyoxigraph quads in :attr:`graph` (parsed from :attr:`lines`, for inspection)."""
+        return as_quads(self.lines, self.graph)
+
+
+def as_quads(lines: list[str], graph: str) -> list[ox.Quad]:
+    """Lines of N-Triples text (:class:`MappedScan`) as quads in ``graph``."""
+    text = "".join(f"{line} .\n" for line in lines).encode("utf-8")
+    g = ox.NamedNode(graph)
+    return [ox.Quad(t.subject, t.predicate, t.object, g) for t in ox.parse(text, format=ox.RdfFormat.N_TRIPLES)]
+
+
+_PLAIN = re.compile(r'[^"\\\x00-\x1f]*')
+
+
+def literal(text: str, datatype: str | None = None) -> str:
+    """A literal in N-Triples (JSON's string escapes are N-Triples' own), typed when ``datatype`` is given.
+
+    >>> print(literal('scan "a".las'), literal("1.5", _DOUBLE))
+    "scan \\"a\\".las" "1.5"^^<http://www.w3.org/2001/XMLSchema#double>
+    """
+    if _PLAIN.fullmatch(text):   # most literals (numbers, WKT, times) need no escape
+        quoted = f'"{text}"'
+    else:
+        quoted = json.dumps(text, ensure_ascii=False)
+    return quoted if datatype is None else f"{quoted}^^{datatype}"
+
+
+def iri(text: str) -> str:
+    """An IRI in N-Triples, checked: a robot's or scanner's IRI comes from the user."""
+    return str(ox.NamedNode(text))
 
 
 def scan_digest(model) -> str:
@@ -279,33 +320,32 @@ def map_model(model, *, time: str, robot: str | None = None, scanner: str | None
     base = scan_base(digest)
     if identities is None:
         identities = {o.id: object_identity(digest, o) for o in model.objects}
-    scan = ox.NamedNode(f"{DATA}scan/{digest}")
+    scan = f"<{DATA}scan/{digest}>"
     _scan(w, scan, base, model, time=time, robot=robot, scanner=scanner)
     crs = crs_iri(model.crs_wkt)
     if crs.startswith(WKT_CRS):
-        w.add(ox.NamedNode(crs), DCTERMS_DESCRIPTION, ox.Literal(model.crs_wkt))
+        w.add(f"<{crs}>", DCTERMS_DESCRIPTION, literal(model.crs_wkt))
     if footprints is None:
         footprints = {o.id: footprint_wkt(o, crs) for o in model.objects}
     regions = model_regions(model, base=base, robots=robots)
     for obj, region in zip(model.objects, regions, strict=False):
-        _observation(w, ox.NamedNode(region.iri), obj, scan, footprints[obj.id], ox.NamedNode(identities[obj.id]))
+        _observation(w, f"<{region.iri}>", obj, scan, footprints[obj.id], f"<{identities[obj.id]}>")
     for cell, region in zip(model.space_cells, regions[len(model.objects):], strict=False):
-        node = ox.NamedNode(region.iri)
+        node = f"<{region.iri}>"
         w.individual(node, S.SpaceCell)
         w.add(node, S.hasSpaceStatus, S[STATUS_INDIVIDUAL[cell.status]])
         w.add(node, S.pointCount, _count(cell.points))
         w.add(node, S.extractedFrom, scan)
         _box(w, node, cell.bbox_min, cell.bbox_max)
     relations = region_relations(regions, eps=eps)
-    for s, name, o in relations:
-        w.add(ox.NamedNode(s), S[name], ox.NamedNode(o))
-        w.add(ox.NamedNode(o), S[CONVERSE_NAMES[name]], ox.NamedNode(s))
+    _relations(w, relations)
     counts = model.counts()
     counts["relations"] = len(relations)
-    return MappedScan(scan=scan.value, graph=w.graph.value, quads=w.quads, counts=counts, identities=identities)
+    return MappedScan(scan=scan[1:-1], graph=w.graph, lines=w.lines, classes=w.classes, counts=counts,
+                      identities=identities)
 
 
-def map_site(objects: list[SiteObject], *, eps: float = EPS) -> list[ox.Quad]:
+def map_site(objects: list[SiteObject], *, eps: float = EPS) -> MappedSite:
     """The site graph's quads: each object with its latest geometry, and their RCC8 relations.
 
     Parameters
@@ -317,8 +357,8 @@ def map_site(objects: list[SiteObject], *, eps: float = EPS) -> list[ox.Quad]:
 
     Returns
     -------
-    quads : list of pyoxigraph.Quad
-        In :data:`~sss_kb.vocab.SITE_GRAPH`.
+    site : MappedSite
+        The triples of :data:`~sss_kb.vocab.SITE_GRAPH`.
 
     Examples
     --------
@@ -328,41 +368,67 @@ def map_site(objects: list[SiteObject], *, eps: float = EPS) -> list[ox.Quad]:
     >>> b = SiteObject("https://w3id.org/sss/data/building/b", "building", (10, 0, 0), (20, 8, 6), (15, 4, 3), 800,
     ...                "POLYGON((10 0, 20 0, 20 8, 10 8, 10 0))", "https://w3id.org/sss/data/scan/d/object-1",
     ...                "2026-01-01T10:00:00+00:00")
-    >>> quads = map_site([a, b])
+    >>> quads = map_site([a, b]).quads
     >>> sorted({q.predicate.value.split("#")[-1] for q in quads if q.object.value.endswith("/b")})
     ['EC']
     """
     w = _Writer(SITE_GRAPH)
     for o in objects:
-        node = ox.NamedNode(o.iri)
+        node = f"<{o.iri}>"
         w.individual(node, S[CLASS_OF_AREA[o.area_class]])
         w.add(node, S.hasAreaClass, S[AREA_INDIVIDUAL[o.area_class]])
         _geometry(w, node, o)
-        w.add(node, S.latestObservation, ox.NamedNode(o.latest))
+        w.add(node, S.latestObservation, f"<{o.latest}>")
         if o.height_loss is not None:
             w.add(node, S.heightLoss, _double(o.height_loss))
         if o.damage is not None and o.area_class == "building":
             w.add(node, S.estimatedDamageLevel, S[LEVEL_OF_STATE[o.damage]])
     regions = [Region(o.iri, "object", o.bbox_min, o.bbox_max) for o in objects]
-    for s, name, o in region_relations(regions, eps=eps):
-        w.add(ox.NamedNode(s), S[name], ox.NamedNode(o))
-        w.add(ox.NamedNode(o), S[CONVERSE_NAMES[name]], ox.NamedNode(s))
-    return w.quads
+    _relations(w, region_relations(regions, eps=eps))
+    return MappedSite(lines=w.lines, classes=w.classes)
+
+
+@dataclass
+class MappedSite:
+    """The site graph's triples (N-Triples statements without their final " ."), and its individuals."""
+
+    lines: list[str] = field(default_factory=list)
+    classes: dict[str, str] = field(default_factory=dict)   # individual IRI to its SSS class (local name)
+
+    @property
+    def quads(self) -> list[ox.Quad]:
+        return as_quads(self.lines, SITE_GRAPH)
 
 
 class _Writer:
-    """Quads into one graph, with the ontology's terms given as rdflib URIRefs or strings."""
+    """Triples of one graph as N-Triples text; terms are N-Triples terms (``<iri>``, literals).
+
+    Each line is one statement, or several separated by " .\\n", without the final " .".
+    """
 
     def __init__(self, graph: str):
-        self.graph = ox.NamedNode(graph)
-        self.quads: list[ox.Quad] = []
+        self.graph = graph
+        self.lines: list[str] = []
+        self.classes: dict[str, str] = {}    # an individual (IRI) to its SSS class (local name)
 
-    def add(self, s, p, o) -> None:
-        self.quads.append(ox.Quad(s, p if isinstance(p, ox.NamedNode) else ox.NamedNode(p), o, self.graph))
+    def add(self, s: str, p: str, o: str) -> None:
+        self.lines.append(f"{s} {p} {o}")
 
-    def individual(self, node, cls) -> None:
-        self.add(node, RDF_TYPE, NAMED_INDIVIDUAL)
-        self.add(node, RDF_TYPE, cls if isinstance(cls, ox.NamedNode) else ox.NamedNode(cls))
+    def individual(self, node: str, cls: str) -> None:
+        self.lines.append(f"{node} {RDF_TYPE} {NAMED_INDIVIDUAL} .\n{node} {RDF_TYPE} {cls}")
+        self.typed(node, cls)
+
+    def typed(self, node: str, cls: str) -> None:
+        """Record that ``node`` is an individual of ``cls`` (for the report)."""
+        if cls.startswith(_SSS_CLASS):
+            self.classes[node[1:-1]] = cls[len(_SSS_CLASS):-1]
+
+
+def _relations(w: _Writer, relations) -> None:
+    """RCC8 relations both ways."""
+    for s, name, o in relations:
+        w.add(f"<{s}>", S[name], f"<{o}>")
+        w.add(f"<{o}>", S[CONVERSE_NAMES[name]], f"<{s}>")
 
 
 def wkt_number(v: float) -> str:
@@ -371,26 +437,36 @@ def wkt_number(v: float) -> str:
     return "0" if text == "-0" else text
 
 
-def _double(v: float) -> ox.Literal:
-    return ox.Literal(repr(float(v)), datatype=_DOUBLE)
+def _double(v: float) -> str:
+    return f'"{float(v)!r}"^^{_DOUBLE}'
 
 
-def _count(n: int) -> ox.Literal:
-    return ox.Literal(str(int(n)), datatype=_COUNT)
+def _count(n: int) -> str:
+    return f'"{int(n)}"^^{_COUNT}'
+
+
+_POINT = (f"{{node}} {RDF_TYPE} {NAMED_INDIVIDUAL} .\n{{node}} {RDF_TYPE} {{cls}} .\n"
+          f'{{node}} {S.x} "{{x!r}}"^^{_DOUBLE} .\n{{node}} {S.y} "{{y!r}}"^^{_DOUBLE} .\n'
+          f'{{node}} {S.z} "{{z!r}}"^^{_DOUBLE}')
+_BOX = (f"{{box}} {RDF_TYPE} {NAMED_INDIVIDUAL} .\n{{box}} {RDF_TYPE} {S.BoundingBox} .\n"
+        + "".join(f'{{box}} {S[p]} "{{{p}!r}}"^^{_DOUBLE} .\n'
+                  for p in ("minX", "minY", "minZ", "maxX", "maxY", "maxZ"))
+        + f"{{owner}} {S.hasBoundingBox} {{box}}")
 
 
 def _point(w: _Writer, node, cls, xyz) -> None:
-    w.individual(node, cls)
-    for axis, v in zip((S.x, S.y, S.z), xyz, strict=True):
-        w.add(node, axis, _double(v))
+    """A point's five triples in one block (the writer's lines may hold several statements)."""
+    x, y, z = (float(v) for v in xyz)
+    w.lines.append(_POINT.format(node=node, cls=cls, x=x, y=y, z=z))
+    w.typed(node, cls)
 
 
 def _box(w: _Writer, owner, lo, hi) -> None:
-    box = ox.NamedNode(owner.value + "-bbox")
-    w.individual(box, S.BoundingBox)
-    for p, v in zip((S.minX, S.minY, S.minZ, S.maxX, S.maxY, S.maxZ), (*lo, *hi), strict=True):
-        w.add(box, p, _double(v))
-    w.add(owner, S.hasBoundingBox, box)
+    box = owner[:-1] + "-bbox>"
+    x0, y0, z0 = (float(v) for v in lo)
+    x1, y1, z1 = (float(v) for v in hi)
+    w.lines.append(_BOX.format(box=box, owner=owner, minX=x0, minY=y0, minZ=z0, maxX=x1, maxY=y1, maxZ=z1))
+    w.typed(box, S.BoundingBox)
 
 
 def _observation(w: _Writer, node, obj, scan, footprint: str, identity) -> None:
@@ -398,45 +474,44 @@ def _observation(w: _Writer, node, obj, scan, footprint: str, identity) -> None:
     w.add(node, HAS_FEATURE_OF_INTEREST, identity)
     w.add(node, S.extractedFrom, scan)
     w.add(identity, S.extractedFrom, scan)
-    _geometry(w, node, SiteObject(identity.value, obj.area_class, obj.bbox_min, obj.bbox_max, obj.centroid,
-                                  obj.points, footprint, node.value, ""))
+    _geometry(w, node, SiteObject(identity[1:-1], obj.area_class, obj.bbox_min, obj.bbox_max, obj.centroid,
+                                  obj.points, footprint, node[1:-1], ""))
 
 
 def _geometry(w: _Writer, node, o: SiteObject) -> None:
     """Point count, box, centroid and footprint of an object or of one observation of it."""
     w.add(node, S.pointCount, _count(o.points))
     _box(w, node, o.bbox_min, o.bbox_max)
-    centroid = ox.NamedNode(node.value + "-centroid")
+    centroid = node[:-1] + "-centroid>"
     _point(w, centroid, S.Point3D, o.centroid)
     w.add(node, S.hasCentroid, centroid)
-    footprint = ox.NamedNode(node.value + "-footprint")
+    footprint = node[:-1] + "-footprint>"
     w.individual(footprint, G.Geometry)
-    w.add(footprint, G.asWKT, ox.Literal(o.footprint, datatype=G.wktLiteral))
+    w.add(footprint, G.asWKT, literal(o.footprint, G.wktLiteral))
     w.add(node, G.hasGeometry, footprint)
 
 
 def _scan(w: _Writer, scan, base: str, model, *, time: str, robot: str | None, scanner: str | None) -> None:
     w.individual(scan, S.Scan)
     name = re.split(r"[\\/]", model.source)[-1] if model.source else "a point cloud"
-    w.add(scan, RDFS_LABEL, ox.Literal(f"scan {name}"))
-    w.add(scan, S.scanTime, ox.Literal(time, datatype=_DATE_TIME))
+    w.add(scan, RDFS_LABEL, literal(f"scan {name}"))
+    w.add(scan, S.scanTime, literal(time, _DATE_TIME))
     if model.source:
-        w.add(scan, DCTERMS_SOURCE, ox.Literal(model.source))
+        w.add(scan, DCTERMS_SOURCE, literal(model.source))
     if scanner:
-        w.individual(ox.NamedNode(scanner), S.LaserScanner)
-        w.add(scan, S.scannedBy, ox.NamedNode(scanner))
+        w.individual(iri(scanner), S.LaserScanner)
+        w.add(scan, S.scannedBy, iri(scanner))
     if robot:
-        w.individual(ox.NamedNode(robot), S.Robot)
+        w.individual(iri(robot), S.Robot)
         if scanner:
-            w.add(ox.NamedNode(robot), S.carriesScanner, ox.NamedNode(scanner))
+            w.add(iri(robot), S.carriesScanner, iri(scanner))
     origins = model.scanner_origins or []
     for k, xyz in enumerate(origins):
-        pose = ox.NamedNode(f"{base}station-{k}")
+        pose = f"<{base}station-{k}>"
         _point(w, pose, S.Pose, xyz)
         w.add(scan, S.scannerPose if len(origins) == 1 else S.stationPose, pose)
 
 
-def class_counts(quads: list[ox.Quad]) -> Counter:
-    """How many individuals of each SSS class the quads type (for reports)."""
-    return Counter(q.object.value.removeprefix(str(SSS)) for q in quads
-                   if q.predicate == RDF_TYPE and q.object.value.startswith(str(SSS)))
+def class_counts(classes: dict[str, str]) -> Counter:
+    """How many individuals of each SSS class a writer typed (for reports)."""
+    return Counter(classes.values())

@@ -324,6 +324,12 @@ def _flat(objects) -> tuple[np.ndarray, np.ndarray]:
 def _observed(objs: list, observations: dict[int, str], time: str, footprints: dict[int, str],
               iri: str, crs: str | None) -> SiteObject:
     """An object as one scan saw it, in one object of the scan or in several pieces (their union)."""
+    if len(objs) == 1:   # most objects: no union to take (numpy costs more than the object here)
+        o = objs[0]
+        return SiteObject(iri=iri, area_class=o.area_class, bbox_min=tuple(map(float, o.bbox_min)),
+                          bbox_max=tuple(map(float, o.bbox_max)), centroid=tuple(map(float, o.centroid)),
+                          points=int(o.points), footprint=footprints[o.id], latest=observations[o.id], time=time,
+                          damage=o.damage["state"] if o.damage else None)
     lo = np.min([o.bbox_min for o in objs], axis=0)
     hi = np.max([o.bbox_max for o in objs], axis=0)
     points = np.array([o.points for o in objs], dtype=float)

@@ -170,7 +170,10 @@ class KnowledgeBase:
         quads = [q if q.graph_name == g else ox.Quad(q.subject, q.predicate, q.object, g) for q in quads]
         n = len(quads)
         quads += provenance_quads(graph, source, started=started, robot=robot, scanner=scanner, triples=n)
-        self._commit(quads, [graph] if replace and self.holds_data(graph) else [])
+        if replace and self.holds_data(graph):
+            self._commit({graph: _lines(quads)}, [graph])
+        else:
+            self.store.extend(quads)  # atomic in Oxigraph
         return IngestResult(graph=graph, triples=n, source=source)
 
     def load_data(self, data: bytes, fmt: str, *, name: str = "request body", graph: str | None = None,
@@ -225,20 +228,41 @@ class KnowledgeBase:
         >>> r.triples, len(kb.ingests())
         (1, 1)
         """
+        return self.ingest_lines(_lines(quads), source=source, graph=graph, robot=robot, scanner=scanner,
+                                 replace=replace, rewrite={k: _lines(v) for k, v in (rewrite or {}).items()})
+
+    def ingest_lines(self, lines: list[str], *, source: str, graph: str | None = None,
+                     robot: str | None = None, scanner: str | None = None, replace: bool = False,
+                     rewrite: dict[str, list[str]] | None = None) -> IngestResult:
+        """:meth:`ingest_quads` with triples as lines of N-Triples text, as the mapping writes them.
+
+        Each line is a statement, or several separated by " .\\n", without the final " ."
+        (:class:`~sss_kb.mapping.MappedScan`).
+
+        Oxigraph parses the text in the transaction that stores it, which costs less than a Python quad
+        per triple. The terms are not checked here: they come from the mapping, which checks the IRIs a
+        user gives.
+
+        Examples
+        --------
+        >>> kb = KnowledgeBase()
+        >>> line = '<https://w3id.org/sss/data/b1> <https://w3id.org/sss/ontology#isChecked> "false"^^<' \\
+        ...        'http://www.w3.org/2001/XMLSchema#boolean>'
+        >>> kb.ingest_lines([line], source="urn:example:scan-1", graph="https://w3id.org/sss/graph/ingest/s1").triples
+        1
+        """
         started = now()
         graph = graph or self.new_ingest_graph()
         self._check_target_graph(graph, replace)
-        g = ox.NamedNode(graph)
-        quads = [q if q.graph_name == g else ox.Quad(q.subject, q.predicate, q.object, g) for q in quads]
-        n = len(quads)
-        quads += provenance_quads(graph, source, started=started, robot=robot, scanner=scanner, triples=n)
+        n = triple_count(lines)
+        by_graph = {graph: lines + _lines(provenance_quads(graph, source, started=started, robot=robot,
+                                                           scanner=scanner, triples=n))}
         drop = [graph] if replace and self.holds_data(graph) else []
         for name, derived in (rewrite or {}).items():
-            d = ox.NamedNode(name)
-            quads += [q if q.graph_name == d else ox.Quad(q.subject, q.predicate, q.object, d) for q in derived]
+            by_graph[name] = derived
             if self.holds_data(name):
                 drop.append(name)
-        self._commit(quads, drop)
+        self._commit(by_graph, drop)
         return IngestResult(graph=graph, triples=n, source=source)
 
     def _check_target_graph(self, graph: str, replace: bool) -> None:
@@ -253,19 +277,16 @@ class KnowledgeBase:
         if not replace and self.holds_data(graph):
             raise KnowledgeBaseError(f"graph <{graph}> already holds data; pass replace=True (--replace) to replace it")
 
-    def _commit(self, quads: list[ox.Quad], drop: list[str]) -> None:
-        """Drop the graphs ``drop`` and add the quads, in one transaction."""
-        if not drop:
-            self.store.extend(quads)  # atomic in Oxigraph
+    def _commit(self, by_graph: dict[str, list[str]], drop: list[str]) -> None:
+        """Drop the graphs ``drop`` and add the triples of each graph, in one transaction."""
+        body = "\n".join(f"GRAPH <{name}> {{\n" + " .\n".join(lines) + " .\n}"
+                         for name, lines in by_graph.items() if lines)
+        if not drop:   # one load is one transaction in Oxigraph, and parses faster than an update
+            self.store.load(body.encode("utf-8"), format=ox.RdfFormat.TRIG)
             return
-        by_graph: dict[str, list[str]] = {}
-        for q in quads:
-            by_graph.setdefault(str(q.graph_name), []).append(f"{q.subject} {q.predicate} {q.object} .")
         drops = "".join(f"DROP SILENT GRAPH <{name}> ;\n" for name in drop)
-        body = "\n".join(f"GRAPH {name} {{\n" + "\n".join(lines) + "\n}" for name, lines in by_graph.items())
         self.store.update(f"{drops}INSERT DATA {{\n{body}\n}}")
 
-    # -- reading ------------------------------------------------------------
     def holds_data(self, graph: str) -> bool:
         """Whether the named graph holds any triple (without counting them all)."""
         return next(iter(self.store.quads_for_pattern(None, None, None, ox.NamedNode(graph))), None) is not None
@@ -389,3 +410,17 @@ def _prefixes() -> dict[str, str]:
     from ..vocab import PREFIXES
 
     return dict(PREFIXES)
+
+
+def _lines(quads: list[ox.Quad]) -> list[str]:
+    """Quads' triples as N-Triples statements without their final " ." (pyoxigraph's terms print as N-Triples)."""
+    return [f"{q.subject} {q.predicate} {q.object}" for q in quads]
+
+
+def triple_count(lines: list[str]) -> int:
+    """How many statements lines of N-Triples text hold (a literal never holds a raw line break).
+
+    >>> triple_count(["<urn:a> <urn:p> <urn:b>", '<urn:a> <urn:q> "1" .\\n<urn:a> <urn:r> "x y"'])
+    3
+    """
+    return len(lines) + sum(line.count(" .\n") for line in lines)
