@@ -30,6 +30,7 @@ from sss_kb.vocab import SITE_GRAPH
 from timing import markdown_table  # bench/timing.py: the script's own folder is on the path
 
 TIME = "2026-12-17T09:00:00Z"
+RDFLIB_MAX = 1_000_000   # rdflib holds a parsed triple in about 3 kB: 100k buildings would need 15 GB
 RESCAN_TIME = "2026-12-17T11:00:00Z"
 
 
@@ -60,9 +61,11 @@ def measure(n: int) -> list[str]:
         disk.close()
     data = b"".join(memory.store.dump(format=ox.RdfFormat.N_TRIPLES, from_graph=ox.NamedNode(g))
                     for g in (report.graph, SITE_GRAPH))
-    t = time.perf_counter()
-    rdflib.Graph().parse(data=data, format="nt")
-    by_rdflib = time.perf_counter() - t
+    by_rdflib = None
+    if report.triples <= RDFLIB_MAX:
+        t = time.perf_counter()
+        rdflib.Graph().parse(data=data, format="nt")
+        by_rdflib = time.perf_counter() - t
     t = time.perf_counter()
     ox.Store().load(data, format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(report.graph))
     load = time.perf_counter() - t
@@ -76,9 +79,9 @@ def measure(n: int) -> list[str]:
     again = ingest_model(memory, lower, time=RESCAN_TIME)
     rescan = time.perf_counter() - t
     joined = again.site["matched"] == n and again.site["new"] == 0 and len(again.site["height_loss"]) == n
-    rate = lambda s: f"{k / s:,.0f}"  # noqa: E731
+    rate = lambda s: "not run at this size" if s is None else f"{k / s:,.0f}"  # noqa: E731
     return [f"{n:,}", f"{k:,}", f"{report.seconds['map']:.2f}", rate(in_memory), rate(on_disk), rate(by_rdflib),
-            f"{by_rdflib / in_memory:.1f}", rate(load), f"{load / in_memory:.2f}", rate(bulk),
+            "" if by_rdflib is None else f"{by_rdflib / in_memory:.1f}", rate(load), f"{load / in_memory:.2f}", rate(bulk),
             f"{rescan:.1f} s" + ("" if joined else " (NOT all joined)")]
 
 

@@ -157,8 +157,17 @@ def literal(text: str, datatype: str | None = None) -> str:
 
 
 def iri(text: str) -> str:
-    """An IRI in N-Triples, checked: a robot's or scanner's IRI comes from the user."""
-    return str(ox.NamedNode(text))
+    """An IRI in N-Triples, checked: a robot's or scanner's IRI comes from the user.
+
+    >>> iri("ugv 1")
+    Traceback (most recent call last):
+    ...
+    ValueError: 'ugv 1' is not an absolute IRI: Invalid IRI code point ' '
+    """
+    try:
+        return str(ox.NamedNode(text))
+    except ValueError as exc:
+        raise ValueError(f"{text!r} is not an absolute IRI: {exc}") from None
 
 
 def scan_digest(model) -> str:

@@ -294,3 +294,25 @@ def test_an_ingested_scan_conforms_to_the_shapes(small_model):
     kb.update(f"INSERT DATA {{ <{cell}> <https://w3id.org/sss/ontology#hasSpaceStatus> "
               "<https://w3id.org/sss/ontology#Free>, <https://w3id.org/sss/ontology#Dangerous> }")
     assert [v.focus for v in validate(kb.data_graph())] == [cell]
+
+
+@pytest.mark.parametrize("source", ['C:\\scans\\site "north".las', "scan\twith\ncontrol.las", "Łódź-ściana.laz"])
+def test_a_source_name_of_any_characters_reads_back_as_written(source):
+    """The mapping writes N-Triples text: quotes, backslashes, control characters and non-ASCII are escaped."""
+    kb = KnowledgeBase()
+    hut = SemanticObject(id=0, area_class="building", bbox_min=[0, 0, 0], bbox_max=[6, 4, 3], points=800,
+                         centroid=[3, 2, 1.5])
+    report = ingest_model(kb, SemanticModel(source=source, objects=[hut]), time=TIME)
+    found = rows(kb, f"SELECT ?src ?label WHERE {{ <{report.scan}> dcterms:source ?src ; rdfs:label ?label }}")
+    name = source.replace("\\", "/").rsplit("/", 1)[-1]
+    assert found == [[source, f"scan {name}"]]
+    assert report.triples == len(map_model(SemanticModel(source=source, objects=[hut]), time=TIME).quads)
+
+
+def test_a_robot_that_is_not_an_iri_is_refused_before_anything_is_written():
+    kb = KnowledgeBase()
+    hut = SemanticObject(id=0, area_class="building", bbox_min=[0, 0, 0], bbox_max=[6, 4, 3], points=800,
+                         centroid=[3, 2, 1.5])
+    with pytest.raises(ValueError, match="ugv 1"):
+        ingest_model(kb, SemanticModel(source="a.las", objects=[hut]), time=TIME, robot="ugv 1")
+    assert len(kb) == 0
