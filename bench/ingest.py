@@ -81,8 +81,8 @@ def measure(n: int) -> list[str]:
     joined = again.site["matched"] == n and again.site["new"] == 0 and len(again.site["height_loss"]) == n
     rate = lambda s: "not run at this size" if s is None else f"{k / s:,.0f}"  # noqa: E731
     return [f"{n:,}", f"{k:,}", f"{report.seconds['map']:.2f}", rate(in_memory), rate(on_disk), rate(by_rdflib),
-            "" if by_rdflib is None else f"{by_rdflib / in_memory:.1f}", rate(load), f"{load / in_memory:.2f}", rate(bulk),
-            f"{rescan:.1f} s" + ("" if joined else " (NOT all joined)")]
+            "" if by_rdflib is None else f"{by_rdflib / in_memory:.1f}", rate(load), f"{load / in_memory:.2f}",
+            rate(bulk), f"{rescan:.1f} s" + ("" if joined else " (NOT all joined)")]
 
 
 def main(argv=None) -> None:
