@@ -209,6 +209,11 @@ def test_cli_extract_writes_model_labels_and_figures(tmp_path):
     model = SemanticModel.from_json(out)
     assert model.params["segment"]["distance"] == 0.25
     assert model.objects and model.space_cells
+    # the buildings per damage state, as the model holds them
+    states = [o.damage["state"] for o in model.objects if o.damage]
+    judged = sum(o.area_class == "building" for o in model.objects)
+    assert (f"building damage (of {judged}): intact {states.count('intact')}, damaged {states.count('damaged')}, "
+            f"collapsed {states.count('collapsed')}, not judged {judged - len(states)}") in r.stdout
     lab = read_cloud(labels)
     assert len(lab) == model.stats["kept_points"]
     assert set(np.unique(lab.classification)) <= {1, 2, 5, 6}
