@@ -30,7 +30,7 @@ from sss_kb.vocab import SITE_GRAPH
 from timing import markdown_table  # bench/timing.py: the script's own folder is on the path
 
 TIME = "2026-12-17T09:00:00Z"
-RDFLIB_MAX = 1_000_000   # rdflib holds a parsed triple in about 3 kB: 100k buildings would need 15 GB
+RDFLIB_MAX = 1_000_000   # rdflib's graph of 100k buildings outgrows the machine's memory
 RESCAN_TIME = "2026-12-17T11:00:00Z"
 
 

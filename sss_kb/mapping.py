@@ -109,8 +109,7 @@ class MappedScan:
     graph : str
         The named graph the triples go to (one per scan).
     lines : list of str
-        The triples as N-Triples text: each line one statement or several separated by " .\\n", without
-        the final " ." (:func:`sss_kb.store.embedded.triple_count` counts them).
+        The triples as N-Triples statements, one per line, without the final " .".
     classes : dict
         Each individual (IRI) the scan's graph types with an SSS class, to that class's local name.
     counts : dict
@@ -134,7 +133,7 @@ class MappedScan:
 
 
 def as_quads(lines: list[str], graph: str) -> list[ox.Quad]:
-    """Lines of N-Triples text (:class:`MappedScan`) as quads in ``graph``."""
+    """N-Triples statements without their final " ." (:class:`MappedScan`) as quads in ``graph``."""
     text = "".join(f"{line} .\n" for line in lines).encode("utf-8")
     g = ox.NamedNode(graph)
     return [ox.Quad(t.subject, t.predicate, t.object, g) for t in ox.parse(text, format=ox.RdfFormat.N_TRIPLES)]
@@ -410,10 +409,7 @@ class MappedSite:
 
 
 class _Writer:
-    """Triples of one graph as N-Triples text; terms are N-Triples terms (``<iri>``, literals).
-
-    Each line is one statement, or several separated by " .\\n", without the final " .".
-    """
+    """Triples of one graph as N-Triples statements without their final " ."; terms are N-Triples terms."""
 
     def __init__(self, graph: str):
         self.graph = graph
@@ -424,12 +420,9 @@ class _Writer:
         self.lines.append(f"{s} {p} {o}")
 
     def individual(self, node: str, cls: str) -> None:
-        self.lines.append(f"{node} {RDF_TYPE} {NAMED_INDIVIDUAL} .\n{node} {RDF_TYPE} {cls}")
-        self.typed(node, cls)
-
-    def typed(self, node: str, cls: str) -> None:
-        """Record that ``node`` is an individual of ``cls`` (for the report)."""
-        if cls.startswith(_SSS_CLASS):
+        self.lines.append(f"{node} {RDF_TYPE} {NAMED_INDIVIDUAL}")
+        self.lines.append(f"{node} {RDF_TYPE} {cls}")
+        if cls.startswith(_SSS_CLASS):   # for the report
             self.classes[node[1:-1]] = cls[len(_SSS_CLASS):-1]
 
 
@@ -454,28 +447,18 @@ def _count(n: int) -> str:
     return f'"{int(n)}"^^{_COUNT}'
 
 
-_POINT = (f"{{node}} {RDF_TYPE} {NAMED_INDIVIDUAL} .\n{{node}} {RDF_TYPE} {{cls}} .\n"
-          f'{{node}} {S.x} "{{x!r}}"^^{_DOUBLE} .\n{{node}} {S.y} "{{y!r}}"^^{_DOUBLE} .\n'
-          f'{{node}} {S.z} "{{z!r}}"^^{_DOUBLE}')
-_BOX = (f"{{box}} {RDF_TYPE} {NAMED_INDIVIDUAL} .\n{{box}} {RDF_TYPE} {S.BoundingBox} .\n"
-        + "".join(f'{{box}} {S[p]} "{{{p}!r}}"^^{_DOUBLE} .\n'
-                  for p in ("minX", "minY", "minZ", "maxX", "maxY", "maxZ"))
-        + f"{{owner}} {S.hasBoundingBox} {{box}}")
-
-
 def _point(w: _Writer, node, cls, xyz) -> None:
-    """A point's five triples in one block (the writer's lines may hold several statements)."""
-    x, y, z = (float(v) for v in xyz)
-    w.lines.append(_POINT.format(node=node, cls=cls, x=x, y=y, z=z))
-    w.typed(node, cls)
+    w.individual(node, cls)
+    for axis, v in zip((S.x, S.y, S.z), xyz, strict=True):
+        w.add(node, axis, _double(v))
 
 
 def _box(w: _Writer, owner, lo, hi) -> None:
     box = owner[:-1] + "-bbox>"
-    x0, y0, z0 = (float(v) for v in lo)
-    x1, y1, z1 = (float(v) for v in hi)
-    w.lines.append(_BOX.format(box=box, owner=owner, minX=x0, minY=y0, minZ=z0, maxX=x1, maxY=y1, maxZ=z1))
-    w.typed(box, S.BoundingBox)
+    w.individual(box, S.BoundingBox)
+    for p, v in zip((S.minX, S.minY, S.minZ, S.maxX, S.maxY, S.maxZ), (*lo, *hi), strict=True):
+        w.add(box, p, _double(v))
+    w.add(owner, S.hasBoundingBox, box)
 
 
 def _observation(w: _Writer, node, obj, scan, footprint: str, identity) -> None:

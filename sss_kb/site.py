@@ -324,22 +324,21 @@ def _flat(objects) -> tuple[np.ndarray, np.ndarray]:
 def _observed(objs: list, observations: dict[int, str], time: str, footprints: dict[int, str],
               iri: str, crs: str | None) -> SiteObject:
     """An object as one scan saw it, in one object of the scan or in several pieces (their union)."""
-    if len(objs) == 1:   # most objects: no union to take (numpy costs more than the object here)
-        o = objs[0]
-        return SiteObject(iri=iri, area_class=o.area_class, bbox_min=tuple(map(float, o.bbox_min)),
-                          bbox_max=tuple(map(float, o.bbox_max)), centroid=tuple(map(float, o.centroid)),
-                          points=int(o.points), footprint=footprints[o.id], latest=observations[o.id], time=time,
-                          damage=o.damage["state"] if o.damage else None)
-    lo = np.min([o.bbox_min for o in objs], axis=0)
-    hi = np.max([o.bbox_max for o in objs], axis=0)
-    points = np.array([o.points for o in objs], dtype=float)
-    centroid = (np.array([o.centroid for o in objs], dtype=float) * points[:, None]).sum(axis=0) / max(points.sum(), 1)
     main = max(objs, key=lambda o: o.points)
-    footprint = footprints[main.id] if len(objs) == 1 else _box_wkt(lo, hi, crs)
+    if len(objs) == 1:   # most objects: no union to take, and numpy would cost more than the object
+        lo, hi, centroid, points = main.bbox_min, main.bbox_max, main.centroid, main.points
+        footprint = footprints[main.id]
+    else:
+        lo = np.min([o.bbox_min for o in objs], axis=0)
+        hi = np.max([o.bbox_max for o in objs], axis=0)
+        counts = np.array([o.points for o in objs], dtype=float)
+        centroid = (np.array([o.centroid for o in objs], dtype=float) * counts[:, None]).sum(axis=0) / max(
+            counts.sum(), 1)
+        points, footprint = counts.sum(), _box_wkt(lo, hi, crs)
     # the main piece's estimate: a fragment's few points tell little about the building
     damage = main.damage["state"] if main.damage else None
     return SiteObject(iri=iri, area_class=main.area_class, bbox_min=tuple(map(float, lo)),
-                      bbox_max=tuple(map(float, hi)), centroid=tuple(map(float, centroid)), points=int(points.sum()),
+                      bbox_max=tuple(map(float, hi)), centroid=tuple(map(float, centroid)), points=int(points),
                       footprint=footprint, latest=observations[main.id], time=time, damage=damage)
 
 

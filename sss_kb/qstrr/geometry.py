@@ -121,8 +121,8 @@ def _candidate_pairs(lo: np.ndarray, hi: np.ndarray):
 
     An R-tree (shapely's STRtree) on the boxes seen from above finds the pairs whose footprints meet
     (a box's envelope is the box, so the query is exact there, touching included); the other axes are
-    then compared. A sweep along one axis alone costs the square of a row of a city's blocks: 40,000
-    buildings on a grid took 2.2 s, the tree 0.13 s, with the same pairs.
+    then compared. A sweep along one axis alone would compare every box of a column of a city's blocks
+    with every other.
     """
     import shapely
 

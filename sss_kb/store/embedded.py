@@ -234,10 +234,7 @@ class KnowledgeBase:
     def ingest_lines(self, lines: list[str], *, source: str, graph: str | None = None,
                      robot: str | None = None, scanner: str | None = None, replace: bool = False,
                      rewrite: dict[str, list[str]] | None = None) -> IngestResult:
-        """:meth:`ingest_quads` with triples as lines of N-Triples text, as the mapping writes them.
-
-        Each line is a statement, or several separated by " .\\n", without the final " ."
-        (:class:`~sss_kb.mapping.MappedScan`).
+        """:meth:`ingest_quads` with triples as N-Triples statements (no final " ."), as the mapping writes them.
 
         Oxigraph parses the text in the transaction that stores it, which costs less than a Python quad
         per triple. The terms are not checked here: they come from the mapping, which checks the IRIs a
@@ -254,7 +251,7 @@ class KnowledgeBase:
         started = now()
         graph = graph or self.new_ingest_graph()
         self._check_target_graph(graph, replace)
-        n = triple_count(lines)
+        n = len(lines)
         by_graph = {graph: lines + _lines(provenance_quads(graph, source, started=started, robot=robot,
                                                            scanner=scanner, triples=n))}
         drop = [graph] if replace and self.holds_data(graph) else []
@@ -416,11 +413,3 @@ def _lines(quads: list[ox.Quad]) -> list[str]:
     """Quads' triples as N-Triples statements without their final " ." (pyoxigraph's terms print as N-Triples)."""
     return [f"{q.subject} {q.predicate} {q.object}" for q in quads]
 
-
-def triple_count(lines: list[str]) -> int:
-    """How many statements lines of N-Triples text hold (a literal never holds a raw line break).
-
-    >>> triple_count(["<urn:a> <urn:p> <urn:b>", '<urn:a> <urn:q> "1" .\\n<urn:a> <urn:r> "x y"'])
-    3
-    """
-    return len(lines) + sum(line.count(" .\n") for line in lines)
