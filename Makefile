@@ -36,12 +36,15 @@ system-deps:
 demo: install
 	$(SSS) --data $(or $(SSS_DATA),./sss-data) demo
 
+# Two workers, one per core; each runs its kernels on one thread, since two workers with a
+# thread pool each oversubscribe the cores.
+TEST_ENV := OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1
 test: install
-	$(PY) -m pytest -q
+	$(TEST_ENV) $(PY) -m pytest -q -n 2 --dist worksteal
 
 # everything but the tests marked slow, e2e or data: under a minute
 test-fast: install
-	$(PY) -m pytest -q -m "not slow and not e2e and not data"
+	$(TEST_ENV) $(PY) -m pytest -q -n 2 --dist worksteal -m "not slow and not e2e and not data"
 
 lint: install
 	$(PY) -m ruff check .
