@@ -1,13 +1,14 @@
 """Ingest benchmark: a semantic model of N buildings into the knowledge base, as `sss ingest` stores it.
 
-Times SSS's ingest (the mapping to RDF and the join to the site, then one transaction into
-Oxigraph, in memory and on disk) in triples per second, the scan's graph and the site graph
-counted, beside baselines on the same triples in the same run: rdflib parsing them into a Graph
-(the plain Python way); Oxigraph loading the N-Triples in one transaction, with no mapping at all
-(the most an atomic ingest into it can do); and Oxigraph's bulk loader (its fastest path, which is
-not atomic, so SSS does not use it for an ingest). The target is 200,000 triples per second. Then a rescan of
-the same site two hours later, every building 2 m lower, into the same in-memory store: its seconds
-with every building joined to its individual (no new one) and its height loss recorded.
+Times SSS's ingest (the mapping to RDF and the join to the site, then one transaction into Oxigraph,
+in memory and on disk) in triples per second, the scan's graph and the site graph counted, beside
+baselines on the same triples in the same run: rdflib parsing them into a Graph (the plain Python
+way); Oxigraph loading the N-Triples in one transaction, leniently as SSS does and with no mapping
+at all (the most an atomic ingest into it can do); Oxigraph's bulk loader (not atomic, so SSS does
+not use it for an ingest); and the same triples as one SPARQL update's INSERT DATA (atomic, and able
+to drop a graph in the same request). The target is 200,000 triples per second. Then a rescan of the
+same site two hours later, every building 2 m lower, into the same in-memory store: its seconds with
+every building joined to its individual (no new one) and its height loss recorded.
 
     python bench/ingest.py [--buildings 1000,10000,100000]
 """
@@ -67,11 +68,16 @@ def measure(n: int) -> list[str]:
         rdflib.Graph().parse(data=data, format="nt")
         by_rdflib = time.perf_counter() - t
     t = time.perf_counter()
-    ox.Store().load(data, format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(report.graph))
+    ox.Store().load(data, format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(report.graph), lenient=True)
     load = time.perf_counter() - t
     t = time.perf_counter()
     ox.Store().bulk_load(data, format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(report.graph))
     bulk = time.perf_counter() - t
+    insert = f"INSERT DATA {{ GRAPH <{report.graph}> {{\n{data.decode('utf-8')}\n}} }}"
+    t = time.perf_counter()
+    ox.Store().update(insert)
+    by_update = time.perf_counter() - t
+    del insert
     k = report.triples + memory.graph_size(SITE_GRAPH)
     lower = SemanticModel(source=f"bench: {n} buildings, rescanned", objects=[
         dataclasses.replace(o, bbox_max=[o.bbox_max[0], o.bbox_max[1], 4.0]) for o in model.objects])
@@ -82,7 +88,7 @@ def measure(n: int) -> list[str]:
     rate = lambda s: "not run at this size" if s is None else f"{k / s:,.0f}"  # noqa: E731
     return [f"{n:,}", f"{k:,}", f"{report.seconds['map']:.2f}", rate(in_memory), rate(on_disk), rate(by_rdflib),
             "" if by_rdflib is None else f"{by_rdflib / in_memory:.1f}", rate(load), f"{load / in_memory:.2f}",
-            rate(bulk), f"{rescan:.1f} s" + ("" if joined else " (NOT all joined)")]
+            rate(bulk), rate(by_update), f"{rescan:.1f} s" + ("" if joined else " (NOT all joined)")]
 
 
 def main(argv=None) -> None:
@@ -93,7 +99,7 @@ def main(argv=None) -> None:
     print("Ingest, triples per second (the mapping's seconds included):")
     header = ["buildings", "triples", "mapping s", "SSS in memory", "SSS on disk", "rdflib parse (baseline)",
               "SSS in memory / rdflib", "Oxigraph load, one transaction", "SSS / Oxigraph load",
-              "Oxigraph bulk load, in memory", "rescan, in memory"]
+              "Oxigraph bulk load, in memory", "Oxigraph update, INSERT DATA", "rescan, in memory"]
     print(markdown_table(header, rows))
 
 

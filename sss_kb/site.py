@@ -280,14 +280,16 @@ def _assignment(i: np.ndarray, j: np.ndarray, iou: np.ndarray, min_iou: float, n
     i, j, iou = i[ok], j[ok], iou[ok]
     if not len(i):
         return []
-    cols = np.unique(j)
-    col_of = {c: k for k, c in enumerate(cols.tolist())}
-    jj = np.array([col_of[c] for c in j.tolist()]) + n_rows
+    cols, jj = np.unique(j, return_inverse=True)
     n = n_rows + len(cols)
-    _, label = connected_components(coo_matrix((np.ones(len(i)), (i, jj)), shape=(n, n)), directed=False)
+    _, label = connected_components(coo_matrix((np.ones(len(i)), (i, jj + n_rows)), shape=(n, n)), directed=False)
+    order = np.argsort(label[i], kind="stable")
+    groups = np.split(order, np.flatnonzero(np.diff(label[i][order])) + 1)   # each group's pairs, in one pass
     out = []
-    for g in np.unique(label[i]):
-        sel = label[i] == g
+    for sel in groups:
+        if len(sel) == 1:   # most buildings: one candidate, nothing to solve
+            out.append((int(i[sel[0]]), int(j[sel[0]])))
+            continue
         rows, r_idx = np.unique(i[sel], return_inverse=True)
         cs, c_idx = np.unique(j[sel], return_inverse=True)
         m = np.zeros((len(rows), len(cs)))

@@ -42,6 +42,8 @@ RULES = Namespace("https://w3id.org/sss/rules#")
 INGEST_GRAPH_BASE = GRAPH_BASE + "ingest/"
 # the site as the scans together show it: one individual per object, with its latest geometry
 SITE_GRAPH = GRAPH_BASE + "site"
+# an ingest that replaces graphs commits their new content here first; hidden from readers (sss_kb.store)
+STAGING_GRAPH_BASE = GRAPH_BASE + "staging/"
 
 PREFIXES = {
     "sss": str(SSS),

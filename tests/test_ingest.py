@@ -254,6 +254,63 @@ def test_an_ingest_killed_halfway_leaves_the_knowledge_base_as_it_was(tmp_path):
     assert killed >= 2
 
 
+def lowered(model: SemanticModel, dz: float) -> SemanticModel:
+    """The same site scanned again, every object dz metres lower."""
+    return SemanticModel(source=model.source + ", rescanned", objects=[
+        SemanticObject(id=o.id, area_class=o.area_class, bbox_min=o.bbox_min,
+                       bbox_max=[o.bbox_max[0], o.bbox_max[1], o.bbox_max[2] - dz], points=o.points,
+                       centroid=o.centroid) for o in model.objects])
+
+
+def store_lines(kb) -> dict[str, set[bytes]]:
+    """Every graph of the store, staging ones included, as sets of N-Triples lines (no blank nodes here),
+    the clock times of the ingests' PROV-O records left out."""
+    import pyoxigraph as ox
+
+    return {g.value: {line for line in kb.store.dump(format=ox.RdfFormat.N_TRIPLES, from_graph=g).splitlines()
+                      if b"AtTime>" not in line} for g in kb.store.named_graphs()}
+
+
+def test_a_rescan_replaces_the_site_graph_by_a_staged_move(tmp_path):
+    model = big_model(50)
+    with KnowledgeBase(tmp_path / "whole") as kb:
+        ingest_model(kb, model, time=TIME)
+        again = ingest_model(kb, lowered(model, 2.0), time="2026-05-04T11:30:00Z")
+        assert again.site["matched"] == 50 and again.site["new"] == 0
+        whole = store_lines(kb)
+    assert not [g for g in whole if "/graph/staging/" in g]
+    assert len(whole[SITE_GRAPH]) > 50 * 20
+    heights = {float(line.split(b'"')[1]) for line in whole[SITE_GRAPH] if b"#maxZ>" in line}
+    assert heights == {4.0}   # the site's boxes are the rescan's, the first scan's gone
+
+
+def test_an_ingest_that_dies_after_its_commit_is_finished_by_the_next_open(tmp_path, monkeypatch):
+    model = big_model(30)
+    with KnowledgeBase(tmp_path / "whole") as kb:
+        ingest_model(kb, model, time=TIME)
+        ingest_model(kb, lowered(model, 2.0), time="2026-05-04T11:30:00Z")
+        whole = store_lines(kb)
+    with KnowledgeBase(tmp_path / "kb") as kb:
+        ingest_model(kb, model, time=TIME)
+        before = store_lines(kb)
+        n_before = len(rows(kb, "SELECT * WHERE { ?s ?p ?o }"))
+        site_before = rows(kb, f"SELECT ?z WHERE {{ GRAPH <{SITE_GRAPH}> {{ ?b sss:maxZ ?z }} }}")
+        # the process dies between the load that commits the rescan and the update that moves it in place
+        monkeypatch.setattr(KnowledgeBase, "_publish_staged", lambda self: None)
+        ingest_model(kb, lowered(model, 2.0), time="2026-05-04T11:30:00Z")
+        staged = store_lines(kb)
+        assert [g for g in staged if "/graph/staging/" in g] and staged != before
+        # readers see the site as it was, beside the new scan's graph: never the staging graphs
+        assert not [g for g in kb.graphs() if "/graph/staging/" in g]
+        assert rows(kb, f"SELECT ?z WHERE {{ GRAPH <{SITE_GRAPH}> {{ ?b sss:maxZ ?z }} }}") == site_before
+        assert len(rows(kb, "SELECT * WHERE { GRAPH ?g { ?s ?p ?o } }")) == sum(map(kb.graph_size, kb.graphs()))
+        assert len(kb.store) > sum(map(kb.graph_size, kb.graphs()))   # the staging graphs are there
+        assert len(rows(kb, "SELECT * WHERE { ?s ?p ?o }")) > n_before
+        monkeypatch.undo()
+    with KnowledgeBase(tmp_path / "kb") as kb:   # the next open moves the staged graphs in place
+        assert store_lines(kb) == whole
+
+
 def test_the_report_says_what_was_added(small_model):
     text = ingest_model(KnowledgeBase(), small_model, time=TIME).text()
     lines = text.splitlines()

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import pyoxigraph as ox
 from rdflib import BNode, Graph
 
-from ..vocab import INFERRED_GRAPH, INFERRED_PROVENANCE_GRAPH, SSS
+from ..vocab import INFERRED_GRAPH, INFERRED_PROVENANCE_GRAPH, SSS, STAGING_GRAPH_BASE
 from .loading import _PREFIX, Rule, RuleError, load_rules, rules_graph
 
 STAGING_BASE = INFERRED_GRAPH + "/staging/"
@@ -114,7 +114,7 @@ def run_rules(kb, rules: list[Rule] | None = None) -> InferenceReport:
         started = time.perf_counter()
         scratch = ox.Store()
         for graph in kb.store.named_graphs():
-            if graph.value != INFERRED_GRAPH and not graph.value.startswith(INFERRED_GRAPH + "/"):
+            if graph.value != INFERRED_GRAPH and not graph.value.startswith((INFERRED_GRAPH + "/", STAGING_GRAPH_BASE)):
                 scratch.load(kb.store.dump(format=ox.RdfFormat.N_TRIPLES, from_graph=graph),
                              format=ox.RdfFormat.N_TRIPLES, to_graph=graph)
         scratch.load(kb.store.dump(format=ox.RdfFormat.N_TRIPLES, from_graph=ox.DefaultGraph()),
@@ -176,8 +176,8 @@ def _run(store: ox.Store, rules: list[Rule]) -> InferenceReport:
         if name.value.startswith(STAGING_BASE):
             store.remove_graph(name)
     shapes = [[r for r in rules if r.shape == s] for s in dict.fromkeys(r.shape for r in rules)]
-    asserted = [g.value for g in store.named_graphs()
-                if g.value != INFERRED_GRAPH and not g.value.startswith(INFERRED_GRAPH + "/")]
+    asserted = [g.value for g in store.named_graphs() if g.value != INFERRED_GRAPH
+                and not g.value.startswith((INFERRED_GRAPH + "/", STAGING_GRAPH_BASE))]
     report = InferenceReport()
     run = uuid.uuid4().hex
     # USING names graphs only: facts in the default graph are read through a copy, made and dropped in the run

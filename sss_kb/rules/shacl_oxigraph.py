@@ -21,7 +21,7 @@ from rdflib import RDF, Graph, Literal, URIRef
 from rdflib.collection import Collection
 from rdflib.namespace import SH
 
-from ..vocab import INFERRED_PROVENANCE_GRAPH
+from ..vocab import INFERRED_PROVENANCE_GRAPH, STAGING_GRAPH_BASE
 from .loading import prefix_lines
 from .shacl import Violation, shapes_path
 
@@ -223,7 +223,9 @@ def validate_store(store: ox.Store, checks: list[Check] | None = None) -> list[V
     ['a checked building has a check time (sss:checkedAt)']
     """
     checks = _installed_checks(shapes_path().stat().st_mtime_ns) if checks is None else checks
-    graphs = [g for g in store.named_graphs() if g.value != INFERRED_PROVENANCE_GRAPH] + [ox.DefaultGraph()]
+    graphs = [g for g in store.named_graphs()
+              if g.value != INFERRED_PROVENANCE_GRAPH and not g.value.startswith(STAGING_GRAPH_BASE)]
+    graphs.append(ox.DefaultGraph())
     found = set()
     for check in checks:
         for row in store.query(check.query, default_graph=graphs):

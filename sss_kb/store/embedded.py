@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 import uuid
 from dataclasses import dataclass
@@ -19,6 +20,7 @@ from ..vocab import (
     PROV,
     SITE_GRAPH,
     SSS,
+    STAGING_GRAPH_BASE,
     VERSION_IRI,
 )
 from .errors import KnowledgeBaseError, LoadError, QueryError
@@ -27,6 +29,10 @@ from .rdf_files import parse_rdf_file, rdf_format_for
 
 _OWL_VERSION_IRI = ox.NamedNode("http://www.w3.org/2002/07/owl#versionIRI")
 _OWL_IMPORTS = ox.NamedNode("http://www.w3.org/2002/07/owl#imports")
+_FROM = re.compile(r"\bFROM\s", re.I)   # a query that names its own dataset keeps it
+# which staged graph replaces which graph, written in the transaction that commits an ingest
+_STAGED = ox.NamedNode(STAGING_GRAPH_BASE + "manifest")
+_REPLACES = ox.NamedNode(STAGING_GRAPH_BASE + "replaces")
 
 
 @dataclass
@@ -70,6 +76,7 @@ class KnowledgeBase:
                     raise KnowledgeBaseError(f"the knowledge base in {self.path} is open in another process "
                                              "(is `sss serve` running on it?); stop it or use another --data") from None
                 raise KnowledgeBaseError(f"cannot open the knowledge base in {self.path}: {exc}") from None
+            self._publish_staged()   # an ingest killed after its commit: finish it
         else:
             self.store = ox.Store()
 
@@ -275,14 +282,36 @@ class KnowledgeBase:
             raise KnowledgeBaseError(f"graph <{graph}> already holds data; pass replace=True (--replace) to replace it")
 
     def _commit(self, by_graph: dict[str, list[str]], drop: list[str]) -> None:
-        """Drop the graphs ``drop`` and add the triples of each graph, in one transaction."""
-        body = "\n".join(f"GRAPH <{name}> {{\n" + " .\n".join(lines) + " .\n}"
-                         for name, lines in by_graph.items() if lines)
-        if not drop:   # one load is one transaction in Oxigraph, and parses faster than an update
-            self.store.load(body.encode("utf-8"), format=ox.RdfFormat.TRIG)
+        """Replace the graphs ``drop`` and add the triples of each graph, as one commit.
+
+        One load is one transaction in Oxigraph, and it takes triples more than twice as fast as the
+        INSERT DATA of an update (``bench/ingest.py``); it is lenient, not validating the IRIs again,
+        since every term here is already checked. A load cannot drop a graph, so the new content of
+        each graph in ``drop`` goes to a staging graph in that same load, with a manifest saying which
+        graph it replaces: that load is the commit. One update then moves each staged graph over the
+        one it replaces, and so does the next open of the store when the process died in between.
+        Readers never see the staging graphs.
+        """
+        staged = {name: f"{STAGING_GRAPH_BASE}{uuid.uuid4().hex}" for name in drop}
+        blocks = [(staged.get(name, name), lines) for name, lines in by_graph.items() if lines]
+        blocks += [(_STAGED.value, [f"<{stage}> {_REPLACES} <{name}>" for name, stage in staged.items()])]
+        body = "\n".join(f"GRAPH <{name}> {{\n" + " .\n".join(lines) + " .\n}" for name, lines in blocks if lines)
+        self.store.load(body.encode("utf-8"), format=ox.RdfFormat.TRIG, lenient=True)
+        if staged:
+            self._publish_staged()
+
+    def _publish_staged(self) -> None:
+        """Move each staged graph over the graph it replaces, and drop the manifest, in one update."""
+        if not self.store.contains_named_graph(_STAGED):
             return
-        drops = "".join(f"DROP SILENT GRAPH <{name}> ;\n" for name in drop)
-        self.store.update(f"{drops}INSERT DATA {{\n{body}\n}}")
+        ops = []
+        for q in self.store.quads_for_pattern(None, _REPLACES, None, _STAGED):
+            stage, target = q.subject.value, q.object.value
+            ops.append(f"DROP SILENT GRAPH <{target}>")
+            if self.store.contains_named_graph(ox.NamedNode(stage)):   # none when the graph's new content is empty
+                ops.append(f"MOVE <{stage}> TO <{target}>")
+        ops.append(f"DROP GRAPH <{_STAGED.value}>")
+        self.store.update(" ;\n".join(ops))
 
     def holds_data(self, graph: str) -> bool:
         """Whether the named graph holds any triple (without counting them all)."""
@@ -293,8 +322,8 @@ class KnowledgeBase:
         return sum(1 for _ in self.store.quads_for_pattern(None, None, None, ox.NamedNode(graph)))
 
     def graphs(self) -> list[str]:
-        """The IRIs of the named graphs, sorted."""
-        return sorted(g.value for g in self.store.named_graphs())
+        """The IRIs of the named graphs, sorted (an ingest's staging graphs left out)."""
+        return sorted(g.value for g in self.store.named_graphs() if not g.value.startswith(STAGING_GRAPH_BASE))
 
     def ingests(self) -> list[dict]:
         """Each ingest graph with its source, time, robot and size."""
@@ -332,6 +361,10 @@ class KnowledgeBase:
             Read it in the thread that ran the query.
         """
         try:
+            if union and self.store.contains_named_graph(_STAGED) and not _FROM.search(sparql):
+                # an ingest between its commit and its move: the union without the staging graphs
+                graphs = [ox.NamedNode(g) for g in self.graphs()]
+                return self.store.query(sparql, default_graph=[*graphs, ox.DefaultGraph()], named_graphs=graphs)
             return self.store.query(sparql, use_default_graph_as_union=union)
         except SyntaxError as exc:
             raise QueryError(f"SPARQL syntax error: {exc}") from None
