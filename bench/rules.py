@@ -3,10 +3,11 @@
 The scene is ``sss_kb.rules.scenes.rules_scene``: buildings cycling through every combination of the
 rules' inputs, every fourth with a worksite. On the same scene, in the same run:
 
-- the rules to their fixpoint, with their provenance: SSS on Oxigraph in memory, the same rules on
-  Oxigraph on disk (a first run, and a rerun after one building is checked), and pySHACL's SHACL-AF
-  engine (the baseline; it parses each rule's query again for every focus node, so it runs on the
-  smaller scene only, and its time per building is compared);
+- the rules to their fixpoint, with their provenance: SSS on Oxigraph in memory (a first run, and
+  a rerun on the same store, whose terms Oxigraph has already stored), the same rules on Oxigraph
+  on disk (a first run, and a rerun after one building is checked), and pySHACL's SHACL-AF engine
+  (the baseline; it parses each rule's query again for every focus node, so it runs on the smaller
+  scene only, and its time per building is compared);
 - the SHACL shapes: SSS's validation (each constraint as one SPARQL SELECT on Oxigraph) against
   pySHACL with its own RDFS inference, on the asserted and inferred facts with a few violations.
 
@@ -25,7 +26,7 @@ import pyoxigraph as ox
 from rdflib.namespace import SH
 
 from sss_kb.ontology import merged_graph
-from sss_kb.rules import run_rules, run_rules_pyshacl, shapes_path, validate_store
+from sss_kb.rules import load_rules, run_rules, run_rules_pyshacl, shapes_path, validate_store
 from sss_kb.rules.scenes import rules_scene
 from sss_kb.store import KnowledgeBase
 from sss_kb.vocab import INFERRED_GRAPH, INFERRED_PROVENANCE_GRAPH, SPARQL_PREFIXES
@@ -53,8 +54,9 @@ def inferred(kb) -> set:
 
 
 def rules_row(n: int) -> list[str]:
+    load_rules()   # the rule files parsed once, outside the times
     kb = scene(n)
-    run_rules(kb)   # parses the rule files once
+    fresh = run_rules(kb)   # a store that has not seen the inferred facts' terms yet
     memory = run_rules(kb)
     with tempfile.TemporaryDirectory(prefix="sss-bench-") as tmp:
         disk = scene(n, tmp)
@@ -65,8 +67,8 @@ def rules_row(n: int) -> list[str]:
               {b1} sss:isChecked true ; sss:checkedAt "2026-12-13T12:00:00Z"^^xsd:dateTime }} }}""")
         rerun = run_rules(disk)
         disk.close()
-    return [f"{n}", f"{memory.facts}", f"{memory.provenance}", f"{memory.seconds:.2f}", f"{first.seconds:.2f}",
-            f"{rerun.seconds:.2f}"]
+    return [f"{n}", f"{memory.facts}", f"{memory.provenance}", f"{fresh.seconds:.2f}", f"{memory.seconds:.2f}",
+            f"{first.seconds:.2f}", f"{rerun.seconds:.2f}"]
 
 
 def shapes_row(n: int, onto) -> list[str]:
@@ -96,8 +98,8 @@ def shapes_row(n: int, onto) -> list[str]:
 
 def rules_tables(sizes: list[int], baseline: int, onto) -> None:
     print("Rules to their fixpoint, with provenance (seconds):")
-    header = ["buildings", "facts", "provenance triples", "Oxigraph in memory", "on disk, first run",
-              "on disk, rerun after one check"]
+    header = ["buildings", "facts", "provenance triples", "in memory, first run", "in memory, rerun",
+              "on disk, first run", "on disk, rerun after one check"]
     print(markdown_table(header, [rules_row(n) for n in sizes]))
 
     kb = scene(baseline)
