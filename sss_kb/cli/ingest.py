@@ -33,7 +33,7 @@ def register(sub) -> None:
     ig = sub.add_parser("ingest", help="a point cloud or a semantic model into the knowledge base, one graph per "
                         "scan (all or nothing)", description="Extract a point cloud (or read a model.json from "
                         "`sss extract --out`) and store its scan, objects, space cells and RCC8 relations as OWL "
-                        "individuals in one named graph, in one transaction. The same scan again replaces its graph.")
+                        "individuals in one named graph, all or nothing. The same scan again replaces its graph.")
     ig.add_argument("input", metavar="INPUT", help="LAS/LAZ, PLY, PCD, XYZ/PTS or E57, or a semantic model (.json)")
     ig.add_argument("--robot", metavar="IRI", help="the robot that carried the scanner")
     ig.add_argument("--scanner", metavar="IRI", help="the laser scanner that made the scan")
