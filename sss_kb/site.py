@@ -40,6 +40,7 @@ from scipy.optimize import linear_sum_assignment
 from extractors.change import height_loss, height_loss_in_footprints
 from extractors.model import DAMAGE_STATES, SemanticModel, SemanticObject
 
+from .qstrr.geometry import footprints_meeting
 from .vocab import DATA, GEO, SITE_GRAPH, SSS
 
 MIN_IOU = 0.5     # the least footprint overlap of the same object in two scans
@@ -302,12 +303,7 @@ def _assignment(i: np.ndarray, j: np.ndarray, iou: np.ndarray, min_iou: float, n
 
 def _meeting(lo: np.ndarray, hi: np.ndarray, lo2: np.ndarray, hi2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The pairs (k, l) of footprints of the two sets that meet once the first is grown by a sliver."""
-    import shapely
-
-    grown = shapely.box(lo[:, 0] - SLIVER, lo[:, 1] - SLIVER, hi[:, 0] + SLIVER, hi[:, 1] + SLIVER)
-    tree = shapely.STRtree(shapely.box(lo2[:, 0], lo2[:, 1], hi2[:, 0], hi2[:, 1]))
-    k, m = tree.query(grown, predicate="intersects")
-    return k.astype(np.int64), m.astype(np.int64)
+    return footprints_meeting(lo - SLIVER, hi + SLIVER, lo2, hi2)
 
 
 def _overlap(lo: np.ndarray, hi: np.ndarray, lo2: np.ndarray, hi2: np.ndarray) -> np.ndarray:

@@ -1,5 +1,6 @@
 """A scan into the knowledge base: its individuals, their geometry, one graph per scan, all or nothing."""
 
+import dataclasses
 import signal
 import subprocess
 import time
@@ -257,9 +258,7 @@ def test_an_ingest_killed_halfway_leaves_the_knowledge_base_as_it_was(tmp_path):
 def lowered(model: SemanticModel, dz: float) -> SemanticModel:
     """The same site scanned again, every object dz metres lower."""
     return SemanticModel(source=model.source + ", rescanned", objects=[
-        SemanticObject(id=o.id, area_class=o.area_class, bbox_min=o.bbox_min,
-                       bbox_max=[o.bbox_max[0], o.bbox_max[1], o.bbox_max[2] - dz], points=o.points,
-                       centroid=o.centroid) for o in model.objects])
+        dataclasses.replace(o, bbox_max=[o.bbox_max[0], o.bbox_max[1], o.bbox_max[2] - dz]) for o in model.objects])
 
 
 def store_lines(kb) -> dict[str, set[bytes]]:

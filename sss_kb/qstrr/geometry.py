@@ -116,20 +116,30 @@ def box_pair_relations(a_min, a_max, b_min, b_max, eps: float = 1e-6) -> np.ndar
     return rel
 
 
-def _candidate_pairs(lo: np.ndarray, hi: np.ndarray):
-    """Pairs i < j whose closed boxes meet.
+def footprints_meeting(lo: np.ndarray, hi: np.ndarray, lo2: np.ndarray, hi2: np.ndarray):
+    """The pairs (k, l) whose footprints meet, touching included: the k-th box of the first set, the l-th
+    of the second (x and y of the corners; other columns are ignored).
 
-    An R-tree (shapely's STRtree) on the boxes seen from above finds the pairs whose footprints meet
-    (a box's envelope is the box, so the query is exact there, touching included); the other axes are
-    then compared. A sweep along one axis alone would compare every box of a column of a city's blocks
-    with every other.
+    An R-tree (shapely's STRtree) on the second set; a box's envelope is the box, so the tree's query is
+    exact here. A sweep along one axis alone would compare every box of a column of a city's blocks with
+    every other.
+
+    >>> lo, hi = np.array([[0.0, 0], [5, 0]]), np.array([[1.0, 1], [6, 1]])
+    >>> [p.tolist() for p in footprints_meeting(lo, hi, np.array([[1.0, 0]]), np.array([[2.0, 1]]))]
+    [[0], [0]]
     """
     import shapely
 
-    boxes = shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1])
-    i, j = shapely.STRtree(boxes).query(boxes)
+    tree = shapely.STRtree(shapely.box(lo2[:, 0], lo2[:, 1], hi2[:, 0], hi2[:, 1]))
+    k, m = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+    return k.astype(np.int64), m.astype(np.int64)
+
+
+def _candidate_pairs(lo: np.ndarray, hi: np.ndarray):
+    """Pairs i < j whose closed boxes meet: footprints from the R-tree, then the other axes compared."""
+    i, j = footprints_meeting(lo, hi, lo, hi)
     keep = i < j
-    i, j = i[keep].astype(np.int64), j[keep].astype(np.int64)
+    i, j = i[keep], j[keep]
     meet = ((lo[i] <= hi[j]) & (lo[j] <= hi[i])).all(axis=1)
     return i[meet], j[meet]
 

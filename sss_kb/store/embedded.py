@@ -290,7 +290,7 @@ class KnowledgeBase:
         each graph in ``drop`` goes to a staging graph in that same load, with a manifest saying which
         graph it replaces: that load is the commit. One update then moves each staged graph over the
         one it replaces, and so does the next open of the store when the process died in between.
-        Readers never see the staging graphs.
+        Queries leave the staging graphs out, except one that names its own dataset (FROM).
         """
         staged = {name: f"{STAGING_GRAPH_BASE}{uuid.uuid4().hex}" for name in drop}
         blocks = [(staged.get(name, name), lines) for name, lines in by_graph.items() if lines]
