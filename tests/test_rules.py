@@ -199,7 +199,7 @@ def test_a_recursive_rule_runs_to_its_fixpoint(tmp_path, kb):
 rules:S a sh:NodeShape ; sh:targetClass sss:DamageLevel ; sh:rule rules:chain .
 rules:chain a sh:SPARQLRule ; sh:prefixes rules:prefixes ; sh:construct '''
 CONSTRUCT { $this sss:moreSevereThan ?z .
-  ?f a rdf:Statement ; rdf:subject $this ; rdf:predicate sss:moreSevereThan ; rdf:object ?z ;
+  ?f rdf:subject $this ; rdf:predicate sss:moreSevereThan ; rdf:object ?z ;
      sss:inferredBy rules:chain . }
 WHERE { $this sss:moreSevereThan ?y . ?y sss:moreSevereThan ?z .
   FILTER NOT EXISTS { $this sss:moreSevereThan ?z }

@@ -8,9 +8,11 @@ and each shape's rules repeat until they add nothing, as pySHACL runs them with
 run has inferred so far, never the facts of an earlier run: every run starts
 over, so a fact whose inputs changed (a building now checked) is inferred anew.
 
-A rule writes, beside each fact it infers, the fact reified as an
-``rdf:Statement`` with ``sss:inferredBy`` (the rule), ``rdfs:comment`` (why)
-and ``prov:wasDerivedFrom`` the reified facts it read. The facts go to the
+A rule writes, beside each fact it infers, the fact reified (``rdf:subject``,
+``rdf:predicate``, ``rdf:object``) with ``sss:inferredBy`` (the rule),
+``rdfs:comment`` (why) and ``prov:wasDerivedFrom`` the reified facts it read.
+The type ``rdf:Statement`` is left to RDFS, which gives it by the domain of
+``rdf:subject``: stated, it was a sixth of the triples a run writes. The facts go to the
 inferred graph and these records to its provenance graph; both replace the
 previous run's in one transaction, so a run killed halfway leaves the last
 complete inference in place.

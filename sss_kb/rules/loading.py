@@ -43,7 +43,7 @@ class Rule:
     writes: frozenset = frozenset()   # the predicates of the facts it infers (not of their provenance)
     reads: frozenset = frozenset()    # the predicates its WHERE matches, outside NOT EXISTS; None for a variable
     fact_template: str = ""           # the CONSTRUCT template's triples that are inferred facts
-    provenance_template: str = ""     # and those about the reified rdf:Statement nodes
+    provenance_template: str = ""     # and those about the reified statements
 
     def _focused_where(self) -> tuple[str, str]:
         body = _THIS.sub("?this", self.construct)
@@ -162,10 +162,11 @@ def _reads_and_writes(construct: str, iri: str) -> tuple[frozenset, frozenset, s
 
     walk(algebra["p"])
     template = algebra["template"]
-    statements = {s for s, p, o in template if p == RDF.type and o == RDF.Statement}
+    # a reified statement is the subject of rdf:subject (RDFS gives it the type rdf:Statement)
+    statements = {s for s, p, o in template if p == RDF.subject}
     if not any(p == SSS_INFERRED_BY and o == URIRef(iri) for s, p, o in template if s in statements):
         raise RuleError(f"rule <{iri}> does not record its facts' provenance: its CONSTRUCT needs a reified "
-                        f"rdf:Statement per fact with sss:inferredBy <{iri}>")
+                        f"statement (rdf:subject, rdf:predicate, rdf:object) per fact with sss:inferredBy <{iri}>")
     facts = [t for t in template if t[0] not in statements]
     prov = [t for t in template if t[0] in statements]
     text = [" ".join("?" + str(term) if isinstance(term, Variable) else term.n3() for term in t) + " ."
