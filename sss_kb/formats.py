@@ -275,36 +275,66 @@ def results_format_for_media_type(media_type: str) -> ResultsFormat | None:
     return next((f for f in _RESULTS.values() if media in f.media_types), None)
 
 
-def negotiate(accept: str | None, offered, default: str) -> str:
-    """The first media type of an Accept header that is offered, else ``default``.
+def negotiate(accept: str | None, offered, default: str) -> str | None:
+    """The offered media type an Accept header prefers (RFC 9110), ``default`` when it names none.
 
-    q-values are not weighed: clients of a SPARQL endpoint name the type they want first.
+    Each offered type takes the q-value of the most specific range that matches it (``text/csv``, then
+    ``text/*``, then ``*/*``); the highest q wins, and among equals the one the header names first, then
+    the one offered first. A type whose q is 0 is refused.
 
     Parameters
     ----------
     accept : str or None
         The Accept header.
     offered : iterable of str
-        The media types the endpoint can answer with.
+        The media types the endpoint can answer with, the one it prefers first.
     default : str
-        The answer when the header names none of them.
+        The answer when there is no Accept header.
 
     Returns
     -------
-    media_type : str
+    media_type : str or None
+        None when the header accepts none of the offered types (the caller answers 406).
 
     Examples
     --------
-    >>> negotiate("text/html, text/csv;q=0.9", ["text/csv", "application/sparql-results+json"],
-    ...           "application/sparql-results+json")
-    'text/csv'
+    >>> offered = ["application/sparql-results+json", "application/sparql-results+xml", "text/csv"]
+    >>> negotiate("application/sparql-results+xml;q=0.1, application/sparql-results+json", offered, offered[0])
+    'application/sparql-results+json'
+    >>> negotiate("text/*;q=0.5, */*;q=0.1", offered, offered[0]), negotiate("text/html", offered, offered[0])
+    ('text/csv', None)
     """
-    offered = set(offered)
-    for part in (accept or "").split(","):
-        media = part.split(";")[0].strip().lower()
-        if media in offered:
-            return media
-    return default
+    offered = list(dict.fromkeys(offered))
+    if not accept or not accept.strip():
+        return default
+    ranges = []   # (type, subtype, q, position in the header)
+    for position, part in enumerate(accept.split(",")):
+        fields = [f.strip() for f in part.split(";")]
+        media = fields[0].lower()
+        if "/" not in media:
+            continue
+        q = 1.0
+        for param in fields[1:]:
+            key, _, value = param.partition("=")
+            if key.strip().lower() == "q":
+                try:
+                    q = min(max(float(value), 0.0), 1.0)
+                except ValueError:
+                    q = 0.0
+        kind, sub = media.split("/", 1)
+        ranges.append((kind, sub, q, position))
+    best = None
+    for rank, media in enumerate(offered):
+        kind, sub = media.split("/", 1)
+        matches = [(2 if (k, s) == (kind, sub) else 1 if k == kind and s == "*" else 0, q, pos)
+                   for k, s, q, pos in ranges if (k, s) in ((kind, sub), (kind, "*"), ("*", "*"))]
+        if not matches:
+            continue
+        _, q, pos = max(matches)   # the most specific range decides
+        key = (q, -pos, -rank)
+        if q > 0 and (best is None or key > best[0]):
+            best = (key, media)
+    return best[1] if best else None
 
 
 # N3 is read (some tools write Turtle as .n3) but not offered for export: its rules and formulae are not RDF.

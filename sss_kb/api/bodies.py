@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from urllib.parse import parse_qs
-
 from fastapi import HTTPException, Request
 
 from ..formats import FORM_TYPE as FORM
@@ -36,19 +34,6 @@ def checked_request(text: str | None, field: str, limits: Limits) -> str:
     if len(text) > limits.max_query_chars:
         raise HTTPException(413, f"{field} of {len(text)} characters exceeds the limit of {limits.max_query_chars}")
     return text
-
-
-async def posted_request(request: Request, field: str, media: str, limits: Limits) -> str:
-    """A SPARQL request POSTed as ``media`` or as a form with the ``field`` parameter (SPARQL 1.1 Protocol)."""
-    ctype = content_type(request)
-    raw = await read_body(request, limits.max_body_bytes)
-    if ctype == media:
-        text = raw.decode("utf-8", errors="strict")
-    elif ctype == FORM:
-        text = (parse_qs(raw.decode("utf-8")).get(field) or [None])[0]
-    else:
-        raise HTTPException(415, f"send the {field} as {media} or {FORM}, not {ctype or 'no content type'}")
-    return checked_request(text, field, limits)
 
 
 def request_body_doc(field: str, media: str) -> dict:

@@ -19,7 +19,8 @@ from ..store import KnowledgeBaseError
 _DESCRIPTIONS = {
     400: "Bad request: a malformed query, update or document, or a parameter out of range",
     413: "The request or the work it asks for is larger than the server's limit",
-    415: "The request body's media type is not one this endpoint reads",
+    406: "None of the media types the Accept header names is one this answer can take",
+    415: "The request body's media type (or charset) is not one this endpoint reads",
     422: "A parameter that is not of its declared type",
 }
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import re
 import tempfile
 import uuid
 from dataclasses import dataclass
@@ -26,10 +25,10 @@ from ..vocab import (
 from .errors import KnowledgeBaseError, LoadError, QueryError
 from .provenance import now, provenance_quads
 from .rdf_files import parse_rdf_file, rdf_format_for
+from .sparql_text import SparqlTextError, named_graph_iris, names_dataset, operations, rewrite_where, with_dataset
 
 _OWL_VERSION_IRI = ox.NamedNode("http://www.w3.org/2002/07/owl#versionIRI")
 _OWL_IMPORTS = ox.NamedNode("http://www.w3.org/2002/07/owl#imports")
-_FROM = re.compile(r"\bFROM\s", re.I)   # a query that names its own dataset keeps it
 # which staged graph replaces which graph, written in the transaction that commits an ingest
 _STAGED = ox.NamedNode(STAGING_GRAPH_BASE + "manifest")
 _REPLACES = ox.NamedNode(STAGING_GRAPH_BASE + "replaces")
@@ -345,7 +344,8 @@ class KnowledgeBase:
     def __len__(self) -> int:
         return len(self.store)
 
-    def query(self, sparql: str, *, union: bool = True):
+    def query(self, sparql: str, *, union: bool = True, default_graphs: list[str] | None = None,
+              named_graphs: list[str] | None = None, base_iri: str | None = None):
         """Run a SPARQL 1.1 query on Oxigraph; bad SPARQL raises QueryError naming the problem.
 
         Parameters
@@ -353,32 +353,102 @@ class KnowledgeBase:
         sparql : str
             The query.
         union : bool, optional
-            Query the union of all graphs as the default graph (else the default graph alone).
+            Query the union of all graphs as the default graph (else the default graph alone), unless the
+            query names its own dataset (FROM, FROM NAMED).
+        default_graphs, named_graphs : list of str, optional
+            The dataset as the SPARQL Protocol's ``default-graph-uri`` and ``named-graph-uri`` give it: when
+            either is given, the two replace the query's own dataset, and a list not given is empty.
+        base_iri : str, optional
+            The IRI relative IRIs in the query resolve against.
 
         Returns
         -------
         result : pyoxigraph.QuerySolutions, QueryBoolean or QueryTriples
             Read it in the thread that ran the query.
+
+        Examples
+        --------
+        >>> kb = KnowledgeBase()
+        >>> kb.update("INSERT DATA { GRAPH <urn:a> { <urn:x> <urn:p> 1 } GRAPH <urn:b> { <urn:y> <urn:p> 2 } }")
+        >>> [r[0].value for r in kb.query("SELECT ?s FROM <urn:a> WHERE { ?s <urn:p> ?o }")]
+        ['urn:x']
+        >>> [r[0].value for r in kb.query("SELECT ?s WHERE { ?s <urn:p> ?o }", default_graphs=["urn:b"])]
+        ['urn:y']
         """
         try:
-            if union and self.store.contains_named_graph(_STAGED) and not _FROM.search(sparql):
+            if default_graphs is not None or named_graphs is not None:
+                return self.store.query(sparql, default_graph=_nodes(default_graphs, "default-graph-uri"),
+                                        named_graphs=_nodes(named_graphs, "named-graph-uri"), base_iri=base_iri)
+            if not union or names_dataset(sparql):
+                return self.store.query(sparql, base_iri=base_iri)
+            if self.store.contains_named_graph(_STAGED):
                 # an ingest between its commit and its move: the union without the staging graphs
                 graphs = [ox.NamedNode(g) for g in self.graphs()]
-                return self.store.query(sparql, default_graph=[*graphs, ox.DefaultGraph()], named_graphs=graphs)
-            return self.store.query(sparql, use_default_graph_as_union=union)
+                return self.store.query(sparql, default_graph=[*graphs, ox.DefaultGraph()], named_graphs=graphs,
+                                        base_iri=base_iri)
+            return self.store.query(sparql, use_default_graph_as_union=True, base_iri=base_iri)
         except SyntaxError as exc:
             raise QueryError(f"SPARQL syntax error: {exc}") from None
         except (OSError, RuntimeError, ValueError) as exc:
             raise QueryError(f"SPARQL query failed: {exc}") from None
 
-    def update(self, sparql: str) -> None:
-        """Run a SPARQL 1.1 Update as one transaction."""
+    def update(self, sparql: str, *, using_graphs: list[str] | None = None,
+               using_named_graphs: list[str] | None = None, base_iri: str | None = None) -> None:
+        """Run a SPARQL 1.1 Update as one transaction.
+
+        Each WHERE reads the union of the graphs, as a query does, unless its operation names its own
+        dataset (USING, USING NAMED, WITH) or the protocol's ``using_graphs`` and ``using_named_graphs``
+        give one. What the templates write without GRAPH goes to the default graph.
+
+        Parameters
+        ----------
+        sparql : str
+            The update.
+        using_graphs, using_named_graphs : list of str, optional
+            The dataset of every WHERE, as the SPARQL Protocol's ``using-graph-uri`` and
+            ``using-named-graph-uri`` give it; an update that names its own as well is refused.
+        base_iri : str, optional
+            The IRI relative IRIs in the update resolve against.
+
+        Examples
+        --------
+        >>> kb = KnowledgeBase()
+        >>> kb.update("INSERT DATA { GRAPH <urn:scan> { <urn:b1> <urn:checked> false } }")
+        >>> kb.update("DELETE { GRAPH ?g { ?b <urn:checked> false } } INSERT { GRAPH ?g { ?b <urn:checked> true } } "
+        ...           "WHERE { ?b <urn:checked> false GRAPH ?g { ?b <urn:checked> false } }")
+        >>> bool(kb.query("ASK { GRAPH <urn:scan> { <urn:b1> <urn:checked> true } }"))
+        True
+        """
         try:
-            self.store.update(sparql)
+            if using_graphs is not None or using_named_graphs is not None:
+                text = with_dataset(sparql, [n.value for n in _nodes(using_graphs, "using-graph-uri")],
+                                    [n.value for n in _nodes(using_named_graphs, "using-named-graph-uri")])
+            else:
+                text = self._over_union(sparql)
+            self.store.update(text, base_iri=base_iri)
+        except SparqlTextError as exc:
+            raise QueryError(f"SPARQL Update refused: {exc}") from None
         except SyntaxError as exc:
             raise QueryError(f"SPARQL Update syntax error: {exc}") from None
         except (OSError, RuntimeError, ValueError) as exc:
             raise QueryError(f"SPARQL Update failed: {exc}") from None
+
+    def _over_union(self, sparql: str) -> str:
+        """The update with each WHERE that names no dataset read over the union of the graphs: USING each
+        graph, and a copy of the default graph (USING cannot name it) made before the operation and dropped
+        at the end, all in the same request."""
+        try:
+            ops = operations(sparql)
+        except SparqlTextError:
+            return sparql   # Oxigraph's parser then names the problem
+        if not any(op.where is not None and not op.dataset for op in ops):
+            return sparql
+        graphs = sorted(set(self.graphs()) | named_graph_iris(sparql))
+        copy = f"{STAGING_GRAPH_BASE}{uuid.uuid4().hex}/default"
+        clause = f"USING <{copy}> " + "".join(f"USING <{g}> " for g in graphs) + "".join(
+            f"USING NAMED <{g}> " for g in graphs)
+        before = f"DROP SILENT GRAPH <{copy}> ;\nADD DEFAULT TO <{copy}> ;\n"
+        return rewrite_where(sparql, clause, keep_own=True, before=before) + f" ;\nDROP SILENT GRAPH <{copy}>"
 
     def export(self, fmt: str = "ttl", *, graph: str | None = None, include_ontology: bool = True) -> bytes:
         """Serialise the knowledge base (or one graph) in an RDF format.
@@ -440,6 +510,17 @@ def _prefixes() -> dict[str, str]:
     from ..vocab import PREFIXES
 
     return dict(PREFIXES)
+
+
+def _nodes(iris: list[str] | None, name: str) -> list[ox.NamedNode]:
+    """Graph IRIs as named nodes; a bad one raises QueryError naming the parameter."""
+    out = []
+    for iri in iris or []:
+        try:
+            out.append(ox.NamedNode(iri))
+        except ValueError as exc:
+            raise QueryError(f"{name} {iri!r} is not an absolute IRI: {exc}") from None
+    return out
 
 
 def _lines(quads: list[ox.Quad]) -> list[str]:

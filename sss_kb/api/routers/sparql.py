@@ -1,17 +1,26 @@
 """The SPARQL 1.1 Protocol: ``GET|POST /sparql`` for queries, ``POST /update`` for updates.
 
-Answers are negotiated from the Accept header (:func:`sss_kb.formats.negotiate`):
-SELECT and ASK results in one of the registered results formats, CONSTRUCT and
-DESCRIBE graphs in one of the exportable triple formats.
+As the Recommendation says: a query by GET, by a POSTed form or by a POSTed ``application/sparql-query``
+body; an update by a form or an ``application/sparql-update`` body. The dataset parameters
+(``default-graph-uri``, ``named-graph-uri``; ``using-graph-uri``, ``using-named-graph-uri``) replace
+the request's own dataset, and an update that names both is refused. Relative IRIs resolve against
+the endpoint's URL. Answers are negotiated from the Accept header with its q-values: SELECT results
+as SPARQL JSON, XML, CSV or TSV, ASK results as JSON or XML, CONSTRUCT and DESCRIBE graphs as
+Turtle, N-Triples, RDF/XML or JSON-LD, and 406 when none of them is acceptable. GET ``/sparql``
+without a query answers the service description.
 """
 
 from __future__ import annotations
 
+from urllib.parse import parse_qsl
+
 import pyoxigraph as ox
-from fastapi import APIRouter, Depends, Request, Response
+from fastapi import APIRouter, Depends, HTTPException, Request, Response
 from starlette.concurrency import run_in_threadpool
 
+from ... import __version__
 from ...formats import (
+    FORM_TYPE,
     SPARQL_QUERY_TYPE,
     SPARQL_UPDATE_TYPE,
     negotiate,
@@ -24,46 +33,127 @@ from ...formats import (
 )
 from ...results import serialize_result
 from ...store import KnowledgeBase
-from ..bodies import checked_request, posted_request, request_body_doc
+from ..bodies import checked_request, content_type, read_body, request_body_doc
 from ..deps import Limits, get_kb, get_limits
-from ..errors import problems
+from ..errors import problem, problems
 
 router = APIRouter(tags=["sparql"])
 
-RESULT_TYPES = [m for f in results_formats() for m in f.media_types]
+SELECT_TYPES = [m for f in results_formats() if f.oxigraph is not None for m in f.media_types]
+# SPARQL's CSV and TSV results are tables of bindings: an ASK has none
+ASK_TYPES = [m for f in results_formats() if f.name in ("json", "xml") for m in f.media_types]
 GRAPH_TYPES = [m for f in rdf_formats(exportable=True, quads=False) for m in f.media_types]
 DEFAULT_RESULT_TYPE = results_format("json").media_type
 DEFAULT_GRAPH_TYPE = rdf_format("ttl").media_type
 _ANSWERS = {200: {"description": "SELECT and ASK results, or the CONSTRUCT / DESCRIBE graph",
-                  "content": {m: {} for m in RESULT_TYPES + GRAPH_TYPES}}}
+                  "content": {m: {} for m in SELECT_TYPES + GRAPH_TYPES}}}
+_DATASET = ("default-graph-uri", "named-graph-uri")
+_USING = ("using-graph-uri", "using-named-graph-uri")
 
 
-def answer(kb: KnowledgeBase, query: str, accept: str) -> Response:
-    """Run ``query`` and serialise its result in the media type ``accept`` asks for."""
+class NotAcceptable(Exception):
+    """An Accept header that names none of the media types the answer can take."""
+
+    def __init__(self, accept: str, offered: list[str]):
+        super().__init__(f"cannot answer in any of the media types accepted ({accept}); this answer can be "
+                         f"{', '.join(offered)}")
+
+
+def _choose(accept: str, offered: list[str], default: str) -> str:
+    chosen = negotiate(accept, offered, default)
+    if chosen is None:
+        raise NotAcceptable(accept, offered)
+    return chosen
+
+
+def answer(kb: KnowledgeBase, query: str, accept: str, dataset: dict[str, list[str]], base_iri: str) -> Response:
+    """Run ``query`` over ``dataset`` (the protocol's graph parameters) and serialise its result in the
+    media type ``accept`` prefers; 406 when it accepts none."""
     # pyoxigraph's results must be consumed in the thread that made them: run this whole in the threadpool
-    result = kb.query(query)
-    if isinstance(result, ox.QueryTriples):
-        fmt = rdf_format_for_media_type(negotiate(accept, GRAPH_TYPES, DEFAULT_GRAPH_TYPE))
-        return Response(ox.serialize(list(result), format=fmt.oxigraph) or b"", media_type=fmt.media_type)
-    fmt = results_format_for_media_type(negotiate(accept, RESULT_TYPES, DEFAULT_RESULT_TYPE))
-    return Response(serialize_result(result, fmt.name), media_type=fmt.media_type)
+    given = any(dataset.get(k) for k in _DATASET)
+    result = kb.query(query, default_graphs=dataset.get("default-graph-uri", []) if given else None,
+                      named_graphs=dataset.get("named-graph-uri", []) if given else None, base_iri=base_iri)
+    try:
+        if isinstance(result, ox.QueryTriples):
+            fmt = rdf_format_for_media_type(_choose(accept, GRAPH_TYPES, DEFAULT_GRAPH_TYPE))
+            return Response(ox.serialize(list(result), format=fmt.oxigraph) or b"", media_type=fmt.media_type)
+        offered = ASK_TYPES if isinstance(result, ox.QueryBoolean) else SELECT_TYPES
+        fmt = results_format_for_media_type(_choose(accept, offered, DEFAULT_RESULT_TYPE))
+        return Response(serialize_result(result, fmt.name), media_type=fmt.media_type)
+    except NotAcceptable as exc:
+        return problem(406, str(exc))
 
 
-@router.get("/sparql", response_class=Response, responses={**_ANSWERS, **problems(400, 413, 422)})
-async def query_get(request: Request, query: str | None = None, kb: KnowledgeBase = Depends(get_kb),
+def _one(params: list[tuple[str, str]], name: str, limits: Limits) -> str:
+    """The request's one ``name`` parameter: 400 when it is missing or given twice."""
+    values = [v for k, v in params if k == name]
+    if len(values) > 1:
+        raise HTTPException(400, f"{len(values)} '{name}' parameters: the protocol takes exactly one")
+    return checked_request(values[0] if values else None, name, limits)
+
+
+def _lists(params: list[tuple[str, str]], names: tuple[str, ...]) -> dict[str, list[str]]:
+    return {n: [v for k, v in params if k == n] for n in names}
+
+
+def _charset_is_utf8(request: Request) -> None:
+    for param in request.headers.get("content-type", "").split(";")[1:]:
+        key, _, value = param.partition("=")
+        if key.strip().lower() == "charset" and value.strip().strip('"').lower() not in ("utf-8", "utf8"):
+            raise HTTPException(415, f"the body's charset is {value.strip()}; the SPARQL protocol takes UTF-8")
+
+
+def _text(raw: bytes, what: str) -> str:
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise HTTPException(400, f"the {what} is not UTF-8: byte {exc.start} cannot be read") from None
+
+
+async def _posted(request: Request, field: str, media: str, limits: Limits) -> list[tuple[str, str]]:
+    """The parameters of a POSTed SPARQL request: the URL's, and the form's or the body as ``field``."""
+    ctype = content_type(request)
+    params = list(request.query_params.multi_items())
+    if ctype not in (media, FORM_TYPE):
+        raise HTTPException(415, f"send the {field} as {media} or {FORM_TYPE}, not {ctype or 'no content type'}")
+    _charset_is_utf8(request)
+    raw = await read_body(request, limits.max_body_bytes)
+    if ctype == media:
+        if any(k == field for k, _ in params):
+            raise HTTPException(400, f"a '{field}' parameter in the URL beside the {field} in the body")
+        return params + [(field, _text(raw, field))]
+    return params + parse_qsl(_text(raw, "form"), keep_blank_values=True)
+
+
+def _endpoint(request: Request, path: str) -> str:
+    return str(request.base_url).rstrip("/") + path
+
+
+@router.get("/sparql", response_class=Response, responses={
+    **_ANSWERS, **problems(400, 406, 413, 422)})
+async def query_get(request: Request, kb: KnowledgeBase = Depends(get_kb),
                     limits: Limits = Depends(get_limits)) -> Response:
-    """A SPARQL 1.1 query in the ``query`` parameter, over the union of all graphs."""
-    text = checked_request(query, "query", limits)
-    return await run_in_threadpool(answer, kb, text, request.headers.get("accept", ""))
+    """A SPARQL 1.1 query in the ``query`` parameter, over the union of all graphs unless the query
+    (FROM) or ``default-graph-uri`` / ``named-graph-uri`` name its dataset. Without ``query``: the
+    SPARQL service description."""
+    params = list(request.query_params.multi_items())
+    if not any(k == "query" for k, _ in params):
+        return _service_description(request)
+    text = _one(params, "query", limits)
+    return await run_in_threadpool(answer, kb, text, request.headers.get("accept", ""), _lists(params, _DATASET),
+                                   _endpoint(request, "/sparql"))
 
 
-@router.post("/sparql", response_class=Response, responses={**_ANSWERS, **problems(400, 413, 415)},
+@router.post("/sparql", response_class=Response, responses={**_ANSWERS, **problems(400, 406, 413, 415)},
              openapi_extra={"requestBody": request_body_doc("query", SPARQL_QUERY_TYPE)})
 async def query_post(request: Request, kb: KnowledgeBase = Depends(get_kb),
                      limits: Limits = Depends(get_limits)) -> Response:
-    """A SPARQL 1.1 query as the request body, or as the ``query`` field of a form."""
-    text = await posted_request(request, "query", SPARQL_QUERY_TYPE, limits)
-    return await run_in_threadpool(answer, kb, text, request.headers.get("accept", ""))
+    """A SPARQL 1.1 query as the request body, or as the ``query`` field of a form; the dataset
+    parameters in the URL or the form."""
+    params = await _posted(request, "query", SPARQL_QUERY_TYPE, limits)
+    text = _one(params, "query", limits)
+    return await run_in_threadpool(answer, kb, text, request.headers.get("accept", ""), _lists(params, _DATASET),
+                                   _endpoint(request, "/sparql"))
 
 
 @router.post("/update", status_code=204, response_class=Response,
@@ -72,7 +162,41 @@ async def query_post(request: Request, kb: KnowledgeBase = Depends(get_kb),
              openapi_extra={"requestBody": request_body_doc("update", SPARQL_UPDATE_TYPE)})
 async def update(request: Request, kb: KnowledgeBase = Depends(get_kb),
                  limits: Limits = Depends(get_limits)) -> Response:
-    """A SPARQL 1.1 Update as the request body, or as the ``update`` field of a form."""
-    text = await posted_request(request, "update", SPARQL_UPDATE_TYPE, limits)
-    await run_in_threadpool(kb.update, text)
+    """A SPARQL 1.1 Update as the request body, or as the ``update`` field of a form. Each WHERE reads
+    the union of all graphs, unless the update (USING, WITH) or ``using-graph-uri`` /
+    ``using-named-graph-uri`` name its dataset; naming it both ways is a 400."""
+    params = await _posted(request, "update", SPARQL_UPDATE_TYPE, limits)
+    text = _one(params, "update", limits)
+    using = _lists(params, _USING)
+    given = any(using.values())
+    await run_in_threadpool(kb.update, text, using_graphs=using["using-graph-uri"] if given else None,
+                            using_named_graphs=using["using-named-graph-uri"] if given else None,
+                            base_iri=_endpoint(request, "/update"))
     return Response(status_code=204)
+
+
+def _service_description(request: Request) -> Response:
+    """The SPARQL 1.1 Service Description of this endpoint, in the RDF format Accept prefers."""
+    endpoint = _endpoint(request, "/sparql")
+    sd = "http://www.w3.org/ns/sparql-service-description#"
+    formats = "".join(f" , <http://www.w3.org/ns/formats/{n}>" for n in (
+        "SPARQL_Results_JSON", "SPARQL_Results_XML", "SPARQL_Results_CSV", "SPARQL_Results_TSV", "Turtle",
+        "N-Triples", "RDF_XML", "JSON-LD"))[3:]
+    description = (f"SSS knowledge base {__version__}: the default graph is the union of all graphs; "
+                   f"updates go to {_endpoint(request, '/update')}")
+    text = f"""@prefix sd: <{sd}> .
+<{endpoint}#service> a sd:Service ;
+    sd:endpoint <{endpoint}> ;
+    sd:supportedLanguage sd:SPARQL11Query , sd:SPARQL11Update ;
+    sd:feature sd:UnionDefaultGraph ;
+    sd:resultFormat {formats} ;
+    sd:defaultEntailmentRegime <http://www.w3.org/ns/entailment/Simple> ;
+    <http://purl.org/dc/terms/description> "{description}" .
+"""
+    try:
+        fmt = rdf_format_for_media_type(_choose(request.headers.get("accept", ""), GRAPH_TYPES, DEFAULT_GRAPH_TYPE))
+    except NotAcceptable as exc:
+        return problem(406, str(exc))
+    triples = list(ox.parse(text.encode("utf-8"), format=ox.RdfFormat.TURTLE))
+    prefixes = {"sd": sd} if fmt.prefixes else None
+    return Response(ox.serialize(triples, format=fmt.oxigraph, prefixes=prefixes), media_type=fmt.media_type)

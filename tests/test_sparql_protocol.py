@@ -1,0 +1,150 @@
+"""The SPARQL 1.1 Protocol, to the letter: the W3C test manifest against a real `sss serve`, and the
+points of the Recommendation the manifest leaves out (q-values, 406, FROM, the union in updates)."""
+
+import os
+
+import httpx
+import pytest
+from conftest import BIN, ROOT, free_port, start_server, stop_server
+from w3c_protocol import Step, check, is_update, read_manifest, run_test
+
+W3C = ROOT.parent / "shared" / "w3c-sparql-tests"
+MANIFEST = W3C / "protocol" / "manifest.ttl"
+_missing = not MANIFEST.is_file()
+TESTS = {} if _missing else {t.name: t for t in read_manifest(MANIFEST)}
+needs_w3c = pytest.mark.skipif(_missing and not os.environ.get("CI"),
+                               reason="../shared/w3c-sparql-tests is not here (and this is not CI)")
+
+JSON = "application/sparql-results+json"
+XML = "application/sparql-results+xml"
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    port = free_port()
+    base = f"http://127.0.0.1:{port}"
+    proc = start_server([str(BIN / "sss"), "--data", str(tmp_path_factory.mktemp("kb")), "serve", "--port",
+                         str(port), "--log-level", "warning"], base + "/health")
+    yield base
+    stop_server(proc)
+
+
+def update(base, text, **params):
+    r = httpx.post(base + "/update", params=params, content=text.encode(),
+                   headers={"content-type": "application/sparql-update"})
+    return r
+
+
+def ask(base, text, **params):
+    r = httpx.get(base + "/sparql", params={"query": text, **params}, headers={"accept": JSON})
+    assert r.status_code == 200, r.text
+    return r.json()["boolean"]
+
+
+@needs_w3c
+def test_the_manifest_holds_all_34_tests_in_order():
+    assert len(TESTS) == 34
+    assert list(TESTS)[0] == "query_post_form" and list(TESTS)[-1] == "bad_update_dataset_conflict"
+    assert sum(is_update(t, s) for t in TESTS.values() for s in t.steps) == 14
+
+
+@needs_w3c
+@pytest.mark.e2e
+@pytest.mark.parametrize("name", list(TESTS) or ["manifest missing"])
+def test_w3c_protocol(server, name):
+    problems = run_test(server, TESTS[name])
+    assert not problems, f"{TESTS[name].label}: " + "; ".join(problems)
+
+
+def test_the_runner_refuses_wrong_answers():
+    """The checks the conformance test rests on fail on a wrong answer, not only pass on a right one."""
+    step = Step("GET", "/sparql/?query=ASK%20%7B%7D", {}, None, {"2xx", "3xx"}, "boolean", True)
+
+    def resp(status, media, body):
+        return httpx.Response(status, headers={"content-type": media}, content=body)
+
+    assert check(step, resp(200, JSON, b'{"head": {}, "boolean": true}')) == []
+    assert check(step, resp(200, JSON, b'{"head": {}, "boolean": false}')) == ["boolean False, expected True"]
+    assert check(step, resp(200, "text/csv", b"true"))[0].startswith("content type 'text/csv'")
+    assert check(step, resp(500, JSON, b"{}"))[0].startswith("status 500")
+    xml = b'<sparql xmlns="http://www.w3.org/2005/sparql-results#"><head/><boolean>true</boolean></sparql>'
+    assert check(step, resp(200, XML, xml)) == []
+    table = Step("POST", "/sparql/", {}, b"SELECT", {"2xx"}, "tabular")
+    assert check(table, resp(200, JSON, b'{"head": {"vars": []}}')) != []
+
+
+@pytest.mark.e2e
+def test_accept_weighs_q_values_and_answers_406_when_nothing_fits(server):
+    q = {"query": "SELECT (1 AS ?one) {}"}
+    r = httpx.get(server + "/sparql", params=q, headers={"accept": f"{XML};q=0.1, {JSON}"})
+    assert r.headers["content-type"].startswith(JSON)
+    r = httpx.get(server + "/sparql", params=q, headers={"accept": "text/*;q=0.2, application/*;q=0.1"})
+    assert r.headers["content-type"].startswith("text/csv") and r.text.splitlines() == ["one", "1"]
+    r = httpx.get(server + "/sparql", params=q, headers={"accept": "text/html"})
+    assert r.status_code == 406 and "application/sparql-results+json" in r.json()["error"]
+    ask_csv = httpx.get(server + "/sparql", params={"query": "ASK {}"}, headers={"accept": "text/csv"})
+    assert ask_csv.status_code == 406
+    graph = httpx.get(server + "/sparql", params={"query": "CONSTRUCT { <urn:s> <urn:p> 1 } {}"},
+                      headers={"accept": "application/n-triples;q=0.5, text/turtle;q=0.4"})
+    assert graph.headers["content-type"].startswith("application/n-triples")
+
+
+@pytest.mark.e2e
+def test_the_dataset_comes_from_the_query_or_the_protocol_and_updates_see_the_union(server):
+    assert update(server, "DROP ALL ; INSERT DATA { GRAPH <urn:a> { <urn:x> <urn:p> 1 } "
+                          "GRAPH <urn:b> { <urn:y> <urn:p> 2 } }").status_code == 204
+    # the default graph is the union; FROM names the query's own; the protocol's replaces both
+    assert ask(server, "ASK { <urn:x> <urn:p> 1 . <urn:y> <urn:p> 2 }")
+    assert not ask(server, "ASK FROM <urn:a> { <urn:y> ?p ?o }")
+    assert ask(server, "ASK FROM <urn:a> { <urn:y> ?p ?o }", **{"default-graph-uri": "urn:b"})
+    # an update's WHERE matches what a query sees, and its own USING is kept
+    assert update(server, "INSERT { GRAPH <urn:c> { ?s <urn:seen> true } } WHERE { ?s <urn:p> ?o }").status_code == 204
+    assert ask(server, "ASK { GRAPH <urn:c> { <urn:x> <urn:seen> true . <urn:y> <urn:seen> true } }")
+    assert update(server, "INSERT { GRAPH <urn:d> { ?s <urn:seen> true } } USING <urn:b> "
+                          "WHERE { ?s <urn:p> ?o }").status_code == 204
+    assert not ask(server, "ASK { GRAPH <urn:d> { <urn:x> ?p ?o } }")
+    # a triple written to the default graph by one operation is matched by the next one's WHERE
+    assert update(server, "INSERT DATA { <urn:z> <urn:p> 3 } ; "
+                          "INSERT { GRAPH <urn:e> { ?s <urn:seen> true } } WHERE { ?s <urn:p> 3 }").status_code == 204
+    assert ask(server, "ASK { GRAPH <urn:e> { <urn:z> <urn:seen> true } }")
+    # DELETE WHERE over the union, with the protocol's dataset
+    assert update(server, "DELETE WHERE { GRAPH <urn:c> { ?s <urn:seen> ?v } }",
+                  **{"using-named-graph-uri": "urn:c"}).status_code == 204
+    assert not ask(server, "ASK { GRAPH <urn:c> { ?s ?p ?o } }")
+    # nothing of the copy that let the WHERE read the default graph is left
+    names = httpx.get(server + "/sparql", params={"query": "SELECT DISTINCT ?g { GRAPH ?g {} }"},
+                      headers={"accept": JSON}).json()["results"]["bindings"]
+    assert {b["g"]["value"] for b in names} == {f"urn:{g}" for g in "abcde"}
+
+
+@pytest.mark.e2e
+def test_requests_the_protocol_refuses(server):
+    assert update(server, "WITH <urn:a> DELETE { ?s ?p ?o } WHERE { ?s ?p ?o }",
+                  **{"using-graph-uri": "urn:b"}).status_code == 400
+    r = httpx.get(server + "/sparql", params=[("query", "ASK {}"), ("query", "ASK {}")])
+    assert r.status_code == 400 and "2 'query' parameters" in r.json()["error"]
+    r = httpx.post(server + "/sparql", content="ASK {}".encode("utf-16"),
+                   headers={"content-type": "application/sparql-query"})
+    assert r.status_code == 400 and "not UTF-8" in r.json()["error"]
+    r = httpx.post(server + "/sparql", content=b"ASK {}", headers={"content-type": "application/sparql-query; "
+                                                                                    "charset=latin1"})
+    assert r.status_code == 415 and "latin1" in r.json()["error"]
+    r = httpx.get(server + "/sparql", params={"query": "ASK {}", "default-graph-uri": "not an iri"})
+    assert r.status_code == 400 and "default-graph-uri" in r.json()["error"]
+    assert httpx.put(server + "/sparql", params={"query": "ASK {}"}).status_code == 405
+    assert httpx.get(server + "/update", params={"update": "CLEAR ALL"}).status_code == 405
+
+
+@pytest.mark.e2e
+def test_service_description_and_base_iri(server):
+    import rdflib
+
+    r = httpx.get(server + "/sparql", headers={"accept": "text/turtle"})
+    assert r.status_code == 200 and r.headers["content-type"].startswith("text/turtle")
+    g = rdflib.Graph().parse(data=r.text, format="turtle")
+    sd = rdflib.Namespace("http://www.w3.org/ns/sparql-service-description#")
+    service = next(g.subjects(rdflib.RDF.type, sd.Service))
+    assert str(g.value(service, sd.endpoint)) == server + "/sparql"
+    assert set(g.objects(service, sd.supportedLanguage)) == {sd.SPARQL11Query, sd.SPARQL11Update}
+    assert update(server, "INSERT DATA { GRAPH <urn:base> { <urn:s> <urn:p> <relative> } }").status_code == 204
+    assert ask(server, f"ASK {{ GRAPH <urn:base> {{ <urn:s> <urn:p> <{server}/relative> }} }}")
