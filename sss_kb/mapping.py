@@ -385,7 +385,7 @@ def map_site(objects: list[SiteObject], *, eps: float = EPS) -> MappedSite:
         node = f"<{o.iri}>"
         w.individual(node, S[CLASS_OF_AREA[o.area_class]])
         w.add(node, S.hasAreaClass, S[AREA_INDIVIDUAL[o.area_class]])
-        _geometry(w, node, o)
+        _geometry(w, node, o.points, o.bbox_min, o.bbox_max, o.centroid, o.footprint)
         w.add(node, S.latestObservation, f"<{o.latest}>")
         if o.height_loss is not None:
             w.add(node, S.heightLoss, _double(o.height_loss))
@@ -466,21 +466,45 @@ def _observation(w: _Writer, node, obj, scan, footprint: str, identity) -> None:
     w.add(node, HAS_FEATURE_OF_INTEREST, identity)
     w.add(node, S.extractedFrom, scan)
     w.add(identity, S.extractedFrom, scan)
-    _geometry(w, node, SiteObject(identity[1:-1], obj.area_class, obj.bbox_min, obj.bbox_max, obj.centroid,
-                                  obj.points, footprint, node[1:-1], ""))
+    _geometry(w, node, obj.points, obj.bbox_min, obj.bbox_max, obj.centroid, footprint)
 
 
-def _geometry(w: _Writer, node, o: SiteObject) -> None:
-    """Point count, box, centroid and footprint of an object or of one observation of it."""
-    w.add(node, S.pointCount, _count(o.points))
-    _box(w, node, o.bbox_min, o.bbox_max)
-    centroid = node[:-1] + "-centroid>"
-    _point(w, centroid, S.Point3D, o.centroid)
-    w.add(node, S.hasCentroid, centroid)
-    footprint = node[:-1] + "-footprint>"
-    w.individual(footprint, G.Geometry)
-    w.add(footprint, G.asWKT, literal(o.footprint, G.wktLiteral))
-    w.add(node, G.hasGeometry, footprint)
+def _geometry_template() -> str:
+    """The triples of :func:`_geometry` as one format string: ``{0}`` the node without its ">", ``{1}`` the
+    point count, ``{2}`` to ``{7}`` the box's bounds, ``{8}`` to ``{10}`` the centroid, ``{11}`` the WKT literal.
+    One ``str.format`` per object writes its 25 triples at a fraction of the cost of one call per triple."""
+    def typed(node: str, cls: str) -> list[str]:
+        return [f"{node} {RDF_TYPE} {NAMED_INDIVIDUAL}", f"{node} {RDF_TYPE} {cls}"]
+
+    def double(k: int) -> str:
+        return f'"{{{k}!r}}"^^{_DOUBLE}'
+
+    box, centroid, footprint = "{0}-bbox>", "{0}-centroid>", "{0}-footprint>"
+    lines = [f'{{0}}> {S.pointCount} "{{1}}"^^{_COUNT}']
+    lines += typed(box, S.BoundingBox)
+    lines += [f"{box} {p} {double(k)}" for k, p in enumerate((S.minX, S.minY, S.minZ, S.maxX, S.maxY, S.maxZ), 2)]
+    lines += [f"{{0}}> {S.hasBoundingBox} {box}"]
+    lines += typed(centroid, S.Point3D)
+    lines += [f"{centroid} {p} {double(k)}" for k, p in enumerate((S.x, S.y, S.z), 8)]
+    lines += [f"{{0}}> {S.hasCentroid} {centroid}"]
+    lines += typed(footprint, G.Geometry)
+    lines += [f"{footprint} {G.asWKT} {{11}}", f"{{0}}> {G.hasGeometry} {footprint}"]
+    return "\n".join(lines)
+
+
+_GEOMETRY = _geometry_template()
+_BOX_CLASS, _CENTROID_CLASS = S.BoundingBox[len(_SSS_CLASS):-1], S.Point3D[len(_SSS_CLASS):-1]
+
+
+def _geometry(w: _Writer, node, points: int, lo, hi, centroid, footprint: str) -> None:
+    """Point count, box, centroid and footprint (WKT text) of an object or of one observation of it."""
+    stem = node[:-1]
+    (x0, y0, z0), (x1, y1, z1), (cx, cy, cz) = lo, hi, centroid
+    w.lines.extend(_GEOMETRY.format(stem, int(points), float(x0), float(y0), float(z0), float(x1), float(y1),
+                                    float(z1), float(cx), float(cy), float(cz),
+                                    literal(footprint, G.wktLiteral)).split("\n"))
+    w.classes[stem[1:] + "-bbox"] = _BOX_CLASS
+    w.classes[stem[1:] + "-centroid"] = _CENTROID_CLASS
 
 
 def _scan(w: _Writer, scan, base: str, model, *, time: str, robot: str | None, scanner: str | None) -> None:

@@ -41,10 +41,12 @@ def test_every_object_is_observed_with_its_numbers_by_an_individual_of_its_class
     report = ingest_model(kb, small_model, time=TIME, robot="https://w3id.org/sss/data/ugv-1",
                           scanner="https://w3id.org/sss/data/scanner-1")
     assert report.counts["objects"] == small_model.counts()["objects"]
-    got = rows(kb, """SELECT ?obs ?o ?cls ?area ?n ?x0 ?z0 ?x1 ?z1 ?cx ?wkt ?scan WHERE {
+    got = rows(kb, """SELECT ?obs ?o ?cls ?area ?n ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 ?cx ?cy ?cz ?wkt ?scan WHERE {
         ?obs a sss:ObjectObservation ; sosa:hasFeatureOfInterest ?o ; sss:extractedFrom ?scan ; sss:pointCount ?n ;
-           sss:hasBoundingBox [ sss:minX ?x0 ; sss:minZ ?z0 ; sss:maxX ?x1 ; sss:maxZ ?z1 ] ;
-           sss:hasCentroid [ sss:x ?cx ] ; geo:hasGeometry [ a geo:Geometry ; geo:asWKT ?wkt ] .
+           sss:hasBoundingBox [ a sss:BoundingBox ; sss:minX ?x0 ; sss:minY ?y0 ; sss:minZ ?z0 ;
+                                sss:maxX ?x1 ; sss:maxY ?y1 ; sss:maxZ ?z1 ] ;
+           sss:hasCentroid [ a sss:Point3D ; sss:x ?cx ; sss:y ?cy ; sss:z ?cz ] ;
+           geo:hasGeometry [ a geo:Geometry ; geo:asWKT ?wkt ] .
         ?o a ?cls ; sss:hasAreaClass ?area ; sss:extractedFrom ?scan .
         ?scan a sss:Scan ; sss:scanTime ?t ; sss:scannedBy data:scanner-1 .
         data:ugv-1 sss:carriesScanner data:scanner-1 .
@@ -57,10 +59,10 @@ def test_every_object_is_observed_with_its_numbers_by_an_individual_of_its_class
         assert r[2].endswith("#" + CLASS_OF_AREA[obj.area_class])
         assert r[3].endswith("#" + AREA_INDIVIDUAL[obj.area_class])
         assert int(r[4]) == obj.points
-        assert [float(v) for v in r[5:9]] == [obj.bbox_min[0], obj.bbox_min[2], obj.bbox_max[0], obj.bbox_max[2]]
-        assert float(r[9]) == obj.centroid[0]
-        assert r[10].startswith(f"<{LOCAL_CRS}> POLYGON((")
-        assert r[11] == report.scan
+        assert [float(v) for v in r[5:11]] == [*obj.bbox_min, *obj.bbox_max]
+        assert [float(v) for v in r[11:14]] == list(obj.centroid)
+        assert r[14].startswith(f"<{LOCAL_CRS}> POLYGON((")
+        assert r[15] == report.scan
     # an individual is its observations together: a piece cut off by the segmentation lies inside its box
     site = rows(kb, """SELECT ?o ?n ?x0 ?x1 ?latest WHERE { GRAPH <https://w3id.org/sss/graph/site> {
         ?o sss:pointCount ?n ; sss:latestObservation ?latest ;
