@@ -11,6 +11,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = ROOT.parent / "shared" / "data"
 BIN = Path(sys.executable).parent
+TOKEN = "sss-test-token"   # the write token of the servers the tests start
+WRITE = {"authorization": f"Bearer {TOKEN}"}
 
 
 @pytest.fixture

@@ -4,7 +4,7 @@
 import httpx
 import pytest
 import rdflib
-from conftest import BIN, free_port, run_sss, start_server, stop_server
+from conftest import BIN, TOKEN, WRITE, free_port, run_sss, start_server, stop_server
 
 from sss_kb.demo import QUESTIONS
 from sss_kb.vocab import SPARQL_PREFIXES, VERSION_IRI
@@ -22,7 +22,8 @@ def server(tmp_path_factory):
     port = free_port()
     base = f"http://127.0.0.1:{port}"
     proc = start_server([str(BIN / "sss"), "--data", str(data), "serve", "--port", str(port),
-                         "--max-body-mb", "1", "--log-level", "warning"], base + "/health")
+                         "--max-body-mb", "1", "--log-level", "warning"], base + "/health",
+                        env={"SSS_TOKEN": TOKEN})
     yield base
     stop_server(proc)
 
@@ -83,17 +84,17 @@ def test_bad_requests_are_refused_with_a_reason(server):
 @pytest.mark.e2e
 def test_ingest_is_all_or_nothing_and_update_works(server):
     before = httpx.get(server + "/health").json()["quads"]
-    r = httpx.post(server + "/graphs", content=SCENE + "data:b10 a ", headers={"content-type": "text/turtle"})
+    r = httpx.post(server + "/graphs", content=SCENE + "data:b10 a ", headers={"content-type": "text/turtle", **WRITE})
     assert r.status_code == 400 and r.json()["error"].startswith("request body:4: syntax error")
     assert httpx.get(server + "/health").json()["quads"] == before
     r = httpx.post(server + "/graphs", params={"robot": "https://w3id.org/sss/data/uav-1"}, content=SCENE,
-                   headers={"content-type": "text/turtle"})
+                   headers={"content-type": "text/turtle", **WRITE})
     assert r.status_code == 201, r.text
     graph = r.json()["graph"]
     listed = httpx.get(server + "/graphs").json()
     assert graph in listed["graphs"]
     assert any(i["g"] == graph and i["robot"].endswith("uav-1") for i in listed["ingests"])
-    r = httpx.post(server + "/update", data={"update": SPARQL_PREFIXES +
+    r = httpx.post(server + "/update", headers=WRITE, data={"update": SPARQL_PREFIXES +
                    "DELETE { GRAPH ?g { data:b9 sss:isChecked false } } "
                    "INSERT { GRAPH ?g { data:b9 sss:isChecked true } } "
                    "WHERE { GRAPH ?g { data:b9 sss:isChecked false } }"})
@@ -101,7 +102,7 @@ def test_ingest_is_all_or_nothing_and_update_works(server):
     got = bindings(httpx.get(server + "/sparql", params={"query": SPARQL_PREFIXES +
                    "SELECT ?c WHERE { data:b9 sss:isChecked ?c }"}))
     assert got == [{"c": "true"}]
-    assert httpx.post(server + "/update", data={"update": "INSERT DATA {"}).status_code == 400
+    assert httpx.post(server + "/update", headers=WRITE, data={"update": "INSERT DATA {"}).status_code == 400
 
 
 @pytest.mark.e2e
@@ -131,14 +132,14 @@ def test_same_answers_as_a_real_oxigraph_server(server, oxigraph_server):
 @pytest.mark.e2e
 @pytest.mark.slow
 def test_consistency_endpoint_names_individuals(server):
-    r = httpx.post(server + "/update", data={"update": SPARQL_PREFIXES +
+    r = httpx.post(server + "/update", headers=WRITE, data={"update": SPARQL_PREFIXES +
                    "INSERT DATA { GRAPH <https://example.org/manual> { data:b9 sss:DC data:building-1 . "
                    "data:b9 sss:EC data:building-1 } }"})
     assert r.status_code == 204
     report = httpx.post(server + "/ontology/check", timeout=300).json()
     assert report["consistent"] is False
     assert {"https://w3id.org/sss/data/b9", "https://w3id.org/sss/data/building-1"} <= set(report["individuals"])
-    httpx.post(server + "/update", data={"update": "DROP GRAPH <https://example.org/manual>"})
+    httpx.post(server + "/update", headers=WRITE, data={"update": "DROP GRAPH <https://example.org/manual>"})
     assert httpx.post(server + "/ontology/check", timeout=300).json()["consistent"] is True
 
 
@@ -147,14 +148,14 @@ def test_rcc8_consistency_endpoint_names_the_conflicting_facts(server):
     conflict = (SPARQL_PREFIXES + "INSERT DATA { GRAPH <https://example.org/manual> { "
                 "data:area-a a sss:SpatialConcept . "
                 "data:building-2 sss:DC data:area-a . data:victim-1 sss:TPP data:area-a } }")
-    assert httpx.post(server + "/update", data={"update": conflict}).status_code == 204
+    assert httpx.post(server + "/update", headers=WRITE, data={"update": conflict}).status_code == 204
     doc = httpx.get(server + "/consistency", params={"hermit": "false"}, timeout=120).json()
     assert doc["ok"] is False and doc["hermit"]["consistent"] is None
     (c,) = doc["rcc8"]["conflicts"]
     assert set(c["individuals"]) == {"https://w3id.org/sss/data/" + x for x in ("victim-1", "building-2", "area-a")}
     assert {g["graph"] for f in c["facts"] for g in f["sources"]} >= {"https://example.org/manual"}
     assert httpx.get(server + "/consistency", params={"max_conflicts": 0}).status_code == 400
-    httpx.post(server + "/update", data={"update": "DROP GRAPH <https://example.org/manual>"})
+    httpx.post(server + "/update", headers=WRITE, data={"update": "DROP GRAPH <https://example.org/manual>"})
     assert httpx.get(server + "/consistency", params={"hermit": "false"}, timeout=120).json()["ok"] is True
 
 
@@ -165,7 +166,7 @@ def client():
 
     from sss_kb.api import create_app
 
-    return TestClient(create_app(max_query_chars=100))
+    return TestClient(create_app(max_query_chars=100, token=TOKEN), headers=WRITE)
 
 
 def test_every_error_answers_json_with_a_message(client):

@@ -319,10 +319,10 @@ def test_the_api_lists_and_runs_the_rules():
 
     from sss_kb.api import create_app
 
-    app = create_app()
+    app = create_app(token="t")
     nt, _ = rules_scene(12)
     app.state.kb.store.load(nt.encode(), format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(SCENE_GRAPH))
-    client = TestClient(app)
+    client = TestClient(app, headers={"authorization": "Bearer t"})
     listed = client.get("/rules").json()
     assert [r["label"] for r in listed] == [r.label for r in load_rules()]
     ran = client.post("/rules/run").json()

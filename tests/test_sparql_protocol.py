@@ -5,13 +5,15 @@ import os
 
 import httpx
 import pytest
-from conftest import BIN, ROOT, free_port, start_server, stop_server
+from conftest import BIN, ROOT, TOKEN, WRITE, free_port, start_server, stop_server
 from w3c_protocol import Step, check, is_update, read_manifest, run_test
 
 W3C = ROOT.parent / "shared" / "w3c-sparql-tests"
 MANIFEST = W3C / "protocol" / "manifest.ttl"
+GSP_MANIFEST = W3C / "graph-store-protocol" / "manifest.ttl"
 _missing = not MANIFEST.is_file()
 TESTS = {} if _missing else {t.name: t for t in read_manifest(MANIFEST)}
+GSP_TESTS = {} if _missing else {t.name: t for t in read_manifest(GSP_MANIFEST)}
 needs_w3c = pytest.mark.skipif(_missing and not os.environ.get("CI"),
                                reason="../shared/w3c-sparql-tests is not here (and this is not CI)")
 
@@ -24,14 +26,14 @@ def server(tmp_path_factory):
     port = free_port()
     base = f"http://127.0.0.1:{port}"
     proc = start_server([str(BIN / "sss"), "--data", str(tmp_path_factory.mktemp("kb")), "serve", "--port",
-                         str(port), "--log-level", "warning"], base + "/health")
+                         str(port), "--log-level", "warning"], base + "/health", env={"SSS_TOKEN": TOKEN})
     yield base
     stop_server(proc)
 
 
 def update(base, text, **params):
     r = httpx.post(base + "/update", params=params, content=text.encode(),
-                   headers={"content-type": "application/sparql-update"})
+                   headers={"content-type": "application/sparql-update", **WRITE})
     return r
 
 
@@ -42,18 +44,27 @@ def ask(base, text, **params):
 
 
 @needs_w3c
-def test_the_manifest_holds_all_34_tests_in_order():
+def test_the_manifests_hold_all_their_tests_in_order():
     assert len(TESTS) == 34
     assert list(TESTS)[0] == "query_post_form" and list(TESTS)[-1] == "bad_update_dataset_conflict"
     assert sum(is_update(t, s) for t in TESTS.values() for s in t.steps) == 14
+    assert len(GSP_TESTS) == 13 and list(GSP_TESTS)[0] == "put_get_repeat_direct"
 
 
 @needs_w3c
 @pytest.mark.e2e
 @pytest.mark.parametrize("name", list(TESTS) or ["manifest missing"])
 def test_w3c_protocol(server, name):
-    problems = run_test(server, TESTS[name])
+    problems = run_test(server, TESTS[name], headers=WRITE)
     assert not problems, f"{TESTS[name].label}: " + "; ".join(problems)
+
+
+@needs_w3c
+@pytest.mark.e2e
+@pytest.mark.parametrize("name", list(GSP_TESTS) or ["manifest missing"])
+def test_w3c_graph_store_protocol(server, name):
+    problems = run_test(server, GSP_TESTS[name], headers=WRITE)
+    assert not problems, f"{GSP_TESTS[name].label}: " + "; ".join(problems)
 
 
 def test_the_runner_refuses_wrong_answers():
@@ -148,3 +159,40 @@ def test_service_description_and_base_iri(server):
     assert set(g.objects(service, sd.supportedLanguage)) == {sd.SPARQL11Query, sd.SPARQL11Update}
     assert update(server, "INSERT DATA { GRAPH <urn:base> { <urn:s> <urn:p> <relative> } }").status_code == 204
     assert ask(server, f"ASK {{ GRAPH <urn:base> {{ <urn:s> <urn:p> <{server}/relative> }} }}")
+
+
+@pytest.mark.e2e
+def test_graph_store_writes_are_whole_guarded_and_named(server):
+    turtle = {"content-type": "text/turtle", **WRITE}
+    g = {"graph": "urn:sss:test:gsp"}
+    assert update(server, "DROP ALL").status_code == 204
+    assert httpx.put(server + "/store", params=g, content=b"<urn:s> <urn:p> 1 .", headers=turtle).status_code == 201
+    # a document that does not parse changes nothing, and says where it broke
+    r = httpx.put(server + "/store", params=g, content=b"<urn:s> <urn:p> 2 .\n<urn:s> <urn:p> .", headers=turtle)
+    assert r.status_code == 400 and r.json()["error"].startswith("request body:2: syntax error")
+    r = httpx.get(server + "/store", params=g, headers={"accept": "application/n-triples"})
+    one = '<urn:s> <urn:p> "1"^^<http://www.w3.org/2001/XMLSchema#integer> .'
+    assert r.status_code == 200 and r.text.strip() == one
+    # writes need the token; reads of a graph SSS keeps are open, its writes refused
+    r = httpx.put(server + "/store", params=g, content=b"<urn:s> <urn:p> 3 .", headers={"content-type": "text/turtle"})
+    assert r.status_code == 401
+    site = {"graph": "https://w3id.org/sss/graph/site"}
+    r = httpx.put(server + "/store", params=site, content=b"<urn:s> <urn:p> 3 .", headers=turtle)
+    assert r.status_code == 400 and "keeps itself" in r.json()["error"]
+    assert httpx.delete(server + "/store", params={"graph": "https://w3id.org/sss/graph/inferred"},
+                        headers=WRITE).status_code == 400
+    # the protocol's refusals
+    assert httpx.put(server + "/store", params=g, content=b"x", headers=WRITE).status_code == 415
+    assert httpx.put(server + "/store", params=g, content=b"x", headers={"content-type": "application/trig",
+                                                                        **WRITE}).status_code == 415
+    assert httpx.get(server + "/store", params={**g, "default": ""}).status_code == 400
+    assert httpx.get(server + "/store").status_code == 400
+    assert httpx.get(server + "/store", params=g, headers={"accept": "text/html"}).status_code == 406
+    head = httpx.head(server + "/store", params=g)
+    assert head.status_code == 200 and head.content == b"" and head.headers["content-type"].startswith("text/turtle")
+    # POST adds; DELETE drops, then 404
+    assert httpx.post(server + "/store", params=g, content=b"<urn:s> <urn:q> 2 .", headers=turtle).status_code == 204
+    assert ask(server, "ASK { GRAPH <urn:sss:test:gsp> { <urn:s> <urn:p> 1 ; <urn:q> 2 } }")
+    assert httpx.delete(server + "/store", params=g, headers=WRITE).status_code == 204
+    assert httpx.get(server + "/store", params=g).status_code == 404
+    assert httpx.delete(server + "/store", params=g, headers=WRITE).status_code == 404

@@ -4,17 +4,20 @@ from __future__ import annotations
 
 import os
 
-from fastapi import FastAPI
+from fastapi import Depends, FastAPI
+from fastapi.middleware.cors import CORSMiddleware
 
 from .. import __version__
 from ..store import KnowledgeBase
+from .auth import Tokens, require_read
 from .deps import Limits
 from .errors import install_error_handlers
-from .routers import ROUTERS
+from .routers import OPEN_ROUTERS, ROUTERS
 
 
 def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int = 64 * 1024 * 1024,
-               max_query_chars: int = 1_000_000) -> FastAPI:
+               max_query_chars: int = 1_000_000, token: str | None = None, read_token: str | None = None,
+               cors_origins: tuple[str, ...] = ()) -> FastAPI:
     """The FastAPI app over the knowledge base in ``data_dir``, with the current ontology loaded.
 
     Parameters
@@ -25,6 +28,12 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
         Largest request body accepted, in bytes (larger ones get 413).
     max_query_chars : int, optional
         Longest SPARQL query or update accepted, in characters (longer ones get 413).
+    token : str, optional
+        The bearer token writes need; without one the server is read-only (:mod:`sss_kb.api.auth`).
+    read_token : str, optional
+        The bearer token reads need (the write token reads too); reads are open without one.
+    cors_origins : tuple of str, optional
+        Origins whose pages may call the API from a browser; none by default.
 
     Returns
     -------
@@ -47,7 +56,13 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
                   description="SPARQL 1.1 Protocol and REST access to the Semantic Support System for USAR.")
     app.state.kb = kb
     app.state.limits = Limits(max_body_bytes=max_body_bytes, max_query_chars=max_query_chars)
+    app.state.tokens = Tokens(write=token or None, read=read_token or None)
     install_error_handlers(app)
-    for router in ROUTERS:
+    for router in OPEN_ROUTERS:
         app.include_router(router)
+    for router in ROUTERS:
+        app.include_router(router, dependencies=[Depends(require_read)])
+    if cors_origins:
+        app.add_middleware(CORSMiddleware, allow_origins=list(cors_origins), allow_methods=["GET", "POST"],
+                           allow_headers=["Authorization", "Content-Type", "Accept"])
     return app

@@ -8,6 +8,8 @@ with a :class:`Problem`. Each route lists the codes it may answer with
 
 from __future__ import annotations
 
+import logging
+
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
@@ -16,9 +18,14 @@ from starlette.exceptions import HTTPException
 
 from ..store import KnowledgeBaseError
 
+_log = logging.getLogger("sss.api")
+
 _DESCRIPTIONS = {
     400: "Bad request: a malformed query, update or document, or a parameter out of range",
     413: "The request or the work it asks for is larger than the server's limit",
+    401: "A token is needed: send 'Authorization: Bearer <token>'",
+    403: "The token is wrong, or the server is read-only (started without a write token)",
+    404: "No such graph in the store",
     406: "None of the media types the Accept header names is one this answer can take",
     415: "The request body's media type (or charset) is not one this endpoint reads",
     422: "A parameter that is not of its declared type",
@@ -65,8 +72,15 @@ async def _kb_error(request: Request, exc: KnowledgeBaseError) -> JSONResponse:
     return problem(400, str(exc))
 
 
+async def _internal_error(request: Request, exc: Exception) -> JSONResponse:
+    # the traceback goes to the server's log, never to the client
+    _log.error("%s %s failed", request.method, request.url.path, exc_info=exc)
+    return problem(500, "internal server error; the server's log has the details")
+
+
 def install_error_handlers(app: FastAPI) -> None:
-    """Make every error of ``app`` answer as a :class:`Problem`."""
+    """Make every error of ``app`` answer as a :class:`Problem`, a bug's too (500, without its traceback)."""
+    app.add_exception_handler(Exception, _internal_error)
     app.add_exception_handler(HTTPException, _http_error)
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(KnowledgeBaseError, _kb_error)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import sys
+
 
 def cmd_serve(args) -> int:
     import uvicorn
@@ -9,7 +12,13 @@ def cmd_serve(args) -> int:
     from ..api import create_app
     from ..store import data_dir_from_env
 
-    app = create_app(data_dir_from_env(args.data), max_body_bytes=args.max_body_mb * 1024 * 1024)
+    app = create_app(data_dir_from_env(args.data), max_body_bytes=args.max_body_mb * 1024 * 1024,
+                     token=args.token or os.environ.get("SSS_TOKEN"),
+                     read_token=args.read_token or os.environ.get("SSS_READ_TOKEN"),
+                     cors_origins=tuple(args.cors_origin or ()))
+    if app.state.tokens.write is None:
+        print("sss serve: no write token (--token or SSS_TOKEN): the knowledge base is read-only over HTTP",
+              file=sys.stderr)
     uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level)
     return 0
 
@@ -20,4 +29,10 @@ def register(sub) -> None:
     s.add_argument("--port", type=int, default=8000)
     s.add_argument("--max-body-mb", type=int, default=64, help="largest request body accepted, in MiB")
     s.add_argument("--log-level", default="info")
+    s.add_argument("--token", help="bearer token that writes need (default $SSS_TOKEN; without one the server is "
+                                   "read-only); prefer the variable, which other users cannot see in ps")
+    s.add_argument("--read-token", help="bearer token that reads need too (default $SSS_READ_TOKEN; reads are "
+                                        "open without one)")
+    s.add_argument("--cors-origin", action="append", metavar="ORIGIN",
+                   help="an origin whose web pages may call the API (repeat for more; none by default)")
     s.set_defaults(func=cmd_serve)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pyoxigraph as ox
 
+from ..formats import rdf_format
 from ..vocab import (
     INFERRED_GRAPH,
     INFERRED_PROVENANCE_GRAPH,
@@ -24,7 +25,7 @@ from ..vocab import (
 )
 from .errors import KnowledgeBaseError, LoadError, QueryError
 from .provenance import now, provenance_quads
-from .rdf_files import parse_rdf_file, rdf_format_for
+from .rdf_files import parse_rdf_data, parse_rdf_file, rdf_format_for
 from .sparql_text import SparqlTextError, named_graph_iris, names_dataset, operations, rewrite_where, with_dataset
 
 _OWL_VERSION_IRI = ox.NamedNode("http://www.w3.org/2002/07/owl#versionIRI")
@@ -32,6 +33,7 @@ _OWL_IMPORTS = ox.NamedNode("http://www.w3.org/2002/07/owl#imports")
 # which staged graph replaces which graph, written in the transaction that commits an ingest
 _STAGED = ox.NamedNode(STAGING_GRAPH_BASE + "manifest")
 _REPLACES = ox.NamedNode(STAGING_GRAPH_BASE + "replaces")
+_DEFAULT_TARGET = STAGING_GRAPH_BASE + "default-graph"   # what the manifest names the default graph
 
 
 @dataclass
@@ -293,8 +295,10 @@ class KnowledgeBase:
         """
         staged = {name: f"{STAGING_GRAPH_BASE}{uuid.uuid4().hex}" for name in drop}
         blocks = [(staged.get(name, name), lines) for name, lines in by_graph.items() if lines]
-        blocks += [(_STAGED.value, [f"<{stage}> {_REPLACES} <{name}>" for name, stage in staged.items()])]
-        body = "\n".join(f"GRAPH <{name}> {{\n" + " .\n".join(lines) + " .\n}" for name, lines in blocks if lines)
+        blocks += [(_STAGED.value, [f"<{stage}> {_REPLACES} <{name or _DEFAULT_TARGET}>"
+                                    for name, stage in staged.items()])]
+        body = "\n".join((f"GRAPH <{name}> {{\n" if name else "{\n") + " .\n".join(lines) + " .\n}"
+                         for name, lines in blocks if lines)
         self.store.load(body.encode("utf-8"), format=ox.RdfFormat.TRIG, lenient=True)
         if staged:
             self._publish_staged()
@@ -306,11 +310,86 @@ class KnowledgeBase:
         ops = []
         for q in self.store.quads_for_pattern(None, _REPLACES, None, _STAGED):
             stage, target = q.subject.value, q.object.value
-            ops.append(f"DROP SILENT GRAPH <{target}>")
+            into = "DEFAULT" if target == _DEFAULT_TARGET else f"<{target}>"
+            ops.append(f"DROP SILENT GRAPH {into}" if into != "DEFAULT" else "CLEAR SILENT DEFAULT")
             if self.store.contains_named_graph(ox.NamedNode(stage)):   # none when the graph's new content is empty
-                ops.append(f"MOVE <{stage}> TO <{target}>")
+                ops.append(f"MOVE <{stage}> TO {into}")
         ops.append(f"DROP GRAPH <{_STAGED.value}>")
         self.store.update(" ;\n".join(ops))
+
+    # -- the Graph Store Protocol: one graph at a time, None for the default graph ----------------------
+    def has_graph(self, graph: str | None) -> bool:
+        """Whether the named graph exists (it may be empty); the default graph always does."""
+        return graph is None or self.store.contains_named_graph(ox.NamedNode(graph))
+
+    def graph_document(self, graph: str | None, fmt: str) -> bytes:
+        """One graph (the default graph when None) as an RDF document in the triple format ``fmt``."""
+        source = ox.DefaultGraph() if graph is None else ox.NamedNode(graph)
+        return self.store.dump(format=rdf_format(fmt).oxigraph, from_graph=source) or b""
+
+    def put_graph(self, graph: str | None, data: bytes, fmt: str, *, base_iri: str | None = None) -> bool:
+        """Make a graph (the default graph when None) hold exactly the document, in one transaction.
+
+        Returns
+        -------
+        created : bool
+            The named graph did not exist before.
+
+        Raises
+        ------
+        LoadError
+            The document does not parse; nothing was changed.
+        KnowledgeBaseError
+            The graph is one SSS keeps itself (the ontology, the site, the inferred facts).
+        """
+        self._check_writable(graph)
+        quads = parse_rdf_data(data, fmt, graph=graph, base_iri=base_iri)
+        created = not self.has_graph(graph)
+        if not quads:
+            target = "DEFAULT" if graph is None else f"<{graph}>"
+            self.store.update("CLEAR SILENT DEFAULT" if graph is None else
+                              f"DROP SILENT GRAPH {target} ;\nCREATE GRAPH {target}")
+        else:
+            self._commit({graph or "": _lines(quads)}, [] if created else [graph or ""])
+        return created
+
+    def post_graph(self, graph: str | None, documents: list[tuple[bytes, str]], *,
+                   base_iri: str | None = None) -> bool:
+        """Add the triples of the documents (each ``(data, fmt)``) to a graph, in one transaction.
+
+        Returns
+        -------
+        created : bool
+            The named graph did not exist before.
+        """
+        self._check_writable(graph)
+        quads = [q for data, fmt in documents for q in parse_rdf_data(data, fmt, graph=graph, base_iri=base_iri)]
+        created = not self.has_graph(graph)
+        if quads:
+            self.store.extend(quads)   # atomic in Oxigraph
+        elif created:
+            self.store.update(f"CREATE GRAPH <{graph}>")
+        return created
+
+    def delete_graph(self, graph: str | None) -> bool:
+        """Drop a named graph, or empty the default graph (None); False when the named graph did not exist."""
+        self._check_writable(graph)
+        if not self.has_graph(graph):
+            return False
+        self.store.update("CLEAR DEFAULT" if graph is None else f"DROP GRAPH <{graph}>")
+        return True
+
+    def _check_writable(self, graph: str | None) -> None:
+        if graph is None:
+            return
+        if graph in (ONTOLOGY_GRAPH, INFERRED_GRAPH, SITE_GRAPH) or graph.startswith(
+                (INFERRED_GRAPH + "/", STAGING_GRAPH_BASE)):
+            raise KnowledgeBaseError(f"<{graph}> is a graph SSS keeps itself; write it with sss ontology, "
+                                     "sss ingest or sss rules run")
+        try:
+            ox.NamedNode(graph)
+        except ValueError as exc:
+            raise KnowledgeBaseError(f"graph name {graph!r} is not an absolute IRI: {exc}") from None
 
     def holds_data(self, graph: str) -> bool:
         """Whether the named graph holds any triple (without counting them all)."""

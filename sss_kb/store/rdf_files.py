@@ -83,22 +83,70 @@ def parse_rdf_file(path: str | os.PathLike, fmt: str | None = None, graph: str |
     if not path.is_file():
         raise LoadError(f"{path}: no such file")
     syntax = rdf_format_for(path, fmt)
-    rdf_format = syntax.oxigraph
-    target = ox.NamedNode(graph) if graph else ox.DefaultGraph()
-    if rdf_format == ox.RdfFormat.RDF_XML:
+    if syntax.oxigraph == ox.RdfFormat.RDF_XML:
         _check_well_formed_xml(path)
+    with path.open("rb") as f:
+        return _parse(f, str(path), syntax, graph, path.resolve().as_uri())
+
+
+def parse_rdf_data(data: bytes, fmt: str, *, name: str = "request body", graph: str | None = None,
+                   base_iri: str | None = None) -> list[ox.Quad]:
+    """Parse an RDF document held in memory (an HTTP body), as :func:`parse_rdf_file` parses a file.
+
+    Parameters
+    ----------
+    data : bytes
+        The document.
+    fmt : str
+        Its format's name (:mod:`sss_kb.formats`).
+    name : str, optional
+        What an error message calls the document.
+    graph : str, optional
+        The graph IRI that triples are put in; default graph when None.
+    base_iri : str, optional
+        The IRI relative IRIs resolve against.
+
+    Examples
+    --------
+    >>> parse_rdf_data(b"<a> <urn:p> 1 .", "ttl", base_iri="http://h/store/x")[0].subject.value
+    'http://h/store/a'
+    >>> try:
+    ...     parse_rdf_data(b"<urn:s> <urn:p> .", "ttl")
+    ... except LoadError as exc:
+    ...     print(exc)
+    request body:1: syntax error: Parser error at line 1 column 17: . is not a valid RDF object; nothing was loaded
+    """
+    import io
+
+    syntax = formats.rdf_format(fmt)
+    if syntax.oxigraph == ox.RdfFormat.RDF_XML:
+        _check_well_formed_xml_data(data, name)
+    return _parse(io.BytesIO(data), name, syntax, graph, base_iri)
+
+
+def _parse(readable, name: str, syntax, graph: str | None, base_iri: str | None) -> list[ox.Quad]:
+    target = ox.NamedNode(graph) if graph else ox.DefaultGraph()
     try:
-        with path.open("rb") as f:
-            quads = [q if syntax.quads else ox.Quad(q.subject, q.predicate, q.object, target)
-                     for q in ox.parse(f, format=rdf_format, base_iri=path.resolve().as_uri())]
+        return [q if syntax.quads else ox.Quad(q.subject, q.predicate, q.object, target)
+                for q in ox.parse(readable, format=syntax.oxigraph, base_iri=base_iri)]
     except SyntaxError as exc:
         line = getattr(exc, "lineno", None)
-        where = f"{path}:{line}" if line else str(path)
+        where = f"{name}:{line}" if line else name
         msg = exc.msg if hasattr(exc, "msg") else exc
         raise LoadError(f"{where}: syntax error: {msg}; nothing was loaded") from exc
     except (ValueError, UnicodeDecodeError) as exc:
-        raise LoadError(f"{path}: cannot parse as {rdf_format.name}: {exc}; nothing was loaded") from exc
-    return quads
+        raise LoadError(f"{name}: cannot parse as {syntax.oxigraph.name}: {exc}; nothing was loaded") from exc
+
+
+def _check_well_formed_xml_data(data: bytes, name: str) -> None:
+    import xml.parsers.expat
+
+    parser = xml.parsers.expat.ParserCreate()
+    try:
+        parser.Parse(data, True)
+    except xml.parsers.expat.ExpatError as exc:
+        raise LoadError(f"{name}:{exc.lineno}: malformed XML: {xml.parsers.expat.errors.messages[exc.code]}; "
+                        "nothing was loaded") from None
 
 
 def _check_well_formed_xml(path: Path) -> None:

@@ -268,3 +268,31 @@ def named_graph_iris(update: str) -> set[str]:
                 if prefix in prefixes:
                     found.add(prefixes[prefix] + local)
     return found
+
+
+_FETCHING = re.compile(r"\b(SERVICE|LOAD)\b", re.IGNORECASE)
+
+
+def fetching_keyword(text: str) -> str | None:
+    """The keyword by which a query or update would make the server fetch a URL it is given: SERVICE (a
+    federated query) or LOAD (an update that reads a document from the web); None when there is none.
+
+    Text too broken to lex is judged by the words alone, so that nothing the engine might still read
+    slips through.
+
+    Examples
+    --------
+    >>> fetching_keyword("SELECT * { SERVICE <http://127.0.0.1:9/x> { ?s ?p ?o } }")
+    'SERVICE'
+    >>> fetching_keyword("LOAD <http://example.org/a.ttl>"), fetching_keyword('ASK { ?s ?p "LOAD" }')
+    ('LOAD', None)
+    """
+    try:
+        toks = tokens(text)
+    except SparqlTextError:
+        found = _FETCHING.search(text)
+        return found.group(1).upper() if found else None
+    for t in toks:
+        if t.keyword == "SERVICE" or (t.keyword == "LOAD" and t.depth == 0):
+            return t.keyword
+    return None

@@ -1,8 +1,9 @@
-"""One ``APIRouter`` per resource of the API; :data:`ROUTERS` lists them in the order the app includes them."""
+"""One ``APIRouter`` per resource of the API; :data:`OPEN_ROUTERS` and :data:`ROUTERS` (behind the read token)
+list them in the order the app includes them."""
 
-from . import consistency, export, graphs, health, ontology, rules, sparql
+from . import consistency, export, graphs, health, ontology, rules, sparql, store
 
-ROUTERS = (health.router, sparql.router, graphs.router, export.router, ontology.router, consistency.router,
-           rules.router)
+OPEN_ROUTERS = (health.router,)   # answers without a token, for monitors
+ROUTERS = (sparql.router, store.router, graphs.router, export.router, ontology.router, consistency.router, rules.router)
 
-__all__ = ["ROUTERS"]
+__all__ = ["OPEN_ROUTERS", "ROUTERS"]

@@ -7,6 +7,7 @@ from starlette.concurrency import run_in_threadpool
 
 from ...formats import is_rdf_name, rdf_format_for_media_type, rdf_formats
 from ...store import KnowledgeBase
+from ..auth import require_write
 from ..bodies import content_type, read_body
 from ..deps import Limits, get_kb, get_limits
 from ..errors import problems
@@ -33,7 +34,8 @@ def _upload_format(format: str | None, ctype: str) -> str:
     return fmt
 
 
-@router.post("/graphs", status_code=201, response_model=Ingested, responses=problems(400, 413, 415, 422),
+@router.post("/graphs", status_code=201, response_model=Ingested, dependencies=[Depends(require_write)],
+             responses=problems(400, 401, 403, 413, 415, 422),
              openapi_extra={"requestBody": {"required": True,
                                             "content": {m: {"schema": {"type": "string"}} for m in UPLOAD_TYPES}}})
 async def ingest(request: Request, graph: str | None = None, format: str | None = None, robot: str | None = None,

@@ -7,7 +7,9 @@ from fastapi import APIRouter, Depends
 from starlette.concurrency import run_in_threadpool
 
 from ...store import KnowledgeBase
+from ..auth import require_write
 from ..deps import get_kb
+from ..errors import problems
 from ..models import RuleInfo, RulesRun, Validation
 
 router = APIRouter(tags=["rules"])
@@ -21,7 +23,8 @@ def rules() -> list[RuleInfo]:
     return [RuleInfo(iri=r.iri, label=r.label, order=r.order, targets=list(r.targets)) for r in load_rules()]
 
 
-@router.post("/rules/run", response_model=RulesRun)
+@router.post("/rules/run", response_model=RulesRun, dependencies=[Depends(require_write)],
+             responses=problems(401, 403))
 async def run(kb: KnowledgeBase = Depends(get_kb)) -> RulesRun:
     """Run the rules to their fixpoint; the inferred graph and its provenance are replaced in one transaction."""
     from ...rules import run_rules

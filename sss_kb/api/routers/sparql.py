@@ -4,7 +4,8 @@ As the Recommendation says: a query by GET, by a POSTed form or by a POSTed ``ap
 body; an update by a form or an ``application/sparql-update`` body. The dataset parameters
 (``default-graph-uri``, ``named-graph-uri``; ``using-graph-uri``, ``using-named-graph-uri``) replace
 the request's own dataset, and an update that names both is refused. Relative IRIs resolve against
-the endpoint's URL. Answers are negotiated from the Accept header with its q-values: SELECT results
+the endpoint's URL. SERVICE and LOAD are refused (400): they would make the server fetch any URL a
+request names. Answers are negotiated from the Accept header with its q-values: SELECT results
 as SPARQL JSON, XML, CSV or TSV, ASK results as JSON or XML, CONSTRUCT and DESCRIBE graphs as
 Turtle, N-Triples, RDF/XML or JSON-LD, and 406 when none of them is acceptable. GET ``/sparql``
 without a query answers the service description.
@@ -33,6 +34,8 @@ from ...formats import (
 )
 from ...results import serialize_result
 from ...store import KnowledgeBase
+from ...store.sparql_text import fetching_keyword
+from ..auth import require_write
 from ..bodies import checked_request, content_type, read_body, request_body_doc
 from ..deps import Limits, get_kb, get_limits
 from ..errors import problem, problems
@@ -85,11 +88,17 @@ def answer(kb: KnowledgeBase, query: str, accept: str, dataset: dict[str, list[s
 
 
 def _one(params: list[tuple[str, str]], name: str, limits: Limits) -> str:
-    """The request's one ``name`` parameter: 400 when it is missing or given twice."""
+    """The request's one ``name`` parameter: 400 when it is missing or given twice, or when it would make
+    the server fetch a URL (SERVICE, LOAD)."""
     values = [v for k, v in params if k == name]
     if len(values) > 1:
         raise HTTPException(400, f"{len(values)} '{name}' parameters: the protocol takes exactly one")
-    return checked_request(values[0] if values else None, name, limits)
+    text = checked_request(values[0] if values else None, name, limits)
+    keyword = fetching_keyword(text)
+    if keyword:
+        raise HTTPException(400, f"{keyword} is refused: this server does not fetch URLs a request names "
+                                 "(load documents with POST /graphs instead)")
+    return text
 
 
 def _lists(params: list[tuple[str, str]], names: tuple[str, ...]) -> dict[str, list[str]]:
@@ -156,9 +165,9 @@ async def query_post(request: Request, kb: KnowledgeBase = Depends(get_kb),
                                    _endpoint(request, "/sparql"))
 
 
-@router.post("/update", status_code=204, response_class=Response,
+@router.post("/update", status_code=204, response_class=Response, dependencies=[Depends(require_write)],
              responses={204: {"description": "The update was applied, as one transaction"},
-                        **problems(400, 413, 415)},
+                        **problems(400, 401, 403, 413, 415)},
              openapi_extra={"requestBody": request_body_doc("update", SPARQL_UPDATE_TYPE)})
 async def update(request: Request, kb: KnowledgeBase = Depends(get_kb),
                  limits: Limits = Depends(get_limits)) -> Response:
