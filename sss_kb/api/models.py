@@ -148,3 +148,89 @@ class Validation(BaseModel):
 
     conforms: bool
     violations: list[ShapeViolation]
+
+
+class SiteObject(BaseModel):
+    """An object of the site: its kind (area class), box, centroid and footprint (WKT, CRS IRI first), and what
+    is known of its damage, victims and check; None where nothing is known."""
+
+    iri: str
+    id: str | None
+    kind: str
+    label: str | None
+    bbox_min: list[float]
+    bbox_max: list[float]
+    centroid: list[float] | None
+    footprint: str | None
+    points: int | None
+    damage: str | None
+    estimated_damage: str | None
+    victim_probability: str | None
+    checked: bool | None
+
+
+class SiteObjects(BaseModel):
+    count: int
+    objects: list[SiteObject]
+
+
+class ObjectFact(BaseModel):
+    predicate: str
+    object: str
+    graph: str | None
+
+
+class ObjectRelation(BaseModel):
+    relation: str
+    object: str
+    graph: str | None = None
+
+
+class Observation(BaseModel):
+    observation: str
+    scan: str
+    time: str | None
+    scanner: str | None
+    robot: str | None
+
+
+class InferredFact(BaseModel):
+    predicate: str
+    object: str
+    rule: str
+    why: str | None
+
+
+class ObjectDetail(BaseModel):
+    """One object: every fact about it with its graph, its RCC8 relations, the scans that observed it and the
+    rules that inferred facts about it."""
+
+    iri: str
+    id: str | None
+    facts: list[ObjectFact]
+    relations: list[ObjectRelation]
+    observations: list[Observation]
+    inferred: list[InferredFact]
+
+
+class SpaceCellAt(BaseModel):
+    cell: str
+    status: str
+    scan: str | None
+    time: str | None
+    bbox_min: list[float]
+    bbox_max: list[float]
+
+
+class RobotBox(BaseModel):
+    bbox_min: list[float]
+    bbox_max: list[float]
+
+
+class SpaceAt(BaseModel):
+    """The space cells that hold a point (latest scan first), and the relations of a robot box placed there."""
+
+    point: list[float]
+    cells: list[SpaceCellAt]
+    robot_box: RobotBox | None = None
+    relations: list[ObjectRelation] | None = None

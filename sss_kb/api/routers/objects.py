@@ -1,0 +1,97 @@
+"""REST views of the site for other USAR tools: ``/objects`` (filtered), ``/objects/{id}`` (facts,
+relations, provenance), ``/objects.geojson`` (footprints for a GIS), ``/relations`` and ``/space``.
+Each is one call of :mod:`sss_kb.objects`."""
+
+from __future__ import annotations
+
+import re
+
+from fastapi import APIRouter, Depends, HTTPException, Query, Response
+from starlette.concurrency import run_in_threadpool
+
+from ... import objects
+from ...store import KnowledgeBase
+from ...vocab import DATA
+from ..deps import get_kb
+from ..errors import problems
+from ..models import ObjectDetail, ObjectRelation, SiteObjects, SpaceAt
+
+router = APIRouter(tags=["objects"])
+
+_ID = re.compile(r"[A-Za-z0-9._~-]+(/[A-Za-z0-9._~-]+)*")
+
+
+def _numbers(text: str | None, n: int, name: str) -> tuple[float, ...] | None:
+    if text is None:
+        return None
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != n:
+        raise HTTPException(400, f"{name} must be {n} numbers separated by commas, not {text!r}")
+    return values
+
+
+def _filters(area, bbox, damage, victim, limit) -> dict:
+    return {"area": area, "bbox": _numbers(bbox, 4, "bbox"), "damage": damage, "victim": victim, "limit": limit}
+
+
+_AREA = Query(None, description="ground, building, vegetation or other")
+_BBOX = Query(None, description="min x,min y,max x,max y: objects whose box overlaps it", examples=["0,0,50,50"])
+_DAMAGE = Query(None, description="a damage level: NoDamage, LightDamage, MediumDamage, HeavyDamage, Collapsed")
+_VICTIM = Query(None, description="a victim probability: HighVictimProbability, MediumVictimProbability, "
+                                  "LowVictimProbability, NoVictims")
+_LIMIT = Query(10_000, ge=1, le=objects.MAX_OBJECTS)
+
+
+@router.get("/objects", response_model=SiteObjects, responses=problems(400, 422))
+async def list_objects(area: str | None = _AREA, bbox: str | None = _BBOX, damage: str | None = _DAMAGE,
+                       victim: str | None = _VICTIM, limit: int = _LIMIT,
+                       kb: KnowledgeBase = Depends(get_kb)) -> SiteObjects:
+    """The site's objects, filtered by area class, box, damage level and victim probability."""
+    found = await run_in_threadpool(objects.list_objects, kb, **_filters(area, bbox, damage, victim, limit))
+    return SiteObjects(count=len(found), objects=found)
+
+
+@router.get("/objects.geojson", response_class=Response, responses={
+    200: {"description": "A GeoJSON FeatureCollection of footprints", "content": {"application/geo+json": {}}},
+    **problems(400, 422)})
+async def objects_geojson(area: str | None = _AREA, bbox: str | None = _BBOX, damage: str | None = _DAMAGE,
+                          victim: str | None = _VICTIM, limit: int = _LIMIT,
+                          kb: KnowledgeBase = Depends(get_kb)) -> Response:
+    """The objects' footprints as GeoJSON: WGS 84 when the scan has a CRS, else the local frame in metres."""
+    import json
+
+    doc = await run_in_threadpool(objects.objects_geojson, kb, **_filters(area, bbox, damage, victim, limit))
+    return Response(json.dumps(doc), media_type="application/geo+json")
+
+
+@router.get("/objects/{id:path}", response_model=ObjectDetail, responses=problems(400, 404, 422))
+async def object_detail(id: str, kb: KnowledgeBase = Depends(get_kb)) -> ObjectDetail:
+    """One object by its id (its IRI after ``https://w3id.org/sss/data/``): every fact about it with its
+    graph, its RCC8 relations, the scans that observed it and the rules that inferred facts about it."""
+    if not _ID.fullmatch(id) or any(part in (".", "..") for part in id.split("/")):
+        raise HTTPException(400, f"{id!r} is not an object id: letters, digits, '._~-' and '/' between them")
+    found = await run_in_threadpool(objects.object_detail, kb, f"{DATA}{id}")
+    if found is None:
+        raise HTTPException(404, f"nothing is known of <{DATA}{id}>")
+    return ObjectDetail.model_validate(found)
+
+
+@router.get("/relations", response_model=list[ObjectRelation], responses=problems(400, 422))
+async def relations(subject: str = Query(..., description="the IRI of an object, cell or robot"),
+                    kb: KnowledgeBase = Depends(get_kb)) -> list[ObjectRelation]:
+    """The stored RCC8 relations of ``subject``, with their graphs; DC is implied where none is stored."""
+    return [ObjectRelation(**r) for r in await run_in_threadpool(objects.relations_of, kb, subject)]
+
+
+@router.get("/space", response_model=SpaceAt, responses=problems(400, 422))
+async def space(x: float, y: float, z: float,
+                size: str | None = Query(None, description="length,width,height in metres of a robot box standing "
+                                                           "on the point", examples=["0.8,0.6,0.5"]),
+                kb: KnowledgeBase = Depends(get_kb)) -> SpaceAt:
+    """The status of the space cells at the point (one per scan that saw it, latest first), and the RCC8
+    relations of a robot box of ``size`` placed there."""
+    found = await run_in_threadpool(objects.space_at, kb, x, y, z, size=_numbers(size, 3, "size"))
+    return SpaceAt.model_validate(found)

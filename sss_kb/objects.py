@@ -1,0 +1,337 @@
+"""The site's objects as other USAR tools read them: listed and filtered, one with its facts, relations
+and provenance, all as GeoJSON, and the space at a point.
+
+Each function reads the knowledge base with SPARQL over the union of its graphs and returns plain
+dicts, which the REST API (``/objects``, ``/objects.geojson``, ``/relations``, ``/space``) serves as
+JSON. An object is an individual of an area class (``sss:Ground``, ``sss:Building``,
+``sss:Vegetation``, ``sss:OtherObject`` or a subclass) with a bounding box; a building's damage is
+the stated or inferred ``sss:hasDamageLevel`` beside the scan's ``sss:estimatedDamageLevel``, and
+its victim probability the rules' ``sss:victimProbability``.
+
+Examples
+--------
+>>> from sss_kb.demo import load_demo_scene
+>>> from sss_kb.store import KnowledgeBase
+>>> kb = KnowledgeBase()
+>>> _ = load_demo_scene(kb)
+>>> [o["id"] for o in list_objects(kb, area="building", damage="Collapsed")]
+['building-2']
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+from .qstrr.relations import NAMES
+from .spatial_relations import EPS, Region, region_relations
+from .store import KnowledgeBase, KnowledgeBaseError
+from .vocab import DATA, INFERRED_PROVENANCE_GRAPH, SPARQL_PREFIXES, SSS, STAGING_GRAPH_BASE
+
+AREA_CLASSES = {"ground": "Ground", "building": "Building", "vegetation": "Vegetation", "other": "OtherObject"}
+DAMAGE_LEVELS = ("NoDamage", "LightDamage", "MediumDamage", "HeavyDamage", "Collapsed")
+VICTIM_PROBABILITIES = ("HighVictimProbability", "MediumVictimProbability", "LowVictimProbability", "NoVictims")
+MAX_OBJECTS = 100_000
+LOCAL_CRS = "https://w3id.org/sss/crs/local"
+OGC_EPSG = "http://www.opengis.net/def/crs/EPSG/0/"
+WGS84 = "http://www.opengis.net/def/crs/OGC/1.3/CRS84"
+_SSS = str(SSS)
+
+_OBJECTS = """
+SELECT ?o ?kind ?label ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 ?cx ?cy ?cz ?wkt ?points ?damage ?estimated ?victim ?checked
+WHERE {
+  { SELECT DISTINCT ?o ?kind WHERE {
+      VALUES (?kind ?area) { %(areas)s }
+      ?cls rdfs:subClassOf* ?area . ?o a ?cls .
+  } }
+  ?o sss:hasBoundingBox [ sss:minX ?x0 ; sss:minY ?y0 ; sss:minZ ?z0 ; sss:maxX ?x1 ; sss:maxY ?y1 ; sss:maxZ ?z1 ] .
+  %(filters)s
+  OPTIONAL { ?o rdfs:label ?label }
+  OPTIONAL { ?o sss:hasCentroid [ sss:x ?cx ; sss:y ?cy ; sss:z ?cz ] }
+  OPTIONAL { ?o geo:hasGeometry/geo:asWKT ?wkt }
+  OPTIONAL { ?o sss:pointCount ?points }
+  OPTIONAL { ?o sss:hasDamageLevel ?damage }
+  OPTIONAL { ?o sss:estimatedDamageLevel ?estimated }
+  OPTIONAL { ?o sss:victimProbability ?victim }
+  OPTIONAL { ?o sss:isChecked ?checked }
+} ORDER BY ?kind ?o LIMIT %(limit)d"""
+
+
+def _local(iri: str | None) -> str | None:
+    return iri[len(_SSS):] if iri and iri.startswith(_SSS) else iri
+
+
+def _choice(value: str | None, allowed: tuple[str, ...], what: str) -> str | None:
+    if value is None:
+        return None
+    for name in allowed:
+        if name.lower() == value.lower():
+            return name
+    raise KnowledgeBaseError(f"unknown {what} {value!r}; use one of {', '.join(allowed)}")
+
+
+def object_id(iri: str) -> str | None:
+    """The id of an object in the REST API: its IRI after ``https://w3id.org/sss/data/`` (None for others)."""
+    return iri[len(str(DATA)):] if iri.startswith(str(DATA)) else None
+
+
+def list_objects(kb: KnowledgeBase, *, area: str | None = None, bbox: tuple[float, float, float, float] | None = None,
+                 damage: str | None = None, victim: str | None = None, limit: int = 10_000) -> list[dict]:
+    """The site's objects, filtered.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+    area : str, optional
+        ``ground``, ``building``, ``vegetation`` or ``other``.
+    bbox : (min x, min y, max x, max y), optional
+        Only objects whose box overlaps this rectangle (the model's coordinates).
+    damage : str, optional
+        A damage level's local name (``Collapsed``, ``HeavyDamage``, ...): stated or inferred, or else the
+        scan's estimate.
+    victim : str, optional
+        A victim probability's local name (``HighVictimProbability``, ...).
+    limit : int, optional
+        At most this many objects (1 to :data:`MAX_OBJECTS`).
+
+    Returns
+    -------
+    objects : list of dict
+        Each with ``iri``, ``id``, ``kind``, ``label``, ``bbox_min``, ``bbox_max``, ``centroid``,
+        ``footprint`` (WKT, with its CRS IRI first), ``points``, ``damage``, ``estimated_damage``,
+        ``victim_probability``, ``checked``; unknown values are None.
+
+    Raises
+    ------
+    KnowledgeBaseError
+        An unknown area class, damage level or victim probability, a bad box or limit.
+    """
+    if area is not None and area not in AREA_CLASSES:
+        raise KnowledgeBaseError(f"unknown area class {area!r}; use one of {', '.join(AREA_CLASSES)}")
+    damage = _choice(damage, DAMAGE_LEVELS, "damage level")
+    victim = _choice(victim, VICTIM_PROBABILITIES, "victim probability")
+    if not 1 <= limit <= MAX_OBJECTS:
+        raise KnowledgeBaseError(f"limit must be 1 to {MAX_OBJECTS}, not {limit}")
+    kinds = {area: AREA_CLASSES[area]} if area else AREA_CLASSES
+    filters = []
+    if bbox is not None:
+        x0, y0, x1, y1 = (float(v) for v in bbox)
+        if not all(math.isfinite(v) for v in (x0, y0, x1, y1)) or x0 > x1 or y0 > y1:
+            raise KnowledgeBaseError(f"bbox must be min x, min y, max x, max y with min <= max, not {bbox}")
+        filters.append(f"FILTER (?x1 >= {x0!r} && ?x0 <= {x1!r} && ?y1 >= {y0!r} && ?y0 <= {y1!r})")
+    if damage:
+        filters.append(f"FILTER (EXISTS {{ ?o sss:hasDamageLevel sss:{damage} }} || (NOT EXISTS "
+                       f"{{ ?o sss:hasDamageLevel ?any }} && EXISTS {{ ?o sss:estimatedDamageLevel sss:{damage} }}))")
+    if victim:
+        filters.append(f"?o sss:victimProbability sss:{victim} .")
+    query = SPARQL_PREFIXES + _OBJECTS % {
+        "areas": " ".join(f'("{k}" sss:{c})' for k, c in kinds.items()), "filters": "\n  ".join(filters),
+        "limit": limit}
+    seen: dict[str, dict] = {}
+    for row in kb.query(query):
+        iri = row["o"].value
+        if iri in seen:   # a second value of an optional fact (which SHACL reports) does not repeat the object
+            continue
+        v = {k: (row[k].value if row[k] is not None else None) for k in
+             ("label", "cx", "wkt", "points", "damage", "estimated", "victim", "checked")}
+        seen[iri] = {
+            "iri": iri, "id": object_id(iri), "kind": row["kind"].value, "label": v["label"],
+            "bbox_min": [float(row[k].value) for k in ("x0", "y0", "z0")],
+            "bbox_max": [float(row[k].value) for k in ("x1", "y1", "z1")],
+            "centroid": [float(row[k].value) for k in ("cx", "cy", "cz")] if v["cx"] is not None else None,
+            "footprint": v["wkt"], "points": int(v["points"]) if v["points"] is not None else None,
+            "damage": _local(v["damage"]), "estimated_damage": _local(v["estimated"]),
+            "victim_probability": _local(v["victim"]),
+            "checked": None if v["checked"] is None else v["checked"] == "true"}
+    return list(seen.values())
+
+
+def object_detail(kb: KnowledgeBase, iri: str) -> dict | None:
+    """One object's facts (with the graph each is in), its RCC8 relations, the scans that observed it and
+    the rules that inferred facts about it; None when the knowledge base holds nothing about it.
+
+    Returns
+    -------
+    detail : dict or None
+        ``iri``, ``id``, ``facts`` (each ``predicate``, ``object``, ``graph``; ``graph`` None for the
+        default graph), ``relations`` (each ``relation``, ``object``, ``graph``), ``observations`` (each
+        ``observation``, ``scan``, ``time``, ``scanner``, ``robot``) and ``inferred`` (each ``predicate``,
+        ``object``, ``rule``, ``why``).
+    """
+    node = f"<{_checked_iri(iri)}>"
+    rows = kb.query(f"""SELECT ?p ?o ?g WHERE {{
+        {{ GRAPH ?g {{ {node} ?p ?o }} FILTER (!STRSTARTS(STR(?g), "{STAGING_GRAPH_BASE}")) }}
+        UNION {{ {node} ?p ?o }} }}""", union=False)
+    facts, relations = [], []
+    rcc8 = {_SSS + n for n in NAMES}
+    for row in rows:
+        p, o = row["p"].value, row["o"]
+        graph = row["g"].value if row["g"] is not None else None
+        if p in rcc8:
+            relations.append({"relation": p[len(_SSS):], "object": o.value, "graph": graph})
+        else:
+            facts.append({"predicate": p, "object": o.value, "graph": graph})
+    if not facts and not relations:
+        return None
+    observations = [{k: (r[k].value if r[k] is not None else None) for k in ("observation", "scan", "time", "scanner",
+                                                                            "robot")}
+                    for r in kb.query(SPARQL_PREFIXES + f"""
+        SELECT DISTINCT ?observation ?scan ?time ?scanner ?robot WHERE {{
+          ?observation sosa:hasFeatureOfInterest {node} ; sss:extractedFrom ?scan .
+          OPTIONAL {{ ?scan sss:scanTime ?time }}
+          OPTIONAL {{ ?scan sss:scannedBy ?scanner OPTIONAL {{ ?robot sss:carriesScanner ?scanner }} }}
+        }} ORDER BY ?time ?observation""")]
+    inferred = [{"predicate": r["p"].value, "object": r["v"].value, "rule": r["rule"].value,
+                 "why": r["why"].value if r["why"] is not None else None}
+                for r in kb.query(SPARQL_PREFIXES + f"""
+        SELECT ?p ?v ?rule ?why WHERE {{ GRAPH <{INFERRED_PROVENANCE_GRAPH}> {{
+          ?fact rdf:subject {node} ; rdf:predicate ?p ; rdf:object ?v ; sss:inferredBy ?rule .
+          OPTIONAL {{ ?fact rdfs:comment ?why }} }} }} ORDER BY ?p""")]
+    return {"iri": iri, "id": object_id(iri), "facts": facts, "relations": relations, "observations": observations,
+            "inferred": inferred}
+
+
+def relations_of(kb: KnowledgeBase, subject: str) -> list[dict]:
+    """The stored RCC8 relations of ``subject`` (DC is implied where none is stored): each ``relation``,
+    ``object`` and ``graph``."""
+    node = f"<{_checked_iri(subject)}>"
+    values = " ".join(f"sss:{n}" for n in NAMES)
+    return [{"relation": r["r"].value[len(_SSS):], "object": r["o"].value, "graph": r["g"].value}
+            for r in kb.query(SPARQL_PREFIXES + f"""SELECT ?r ?o ?g WHERE {{
+                VALUES ?r {{ {values} }} GRAPH ?g {{ {node} ?r ?o }}
+                FILTER (!STRSTARTS(STR(?g), "{STAGING_GRAPH_BASE}")) }} ORDER BY ?r ?o""", union=False)]
+
+
+def _checked_iri(iri: str) -> str:
+    import pyoxigraph as ox
+
+    try:
+        return ox.NamedNode(iri).value
+    except ValueError as exc:
+        raise KnowledgeBaseError(f"{iri!r} is not an absolute IRI: {exc}") from None
+
+
+def space_at(kb: KnowledgeBase, x: float, y: float, z: float, *, size: tuple[float, float, float] | None = None,
+             eps: float = EPS) -> dict:
+    """The space cells that hold the point (one per scan that saw it, latest first), and the RCC8 relations
+    of a robot box of ``size`` (length, width, height) standing on the point, to the objects and cells.
+
+    Returns
+    -------
+    space : dict
+        ``point``, ``cells`` (each ``cell``, ``status``, ``scan``, ``time``, ``bbox_min``, ``bbox_max``) and,
+        with ``size``, ``robot_box`` and ``relations`` (each ``relation`` from the box to ``object``).
+    """
+    point = [float(v) for v in (x, y, z)]
+    if not all(math.isfinite(v) for v in point):
+        raise KnowledgeBaseError(f"the point must be finite numbers, not {x}, {y}, {z}")
+    lo = hi = point
+    if size is not None:
+        dims = [float(v) for v in size]
+        if len(dims) != 3 or not all(math.isfinite(v) and v > 0 for v in dims):
+            raise KnowledgeBaseError(f"size must be three positive lengths in metres, not {size}")
+        lo = [point[0] - dims[0] / 2, point[1] - dims[1] / 2, point[2]]
+        hi = [point[0] + dims[0] / 2, point[1] + dims[1] / 2, point[2] + dims[2]]
+    near = f"FILTER (?x1 >= {lo[0] - eps!r} && ?x0 <= {hi[0] + eps!r} && ?y1 >= {lo[1] - eps!r} && " \
+           f"?y0 <= {hi[1] + eps!r} && ?z1 >= {lo[2] - eps!r} && ?z0 <= {hi[2] + eps!r})"
+    rows = kb.query(SPARQL_PREFIXES + f"""
+        SELECT ?r ?cell ?status ?scan ?time ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 WHERE {{
+          {{ ?r a sss:SpaceCell ; sss:hasSpaceStatus ?status . BIND (true AS ?cell)
+             OPTIONAL {{ ?r sss:extractedFrom ?scan OPTIONAL {{ ?scan sss:scanTime ?time }} }} }}
+          UNION
+          {{ ?r a ?cls . ?cls rdfs:subClassOf* ?area . VALUES ?area {{ sss:Ground sss:Building sss:Vegetation
+             sss:OtherObject }} BIND (false AS ?cell) }}
+          ?r sss:hasBoundingBox [ sss:minX ?x0 ; sss:minY ?y0 ; sss:minZ ?z0 ; sss:maxX ?x1 ; sss:maxY ?y1 ;
+                                  sss:maxZ ?z1 ] .
+          {near}
+        }} ORDER BY DESC(?time) ?r""")
+    cells, regions = [], {}
+    for row in rows:
+        iri = row["r"].value
+        box_lo = [float(row[k].value) for k in ("x0", "y0", "z0")]
+        box_hi = [float(row[k].value) for k in ("x1", "y1", "z1")]
+        is_cell = row["cell"].value == "true"
+        regions.setdefault(iri, Region(iri, "cell" if is_cell else "object", tuple(box_lo), tuple(box_hi)))
+        inside = all(a <= v <= b for a, v, b in zip(box_lo, point, box_hi, strict=True))
+        if is_cell and inside and all(c["cell"] != iri for c in cells):
+            cells.append({"cell": iri, "status": _local(row["status"].value),
+                          "scan": row["scan"].value if row["scan"] is not None else None,
+                          "time": row["time"].value if row["time"] is not None else None,
+                          "bbox_min": box_lo, "bbox_max": box_hi})
+    out = {"point": point, "cells": cells}
+    if size is not None:
+        robot = Region("urn:sss:robot-box", "robot", tuple(lo), tuple(hi))
+        found = region_relations([robot, *regions.values()], eps=eps,
+                                 pairs={("robot", "object"), ("robot", "cell")})
+        out["robot_box"] = {"bbox_min": lo, "bbox_max": hi}
+        out["relations"] = sorted(({"relation": r, "object": b} if a == robot.iri else
+                                   {"relation": _converse(r), "object": a} for a, r, b in found),
+                                  key=lambda d: (d["relation"], d["object"]))
+    return out
+
+
+def _converse(name: str) -> str:
+    from .qstrr.relations import CONVERSE_NAMES
+
+    return CONVERSE_NAMES[name]
+
+
+def objects_geojson(kb: KnowledgeBase, **filters) -> dict:
+    """The objects of :func:`list_objects` (same filters) as a GeoJSON FeatureCollection of footprints.
+
+    A footprint in a CRS (an EPSG code, or the WKT the scan's file held) is reprojected to WGS 84
+    longitude and latitude with pyproj, as RFC 7946 wants, and QGIS opens the document as it is. A scan
+    with no CRS is in a local metric frame: its footprints keep their coordinates in metres, and the
+    collection says so (``"sss:crs"``). An object without a footprint gets its box's outline.
+    """
+    from shapely import wkt as shapely_wkt
+    from shapely.geometry import box, mapping
+    from shapely.ops import transform
+
+    features, local = [], False
+    transformers: dict[str, object] = {}
+    for obj in list_objects(kb, **filters):
+        crs, shape = LOCAL_CRS, None
+        if obj["footprint"]:
+            text = obj["footprint"].strip()
+            if text.startswith("<"):
+                crs, _, text = text[1:].partition(">")
+            shape = shapely_wkt.loads(text)
+        else:
+            shape = box(obj["bbox_min"][0], obj["bbox_min"][1], obj["bbox_max"][0], obj["bbox_max"][1])
+        project = _transformer(kb, crs, transformers)
+        if project is None:
+            local = True
+        else:
+            shape = transform(project, shape)
+        props = {k: obj[k] for k in ("iri", "id", "kind", "label", "damage", "estimated_damage", "victim_probability",
+                                     "checked", "points")}
+        props["height"] = round(obj["bbox_max"][2] - obj["bbox_min"][2], 3)
+        features.append({"type": "Feature", "id": obj["iri"], "geometry": json.loads(json.dumps(mapping(shape))),
+                         "properties": props})
+    collection = {"type": "FeatureCollection", "features": features}
+    if local:
+        collection["sss:crs"] = LOCAL_CRS
+    return collection
+
+
+def _transformer(kb: KnowledgeBase, crs: str, cache: dict):
+    """A function from the CRS's x, y to WGS 84 longitude, latitude; None for the local frame."""
+    if crs in cache:
+        return cache[crs]
+    import pyproj
+
+    source = None
+    if crs.startswith(OGC_EPSG):
+        source = pyproj.CRS.from_epsg(int(crs[len(OGC_EPSG):]))
+    elif crs == WGS84:
+        source = pyproj.CRS.from_epsg(4326)
+    elif crs != LOCAL_CRS:
+        described = [r[0].value for r in kb.query(
+            f"SELECT ?wkt WHERE {{ <{crs}> <http://purl.org/dc/terms/description> ?wkt }} LIMIT 1")]
+        source = pyproj.CRS.from_wkt(described[0]) if described else None
+    fn = None
+    if source is not None:
+        fn = pyproj.Transformer.from_crs(source, pyproj.CRS.from_epsg(4326), always_xy=True).transform
+    cache[crs] = fn
+    return fn
