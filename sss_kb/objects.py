@@ -284,9 +284,9 @@ def objects_geojson(kb: KnowledgeBase, **filters) -> dict:
     with no CRS is in a local metric frame: its footprints keep their coordinates in metres, and the
     collection says so (``"sss:crs"``). An object without a footprint gets its box's outline.
     """
+    import shapely
     from shapely import wkt as shapely_wkt
     from shapely.geometry import box, mapping
-    from shapely.ops import transform
 
     features, local = [], False
     transformers: dict[str, object] = {}
@@ -303,7 +303,7 @@ def objects_geojson(kb: KnowledgeBase, **filters) -> dict:
         if project is None:
             local = True
         else:
-            shape = transform(project, shape)
+            shape = shapely.transform(shape, project, interleaved=False)
         props = {k: obj[k] for k in ("iri", "id", "kind", "label", "damage", "estimated_damage", "victim_probability",
                                      "checked", "points")}
         props["height"] = round(obj["bbox_max"][2] - obj["bbox_min"][2], 3)
