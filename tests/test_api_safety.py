@@ -148,3 +148,24 @@ def test_cors_answers_only_the_origins_named():
     assert r.status_code == 200 and r.headers["access-control-allow-origin"] == "http://command-post.local"
     r = TestClient(create_app()).options("/sparql", headers=preflight)
     assert "access-control-allow-origin" not in r.headers
+
+
+@pytest.mark.e2e
+def test_the_docs_page_loads_nothing_from_another_host(tmp_path):
+    """/docs and /redoc name only scripts and styles the server itself serves (the field has no CDN)."""
+    import re
+
+    base, proc = serve(tmp_path, {})
+    try:
+        for page in ("/docs", "/redoc"):
+            html = httpx.get(base + page).text
+            assets = re.findall(r'(?:src|href)="([^"]+)"', html)
+            scripts = [a for a in assets if a.endswith((".js", ".css", ".png"))]
+            assert scripts, html
+            assert not [a for a in assets if a.startswith(("http:", "https:", "//"))], assets
+            for asset in scripts:
+                r = httpx.get(base + asset)
+                assert r.status_code == 200 and len(r.content) > 1000, asset
+        assert httpx.get(base + "/openapi.json").json()["info"]["title"] == "SSS knowledge base"
+    finally:
+        stop_server(proc)

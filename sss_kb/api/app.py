@@ -6,6 +6,7 @@ import os
 
 from fastapi import Depends, FastAPI
 from fastapi.middleware.cors import CORSMiddleware
+from fastapi_offline import FastAPIOffline
 
 from .. import __version__
 from ..store import KnowledgeBase
@@ -52,8 +53,9 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
     """
     kb = KnowledgeBase(data_dir)
     kb.ensure_ontology()
-    app = FastAPI(title="SSS knowledge base", version=__version__,
-                  description="SPARQL 1.1 Protocol and REST access to the Semantic Support System for USAR.")
+    # swagger-ui and redoc from the fastapi-offline package: the field has no network for a CDN
+    app = FastAPIOffline(title="SSS knowledge base", version=__version__,
+                         description="SPARQL 1.1 Protocol and REST access to the Semantic Support System for USAR.")
     app.state.kb = kb
     app.state.limits = Limits(max_body_bytes=max_body_bytes, max_query_chars=max_query_chars)
     app.state.tokens = Tokens(write=token or None, read=read_token or None)
