@@ -9,6 +9,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi_offline import FastAPIOffline
 
 from .. import __version__
+from ..jobs import JobQueue
 from ..store import KnowledgeBase
 from .auth import Tokens, require_read
 from .deps import Limits
@@ -17,7 +18,8 @@ from .routers import OPEN_ROUTERS, ROUTERS
 
 
 def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int = 64 * 1024 * 1024,
-               max_query_chars: int = 1_000_000, token: str | None = None, read_token: str | None = None,
+               max_query_chars: int = 1_000_000, max_upload_bytes: int = 4 * 1024**3,
+               token: str | None = None, read_token: str | None = None,
                cors_origins: tuple[str, ...] = ()) -> FastAPI:
     """The FastAPI app over the knowledge base in ``data_dir``, with the current ontology loaded.
 
@@ -29,6 +31,8 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
         Largest request body accepted, in bytes (larger ones get 413).
     max_query_chars : int, optional
         Longest SPARQL query or update accepted, in characters (longer ones get 413).
+    max_upload_bytes : int, optional
+        Largest point cloud ``POST /ingest`` takes, in bytes (written to disk as it comes).
     token : str, optional
         The bearer token writes need; without one the server is read-only (:mod:`sss_kb.api.auth`).
     read_token : str, optional
@@ -57,7 +61,9 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
     app = FastAPIOffline(title="SSS knowledge base", version=__version__,
                          description="SPARQL 1.1 Protocol and REST access to the Semantic Support System for USAR.")
     app.state.kb = kb
-    app.state.limits = Limits(max_body_bytes=max_body_bytes, max_query_chars=max_query_chars)
+    app.state.limits = Limits(max_body_bytes=max_body_bytes, max_query_chars=max_query_chars,
+                              max_upload_bytes=max_upload_bytes)
+    app.state.jobs = JobQueue(kb)
     app.state.tokens = Tokens(write=token or None, read=read_token or None)
     install_error_handlers(app)
     for router in OPEN_ROUTERS:

@@ -19,10 +19,13 @@ class Limits:
         Largest request body, in bytes.
     max_query_chars : int
         Longest SPARQL query or update, in characters.
+    max_upload_bytes : int
+        Largest point cloud ``POST /ingest`` takes, in bytes.
     """
 
     max_body_bytes: int
     max_query_chars: int
+    max_upload_bytes: int = 4 * 1024**3
 
 
 def get_kb(request: Request) -> KnowledgeBase:

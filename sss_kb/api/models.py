@@ -234,3 +234,20 @@ class SpaceAt(BaseModel):
     cells: list[SpaceCellAt]
     robot_box: RobotBox | None = None
     relations: list[ObjectRelation] | None = None
+
+
+class JobRecord(BaseModel):
+    """A background ingest: its status (queued, running, done, failed), the pipeline stage it is at, and then
+    its report (``result``) or what went wrong (``error``)."""
+
+    id: str
+    source: str
+    status: str
+    stage: str | None
+    stages_done: int
+    stages_total: int
+    created: str
+    started: str | None
+    finished: str | None
+    result: dict | None
+    error: str | None

@@ -13,6 +13,7 @@ def cmd_serve(args) -> int:
     from ..store import data_dir_from_env
 
     app = create_app(data_dir_from_env(args.data), max_body_bytes=args.max_body_mb * 1024 * 1024,
+                     max_upload_bytes=args.max_upload_mb * 1024 * 1024,
                      token=args.token or os.environ.get("SSS_TOKEN"),
                      read_token=args.read_token or os.environ.get("SSS_READ_TOKEN"),
                      cors_origins=tuple(args.cors_origin or ()))
@@ -28,6 +29,8 @@ def register(sub) -> None:
     s.add_argument("--host", default="127.0.0.1")
     s.add_argument("--port", type=int, default=8000)
     s.add_argument("--max-body-mb", type=int, default=64, help="largest request body accepted, in MiB")
+    s.add_argument("--max-upload-mb", type=int, default=4096,
+                   help="largest point cloud POST /ingest takes, in MiB (written to disk as it comes)")
     s.add_argument("--log-level", default="info")
     s.add_argument("--token", help="bearer token that writes need (default $SSS_TOKEN; without one the server is "
                                    "read-only); prefer the variable, which other users cannot see in ps")
