@@ -130,3 +130,42 @@ def serialize_result(result, fmt: str = "json") -> str:
     if fmt == "table":
         return table(*solutions_rows(result))
     return result.serialize(format=results_format(fmt).oxigraph).decode("utf-8")
+
+
+_XSD_STRING = "http://www.w3.org/2001/XMLSchema#string"
+
+
+def json_term(term) -> dict:
+    """A term as SPARQL 1.1 Query Results JSON writes it.
+
+    >>> json_term(ox.Literal("3", datatype=ox.NamedNode("http://www.w3.org/2001/XMLSchema#integer")))
+    {'type': 'literal', 'value': '3', 'datatype': 'http://www.w3.org/2001/XMLSchema#integer'}
+    >>> json_term(ox.Literal("Trümmer", language="de"))
+    {'type': 'literal', 'value': 'Trümmer', 'xml:lang': 'de'}
+    """
+    if isinstance(term, ox.NamedNode):
+        return {"type": "uri", "value": term.value}
+    if isinstance(term, ox.BlankNode):
+        return {"type": "bnode", "value": term.value}
+    if isinstance(term, ox.Literal):
+        out = {"type": "literal", "value": term.value}
+        if term.language:
+            out["xml:lang"] = term.language
+        elif term.datatype.value != _XSD_STRING:
+            out["datatype"] = term.datatype.value
+        return out
+    return {"type": "triple", "value": {"subject": json_term(term.subject), "predicate": json_term(term.predicate),
+                                        "object": json_term(term.object)}}
+
+
+def solutions_json(variables: list[str], rows: list[list]) -> bytes:
+    """SELECT results (variable names and rows of terms, None for unbound) as SPARQL 1.1 Query Results JSON.
+
+    >>> solutions_json(["b"], [[ox.NamedNode("urn:b1")], [None]])
+    b'{"head": {"vars": ["b"]}, "results": {"bindings": [{"b": {"type": "uri", "value": "urn:b1"}}, {}]}}'
+    """
+    import json
+
+    bindings = [{v: json_term(t) for v, t in zip(variables, row, strict=True) if t is not None} for row in rows]
+    return json.dumps({"head": {"vars": variables}, "results": {"bindings": bindings}},
+                      ensure_ascii=False).encode("utf-8")

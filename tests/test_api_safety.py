@@ -169,3 +169,30 @@ def test_the_docs_page_loads_nothing_from_another_host(tmp_path):
         assert httpx.get(base + "/openapi.json").json()["info"]["title"] == "SSS knowledge base"
     finally:
         stop_server(proc)
+
+
+@pytest.mark.e2e
+def test_a_runaway_query_is_stopped_by_time_and_by_rows(tmp_path):
+    import time
+
+    base, proc = serve(tmp_path, {"SSS_TOKEN": WRITE_TOKEN}, "--query-timeout", "1", "--max-rows", "5000")
+    try:
+        data = " ".join(f"<urn:s{i}> <urn:p> {i} ." for i in range(300))
+        assert httpx.post(base + "/update", data={"update": f"INSERT DATA {{ {data} }}"},
+                          headers=bearer(WRITE_TOKEN)).status_code == 204
+        # millions of rows, read as Oxigraph makes them: over the row limit long before the end
+        r = httpx.get(base + "/sparql", params={"query": "SELECT * { ?a ?b ?c . ?d ?e ?f }"}, timeout=60)
+        assert r.status_code == 413 and "more than 5000 rows" in r.json()["error"]
+        # a query that finds no row for seconds: answered at the time limit, and the server goes on
+        slow = 'SELECT ?a { ?a <urn:p> ?c . ?d ?e ?f FILTER (CONCAT(STR(?c), STR(?f)) = "none") }'
+        started = time.monotonic()
+        r = httpx.get(base + "/sparql", params={"query": slow}, timeout=60)
+        took = time.monotonic() - started
+        assert r.status_code == 503 and "longer than 1 s" in r.json()["error"], r.text
+        assert took < 5, took
+        assert httpx.get(base + "/health", timeout=5).status_code == 200
+        small = httpx.get(base + "/sparql", params={"query": "SELECT ?s { ?s <urn:p> 7 }"},
+                          headers={"accept": "text/tab-separated-values"}, timeout=30)
+        assert small.status_code == 200 and small.text.splitlines() == ["?s", "<urn:s7>"]
+    finally:
+        stop_server(proc)

@@ -19,6 +19,7 @@ from .routers import OPEN_ROUTERS, ROUTERS
 
 def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int = 64 * 1024 * 1024,
                max_query_chars: int = 1_000_000, max_upload_bytes: int = 4 * 1024**3,
+               query_timeout_s: float = 10.0, max_result_rows: int = 1_000_000,
                token: str | None = None, read_token: str | None = None,
                cors_origins: tuple[str, ...] = ()) -> FastAPI:
     """The FastAPI app over the knowledge base in ``data_dir``, with the current ontology loaded.
@@ -33,6 +34,10 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
         Longest SPARQL query or update accepted, in characters (longer ones get 413).
     max_upload_bytes : int, optional
         Largest point cloud ``POST /ingest`` takes, in bytes (written to disk as it comes).
+    query_timeout_s : float, optional
+        Seconds a query may run while its answer is read (then it is stopped: 503).
+    max_result_rows : int, optional
+        Most rows or triples a query may answer (more: 413).
     token : str, optional
         The bearer token writes need; without one the server is read-only (:mod:`sss_kb.api.auth`).
     read_token : str, optional
@@ -62,7 +67,8 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
                          description="SPARQL 1.1 Protocol and REST access to the Semantic Support System for USAR.")
     app.state.kb = kb
     app.state.limits = Limits(max_body_bytes=max_body_bytes, max_query_chars=max_query_chars,
-                              max_upload_bytes=max_upload_bytes)
+                              max_upload_bytes=max_upload_bytes, query_timeout_s=query_timeout_s,
+                              max_result_rows=max_result_rows)
     app.state.jobs = JobQueue(kb)
     app.state.tokens = Tokens(write=token or None, read=read_token or None)
     install_error_handlers(app)

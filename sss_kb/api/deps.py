@@ -21,11 +21,17 @@ class Limits:
         Longest SPARQL query or update, in characters.
     max_upload_bytes : int
         Largest point cloud ``POST /ingest`` takes, in bytes.
+    query_timeout_s : float
+        Seconds a query may run while its answer is read.
+    max_result_rows : int
+        Most rows (or triples) a query may answer.
     """
 
     max_body_bytes: int
     max_query_chars: int
     max_upload_bytes: int = 4 * 1024**3
+    query_timeout_s: float = 10.0
+    max_result_rows: int = 1_000_000
 
 
 def get_kb(request: Request) -> KnowledgeBase:

@@ -29,6 +29,7 @@ _DESCRIPTIONS = {
     406: "None of the media types the Accept header names is one this answer can take",
     415: "The request body's media type (or charset) is not one this endpoint reads",
     422: "A parameter that is not of its declared type",
+    503: "The query ran past the server's time limit and was stopped",
 }
 
 

@@ -13,7 +13,8 @@ def cmd_serve(args) -> int:
     from ..store import data_dir_from_env
 
     app = create_app(data_dir_from_env(args.data), max_body_bytes=args.max_body_mb * 1024 * 1024,
-                     max_upload_bytes=args.max_upload_mb * 1024 * 1024,
+                     max_upload_bytes=args.max_upload_mb * 1024 * 1024, query_timeout_s=args.query_timeout,
+                     max_result_rows=args.max_rows,
                      token=args.token or os.environ.get("SSS_TOKEN"),
                      read_token=args.read_token or os.environ.get("SSS_READ_TOKEN"),
                      cors_origins=tuple(args.cors_origin or ()))
@@ -31,6 +32,9 @@ def register(sub) -> None:
     s.add_argument("--max-body-mb", type=int, default=64, help="largest request body accepted, in MiB")
     s.add_argument("--max-upload-mb", type=int, default=4096,
                    help="largest point cloud POST /ingest takes, in MiB (written to disk as it comes)")
+    s.add_argument("--query-timeout", type=float, default=10.0, metavar="S",
+                   help="seconds a query may run while its answer is read; then it is stopped (503)")
+    s.add_argument("--max-rows", type=int, default=1_000_000, help="most rows or triples a query may answer (413)")
     s.add_argument("--log-level", default="info")
     s.add_argument("--token", help="bearer token that writes need (default $SSS_TOKEN; without one the server is "
                                    "read-only); prefer the variable, which other users cannot see in ps")

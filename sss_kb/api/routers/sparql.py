@@ -4,7 +4,9 @@ As the Recommendation says: a query by GET, by a POSTed form or by a POSTed ``ap
 body; an update by a form or an ``application/sparql-update`` body. The dataset parameters
 (``default-graph-uri``, ``named-graph-uri``; ``using-graph-uri``, ``using-named-graph-uri``) replace
 the request's own dataset, and an update that names both is refused. Relative IRIs resolve against
-the endpoint's URL. SERVICE and LOAD are refused (400): they would make the server fetch any URL a
+the endpoint's URL. A query past the server's time limit is answered 503 and its reading stops at
+the next row Oxigraph finds (a query that finds none goes on in the background until it ends); one
+past the row limit is answered 413. SERVICE and LOAD are refused (400): they would make the server fetch any URL a
 request names. Answers are negotiated from the Accept header with its q-values: SELECT results
 as SPARQL JSON, XML, CSV or TSV, ASK results as JSON or XML, CONSTRUCT and DESCRIBE graphs as
 Turtle, N-Triples, RDF/XML or JSON-LD, and 406 when none of them is acceptable. GET ``/sparql``
@@ -13,6 +15,9 @@ without a query answers the service description.
 
 from __future__ import annotations
 
+import asyncio
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from urllib.parse import parse_qsl
 
 import pyoxigraph as ox
@@ -32,7 +37,7 @@ from ...formats import (
     results_format_for_media_type,
     results_formats,
 )
-from ...results import serialize_result
+from ...results import serialize_result, solutions_json
 from ...store import KnowledgeBase
 from ...store.sparql_text import fetching_keyword
 from ..auth import require_write
@@ -69,22 +74,78 @@ def _choose(accept: str, offered: list[str], default: str) -> str:
     return chosen
 
 
-def answer(kb: KnowledgeBase, query: str, accept: str, dataset: dict[str, list[str]], base_iri: str) -> Response:
-    """Run ``query`` over ``dataset`` (the protocol's graph parameters) and serialise its result in the
-    media type ``accept`` prefers; 406 when it accepts none."""
-    # pyoxigraph's results must be consumed in the thread that made them: run this whole in the threadpool
+class OverLimit(Exception):
+    """A query that runs past the server's time or row limit: it is stopped, and answered with ``status``."""
+
+    def __init__(self, status: int, message: str):
+        super().__init__(message)
+        self.status = status
+
+
+def _timeout_message(limits: Limits) -> str:
+    return (f"the query ran longer than {limits.query_timeout_s:g} s and was stopped; narrow it or add a LIMIT "
+            "(sss serve --query-timeout)")
+
+
+def _read_within(items, limits: Limits, what: str, stop: threading.Event) -> list:
+    """The items of a lazy result, read while the query stays within the row limit and is not told to stop;
+    Oxigraph computes them as they are read, so stopping the reading stops the query."""
+    out = []
+    for k, item in enumerate(items):
+        if k >= limits.max_result_rows:
+            raise OverLimit(413, f"the query has more than {limits.max_result_rows} {what}; add a LIMIT or narrow "
+                                 "it (sss serve --max-rows)")
+        if k % 256 == 0 and stop.is_set():
+            raise OverLimit(503, _timeout_message(limits))
+        out.append(item)
+    return out
+
+
+# Queries run here, not in the request's thread, so that the answer can be 503 at the time limit even while
+# Oxigraph is still looking for a first row; the reading then stops at the next row it finds.
+_QUERIES = ThreadPoolExecutor(max_workers=8, thread_name_prefix="sss-query")
+
+
+async def run_query(kb: KnowledgeBase, query: str, accept: str, dataset: dict[str, list[str]], base_iri: str,
+                    limits: Limits) -> Response:
+    """:func:`answer`, stopped at the server's time limit (503)."""
+    stop = threading.Event()
+    future = _QUERIES.submit(answer, kb, query, accept, dataset, base_iri, limits, stop)
+    try:
+        return await asyncio.wait_for(asyncio.wrap_future(future), timeout=limits.query_timeout_s)
+    except TimeoutError:
+        stop.set()
+        return problem(503, _timeout_message(limits))
+
+
+def answer(kb: KnowledgeBase, query: str, accept: str, dataset: dict[str, list[str]], base_iri: str,
+           limits: Limits, stop: threading.Event | None = None) -> Response:
+    """Run ``query`` over ``dataset`` (the protocol's graph parameters) within the server's limits, and
+    serialise its result in the media type ``accept`` prefers; 406 when it accepts none."""
+    # pyoxigraph's results must be consumed in the thread that made them: this runs whole in one thread
+    stop = stop or threading.Event()
     given = any(dataset.get(k) for k in _DATASET)
     result = kb.query(query, default_graphs=dataset.get("default-graph-uri", []) if given else None,
                       named_graphs=dataset.get("named-graph-uri", []) if given else None, base_iri=base_iri)
     try:
         if isinstance(result, ox.QueryTriples):
             fmt = rdf_format_for_media_type(_choose(accept, GRAPH_TYPES, DEFAULT_GRAPH_TYPE))
-            return Response(ox.serialize(list(result), format=fmt.oxigraph) or b"", media_type=fmt.media_type)
-        offered = ASK_TYPES if isinstance(result, ox.QueryBoolean) else SELECT_TYPES
-        fmt = results_format_for_media_type(_choose(accept, offered, DEFAULT_RESULT_TYPE))
-        return Response(serialize_result(result, fmt.name), media_type=fmt.media_type)
+            triples = _read_within(result, limits, "triples", stop)
+            return Response(ox.serialize(triples, format=fmt.oxigraph) or b"", media_type=fmt.media_type)
+        if isinstance(result, ox.QueryBoolean):
+            fmt = results_format_for_media_type(_choose(accept, ASK_TYPES, DEFAULT_RESULT_TYPE))
+            return Response(serialize_result(result, fmt.name), media_type=fmt.media_type)
+        fmt = results_format_for_media_type(_choose(accept, SELECT_TYPES, DEFAULT_RESULT_TYPE))
+        variables = [v.value for v in result.variables]
+        rows = _read_within(([sol[v] for v in variables] for sol in result), limits, "rows", stop)
+        body = solutions_json(variables, rows)
+        if fmt.name != "json":   # Oxigraph's own writer, from the rows read
+            body = ox.parse_query_results(body, format=ox.QueryResultsFormat.JSON).serialize(format=fmt.oxigraph)
+        return Response(body, media_type=fmt.media_type)
     except NotAcceptable as exc:
         return problem(406, str(exc))
+    except OverLimit as exc:
+        return problem(exc.status, str(exc))
 
 
 def _one(params: list[tuple[str, str]], name: str, limits: Limits) -> str:
@@ -139,7 +200,7 @@ def _endpoint(request: Request, path: str) -> str:
 
 
 @router.get("/sparql", response_class=Response, responses={
-    **_ANSWERS, **problems(400, 406, 413, 422)})
+    **_ANSWERS, **problems(400, 406, 413, 422, 503)})
 async def query_get(request: Request, kb: KnowledgeBase = Depends(get_kb),
                     limits: Limits = Depends(get_limits)) -> Response:
     """A SPARQL 1.1 query in the ``query`` parameter, over the union of all graphs unless the query
@@ -149,11 +210,11 @@ async def query_get(request: Request, kb: KnowledgeBase = Depends(get_kb),
     if not any(k == "query" for k, _ in params):
         return _service_description(request)
     text = _one(params, "query", limits)
-    return await run_in_threadpool(answer, kb, text, request.headers.get("accept", ""), _lists(params, _DATASET),
-                                   _endpoint(request, "/sparql"))
+    return await run_query(kb, text, request.headers.get("accept", ""), _lists(params, _DATASET),
+                           _endpoint(request, "/sparql"), limits)
 
 
-@router.post("/sparql", response_class=Response, responses={**_ANSWERS, **problems(400, 406, 413, 415)},
+@router.post("/sparql", response_class=Response, responses={**_ANSWERS, **problems(400, 406, 413, 415, 503)},
              openapi_extra={"requestBody": request_body_doc("query", SPARQL_QUERY_TYPE)})
 async def query_post(request: Request, kb: KnowledgeBase = Depends(get_kb),
                      limits: Limits = Depends(get_limits)) -> Response:
@@ -161,8 +222,8 @@ async def query_post(request: Request, kb: KnowledgeBase = Depends(get_kb),
     parameters in the URL or the form."""
     params = await _posted(request, "query", SPARQL_QUERY_TYPE, limits)
     text = _one(params, "query", limits)
-    return await run_in_threadpool(answer, kb, text, request.headers.get("accept", ""), _lists(params, _DATASET),
-                                   _endpoint(request, "/sparql"))
+    return await run_query(kb, text, request.headers.get("accept", ""), _lists(params, _DATASET),
+                           _endpoint(request, "/sparql"), limits)
 
 
 @router.post("/update", status_code=204, response_class=Response, dependencies=[Depends(require_write)],
