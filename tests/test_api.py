@@ -4,6 +4,7 @@
 import httpx
 import pytest
 import rdflib
+import rdflib.compare
 from conftest import BIN, TOKEN, WRITE, free_port, run_sss, start_server, stop_server
 
 from sss_kb.demo import QUESTIONS
@@ -109,7 +110,12 @@ def test_ingest_is_all_or_nothing_and_update_works(server):
 def test_ontology_and_export_endpoints(server):
     r = httpx.get(server + "/ontology")
     assert r.headers["content-type"] == "application/rdf+xml"
-    assert len(rdflib.Graph().parse(data=r.content, format="xml")) > 1000
+    owl = rdflib.Graph().parse(data=r.content, format="xml")
+    assert len(owl) > 1000
+    r = httpx.get(server + "/ontology", headers={"accept": "text/turtle, application/rdf+xml;q=0.5"})
+    assert r.headers["content-type"].startswith("text/turtle")
+    assert rdflib.compare.isomorphic(rdflib.Graph().parse(data=r.content, format="turtle"), owl)
+    assert httpx.get(server + "/ontology", headers={"accept": "text/html"}).status_code == 406
     r = httpx.get(server + "/export", params={"format": "jsonld", "ontology": "false"})
     assert r.status_code == 200 and len(rdflib.Graph().parse(data=r.content, format="json-ld")) > 100
     assert httpx.get(server + "/export", params={"format": "docx"}).status_code == 400

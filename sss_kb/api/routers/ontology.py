@@ -2,27 +2,35 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Depends, Response
+from fastapi import APIRouter, Depends, Request, Response
 
-from ...formats import rdf_format
+from ...formats import negotiate, rdf_format, rdf_format_for_media_type
 from ...store import KnowledgeBase
 from ..deps import get_kb
-from ..errors import problems
+from ..errors import problem, problems
 from ..models import OntologyCheck
 
 router = APIRouter(prefix="/ontology", tags=["ontology"])
 
 _RDF_XML = rdf_format("owl")
+# RDF/XML first: Protégé's "open from URL" asks for any type, and reads it best
+_OFFERED = [_RDF_XML.media_type, rdf_format("ttl").media_type]
 
 
 @router.get("", response_class=Response,
-            responses={200: {"description": "The merged ontology", "content": {_RDF_XML.media_type: {}}}})
-def ontology_release() -> Response:
-    """The merged ontology release in RDF/XML, e.g. for Protégé's "open from URL"."""
+            responses={200: {"description": "The merged ontology", "content": {m: {} for m in _OFFERED}},
+                       **problems(406)})
+def ontology_release(request: Request) -> Response:
+    """The merged ontology release, in RDF/XML (the default) or Turtle by ``Accept``, e.g. for Protégé's
+    "open from URL"."""
     from ...ontology import merged_graph
 
-    return Response(merged_graph().serialize(format=_RDF_XML.rdflib, encoding="utf-8"),
-                    media_type=_RDF_XML.media_type)
+    accept = request.headers.get("accept", "")
+    chosen = negotiate(accept, _OFFERED, _RDF_XML.media_type)
+    if chosen is None:
+        return problem(406, f"the ontology is served as {' or '.join(_OFFERED)}, not {accept}")
+    fmt = rdf_format_for_media_type(chosen)
+    return Response(merged_graph().serialize(format=fmt.rdflib, encoding="utf-8"), media_type=fmt.media_type)
 
 
 @router.post("/check", response_model=OntologyCheck, responses=problems(422))
