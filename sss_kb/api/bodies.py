@@ -39,6 +39,7 @@ def checked_request(text: str | None, field: str, limits: Limits) -> str:
 def request_body_doc(field: str, media: str) -> dict:
     """The OpenAPI ``requestBody`` of a SPARQL request POSTed as ``media`` or as a form."""
     return {"required": True, "content": {
-        media: {"schema": {"type": "string"}},
-        FORM: {"schema": {"type": "object", "properties": {field: {"type": "string"}}, "required": [field]}},
+        media: {"schema": {"type": "string", "minLength": 1}},
+        FORM: {"schema": {"type": "object", "properties": {field: {"type": "string", "minLength": 1}},
+                          "required": [field]}},
     }}

@@ -320,11 +320,11 @@ class KnowledgeBase:
     # -- the Graph Store Protocol: one graph at a time, None for the default graph ----------------------
     def has_graph(self, graph: str | None) -> bool:
         """Whether the named graph exists (it may be empty); the default graph always does."""
-        return graph is None or self.store.contains_named_graph(ox.NamedNode(graph))
+        return graph is None or self.store.contains_named_graph(_graph_node(graph))
 
     def graph_document(self, graph: str | None, fmt: str) -> bytes:
         """One graph (the default graph when None) as an RDF document in the triple format ``fmt``."""
-        source = ox.DefaultGraph() if graph is None else ox.NamedNode(graph)
+        source = ox.DefaultGraph() if graph is None else _graph_node(graph)
         return self.store.dump(format=rdf_format(fmt).oxigraph, from_graph=source) or b""
 
     def put_graph(self, graph: str | None, data: bytes, fmt: str, *, base_iri: str | None = None) -> bool:
@@ -393,11 +393,11 @@ class KnowledgeBase:
 
     def holds_data(self, graph: str) -> bool:
         """Whether the named graph holds any triple (without counting them all)."""
-        return next(iter(self.store.quads_for_pattern(None, None, None, ox.NamedNode(graph))), None) is not None
+        return next(iter(self.store.quads_for_pattern(None, None, None, _graph_node(graph))), None) is not None
 
     def graph_size(self, graph: str) -> int:
         """How many triples the named graph holds."""
-        return sum(1 for _ in self.store.quads_for_pattern(None, None, None, ox.NamedNode(graph)))
+        return sum(1 for _ in self.store.quads_for_pattern(None, None, None, _graph_node(graph)))
 
     def graphs(self) -> list[str]:
         """The IRIs of the named graphs, sorted (an ingest's staging graphs left out)."""
@@ -554,7 +554,7 @@ class KnowledgeBase:
         if syntax.name == "owl" and not graph:
             # the rules' provenance is RDF reification, which OWL 2 DL reserves: Turtle and TriG carry it
             graphs = [g for g in graphs if g != INFERRED_PROVENANCE_GRAPH]
-        quads = [q for g in graphs for q in self.store.quads_for_pattern(None, None, None, ox.NamedNode(g))]
+        quads = [q for g in graphs for q in self.store.quads_for_pattern(None, None, None, _graph_node(g))]
         kwargs = {"prefixes": _prefixes()} if syntax.prefixes else {}
         if syntax.quads:
             return ox.serialize(quads, format=syntax.oxigraph, **kwargs) or b""
@@ -589,6 +589,14 @@ def _prefixes() -> dict[str, str]:
     from ..vocab import PREFIXES
 
     return dict(PREFIXES)
+
+
+def _graph_node(graph: str) -> ox.NamedNode:
+    """A graph's IRI as a named node; one that is not an absolute IRI raises KnowledgeBaseError naming it."""
+    try:
+        return ox.NamedNode(graph)
+    except ValueError as exc:
+        raise KnowledgeBaseError(f"graph name {graph!r} is not an absolute IRI: {exc}") from None
 
 
 def _nodes(iris: list[str] | None, name: str) -> list[ox.NamedNode]:

@@ -16,7 +16,7 @@ import email.parser
 import email.policy
 import uuid
 
-from fastapi import APIRouter, Depends, HTTPException, Request, Response
+from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
 from ...formats import rdf_format_for_media_type, rdf_formats
@@ -33,7 +33,11 @@ BODY_TYPES = [m for f in rdf_formats(quads=False) for m in f.media_types]
 _READ = {200: {"description": "The graph", "content": {m: {} for m in GRAPH_TYPES}}, **problems(400, 404, 406, 422)}
 _WRITE = {201: {"description": "The graph was made"}, 204: {"description": "The graph was written"},
           **problems(400, 401, 403, 413, 415, 422)}
-_BODY = {"requestBody": {"required": True, "content": {m: {"schema": {"type": "string"}} for m in BODY_TYPES}}}
+# a JSON-LD document is JSON (an object or a list), the others are text
+_BODY = {"requestBody": {"required": True, "content": {
+    m: {"schema": {} if m.endswith("json") else {"type": "string"}} for m in BODY_TYPES}}}
+_GRAPH = Query(None, description="the graph's IRI (indirect identification)", json_schema_extra={"format": "iri"})
+_DEFAULT = Query(None, description="present (empty) for the default graph, in place of graph")
 
 
 def _indirect(request: Request) -> tuple[bool, str | None]:
@@ -106,9 +110,10 @@ async def _delete(kb, graph) -> Response:
 
 
 @router.api_route("/store", methods=["GET", "HEAD"], response_class=Response, responses=_READ)
-async def read_indirect(request: Request, kb: KnowledgeBase = Depends(get_kb)) -> Response:
+async def read_indirect(request: Request, graph: str | None = _GRAPH, default: str | None = _DEFAULT,
+                       kb: KnowledgeBase = Depends(get_kb)) -> Response:
     """The graph ``?graph=IRI``, or the default graph with ``?default``."""
-    named, graph = _indirect(request)
+    named, graph = _indirect(request)   # from the raw parameters: ?graph may repeat, ?default has no value
     if not named:
         raise HTTPException(400, "name the graph: ?graph=IRI or ?default")
     return await _read(kb, graph, request)
@@ -116,10 +121,10 @@ async def read_indirect(request: Request, kb: KnowledgeBase = Depends(get_kb)) -
 
 @router.put("/store", response_class=Response, responses=_WRITE, openapi_extra=_BODY,
             dependencies=[Depends(require_write)])
-async def put_indirect(request: Request, kb: KnowledgeBase = Depends(get_kb),
-                       limits: Limits = Depends(get_limits)) -> Response:
+async def put_indirect(request: Request, graph: str | None = _GRAPH, default: str | None = _DEFAULT,
+                       kb: KnowledgeBase = Depends(get_kb), limits: Limits = Depends(get_limits)) -> Response:
     """Replace the graph ``?graph=IRI`` (or ``?default``) by the body."""
-    named, graph = _indirect(request)
+    named, graph = _indirect(request)   # from the raw parameters: ?graph may repeat, ?default has no value
     if not named:
         raise HTTPException(400, "name the graph: ?graph=IRI or ?default")
     return await _put(kb, graph, request, limits)
@@ -127,11 +132,11 @@ async def put_indirect(request: Request, kb: KnowledgeBase = Depends(get_kb),
 
 @router.post("/store", response_class=Response, responses=_WRITE, openapi_extra=_BODY,
              dependencies=[Depends(require_write)])
-async def post_indirect(request: Request, kb: KnowledgeBase = Depends(get_kb),
-                        limits: Limits = Depends(get_limits)) -> Response:
+async def post_indirect(request: Request, graph: str | None = _GRAPH, default: str | None = _DEFAULT,
+                        kb: KnowledgeBase = Depends(get_kb), limits: Limits = Depends(get_limits)) -> Response:
     """Add the body to the graph ``?graph=IRI`` (or ``?default``); without either, to a new graph whose IRI
     the answer's ``Location`` gives."""
-    named, graph = _indirect(request)
+    named, graph = _indirect(request)   # from the raw parameters: ?graph may repeat, ?default has no value
     if named:
         return await _post(kb, graph, request, limits)
     graph = f"{str(request.base_url).rstrip('/')}/store/{uuid.uuid4().hex}"
@@ -142,9 +147,10 @@ async def post_indirect(request: Request, kb: KnowledgeBase = Depends(get_kb),
 
 @router.delete("/store", response_class=Response, dependencies=[Depends(require_write)],
                responses={204: {"description": "The graph was dropped"}, **problems(400, 401, 403, 404, 422)})
-async def delete_indirect(request: Request, kb: KnowledgeBase = Depends(get_kb)) -> Response:
+async def delete_indirect(request: Request, graph: str | None = _GRAPH, default: str | None = _DEFAULT,
+                         kb: KnowledgeBase = Depends(get_kb)) -> Response:
     """Drop the graph ``?graph=IRI``, or empty the default graph with ``?default``."""
-    named, graph = _indirect(request)
+    named, graph = _indirect(request)   # from the raw parameters: ?graph may repeat, ?default has no value
     if not named:
         raise HTTPException(400, "name the graph: ?graph=IRI or ?default")
     return await _delete(kb, graph)
