@@ -52,6 +52,16 @@ def test_the_manifests_hold_all_their_tests_in_order():
 
 
 @needs_w3c
+def test_the_manifests_read_through_a_symlink(tmp_path):
+    """CI links ../shared into place: the manifests' own IRIs and data files resolve through the link."""
+    (tmp_path / "shared").symlink_to(W3C.parent)
+    linked = read_manifest(tmp_path / "shared" / W3C.name / "protocol" / "manifest.ttl")
+    assert [t.name for t in linked] == list(TESTS)
+    assert all(p.is_file() for t in linked for p in t.graphs.values())
+    assert len(read_manifest(tmp_path / "shared" / W3C.name / "graph-store-protocol" / "manifest.ttl")) == 13
+
+
+@needs_w3c
 @pytest.mark.e2e
 @pytest.mark.parametrize("name", list(TESTS) or ["manifest missing"])
 def test_w3c_protocol(server, name):

@@ -69,8 +69,10 @@ def _status(node) -> str:
 def read_manifest(path: Path) -> list[ProtocolTest]:
     """The manifest's tests, in the order of its ``mf:entries``, and then those of the manifests it
     includes (``mf:include``), in their order."""
-    g = rdflib.Graph().parse(path, format="turtle")
-    manifest = next(s for s in g.subjects(RDF.type, MF.Manifest) if str(s) == path.resolve().as_uri())
+    # the manifest's own IRI (<>) and its relative IRIs from the resolved path: ../shared may be a symlink
+    uri = path.resolve().as_uri()
+    g = rdflib.Graph().parse(path, format="turtle", publicID=uri)
+    manifest = next(s for s in g.subjects(RDF.type, MF.Manifest) if str(s) == uri)
     tests = []
     if g.value(manifest, MF.include) is not None:
         for included in Collection(g, g.value(manifest, MF.include)):
