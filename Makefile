@@ -54,6 +54,14 @@ bench: $(VENV)/.bench-installed
 
 $(VENV)/.bench-installed: $(STAMP)
 	$(PY) -m pip install --quiet -c constraints.txt -e '.[test,bench]'
+	@# bench/server_load.py drives the servers with wrk, a C load generator
+	@if ! command -v wrk >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    (apt-get install -y -qq wrk >/dev/null 2>&1 || (apt-get update -qq && apt-get install -y -qq wrk)); \
+	  else \
+	    echo "bench/server_load.py needs wrk; run: sudo apt-get install -y wrk"; exit 1; \
+	  fi; \
+	fi
 	touch $@
 
 serve: install

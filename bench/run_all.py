@@ -4,8 +4,8 @@ import runpy
 import sys
 from pathlib import Path
 
-BENCHES = ["sparql_engine.py", "ingest.py", "rules.py", "rcc8.py", "synthetic.py", "preprocess.py", "extract.py",
-           "damage.py"]
+BENCHES = ["sparql_engine.py", "ingest.py", "rules.py", "server_load.py", "rcc8.py", "synthetic.py", "preprocess.py",
+           "extract.py", "damage.py"]
 
 if __name__ == "__main__":
     here = Path(__file__).parent

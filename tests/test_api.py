@@ -205,6 +205,8 @@ def test_openapi_names_every_status_and_media_type(client):
         "text/turtle", "application/rdf+xml", "application/ld+json", "application/n-triples", "application/n-quads",
         "application/trig"}
     assert paths["/update"]["post"]["responses"].keys() >= {"204", "400", "413", "415"}
+    ids = [op["operationId"] for operations in paths.values() for op in operations.values()]
+    assert len(ids) == len(set(ids)), "a generated client needs one name per operation"
     for path, operations in paths.items():
         for method, op in operations.items():
             for status, response in op["responses"].items():

@@ -18,6 +18,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import re
 from dataclasses import dataclass, field
 
@@ -56,7 +57,8 @@ class Token:
         return self.text.upper() if self.kind == "name" and self.text.isalpha() else ""
 
 
-def tokens(text: str) -> list[Token]:
+@functools.lru_cache(maxsize=512)   # a command post sends the same questions again and again
+def tokens(text: str) -> tuple[Token, ...]:
     """The tokens of a SPARQL request, without spaces and comments, each with its brace depth.
 
     Raises
@@ -87,7 +89,7 @@ def tokens(text: str) -> list[Token]:
             depth += 1
     if depth:
         raise SparqlTextError("a '{' is never closed")
-    return out
+    return tuple(out)
 
 
 @dataclass

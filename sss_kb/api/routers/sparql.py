@@ -5,7 +5,7 @@ body; an update by a form or an ``application/sparql-update`` body. The dataset 
 (``default-graph-uri``, ``named-graph-uri``; ``using-graph-uri``, ``using-named-graph-uri``) replace
 the request's own dataset, and an update that names both is refused. Relative IRIs resolve against
 the endpoint's URL. A query past the server's time limit is answered 503 and its reading stops at
-the next row Oxigraph finds (a query that finds none goes on in the background until it ends); one
+the next row Oxigraph finds (a query that finds none goes on in its thread until it ends); one
 past the row limit is answered 413. SERVICE and LOAD are refused (400): they would make the server fetch any URL a
 request names. Answers are negotiated from the Accept header with its q-values: SELECT results
 as SPARQL JSON, XML, CSV or TSV, ASK results as JSON or XML, CONSTRUCT and DESCRIBE graphs as
@@ -16,10 +16,11 @@ without a query answers the service description.
 from __future__ import annotations
 
 import asyncio
+import functools
 import threading
-from concurrent.futures import ThreadPoolExecutor
 from urllib.parse import parse_qsl
 
+import anyio.to_thread
 import pyoxigraph as ox
 from fastapi import APIRouter, Depends, HTTPException, Request, Response
 from starlette.concurrency import run_in_threadpool
@@ -101,18 +102,15 @@ def _read_within(items, limits: Limits, what: str, stop: threading.Event) -> lis
     return out
 
 
-# Queries run here, not in the request's thread, so that the answer can be 503 at the time limit even while
-# Oxigraph is still looking for a first row; the reading then stops at the next row it finds.
-_QUERIES = ThreadPoolExecutor(max_workers=8, thread_name_prefix="sss-query")
-
-
 async def run_query(kb: KnowledgeBase, query: str, accept: str, dataset: dict[str, list[str]], base_iri: str,
                     limits: Limits) -> Response:
-    """:func:`answer`, stopped at the server's time limit (503)."""
+    """:func:`answer` on a worker thread, answered 503 at the server's time limit even while Oxigraph is still
+    looking for a first row; the thread's reading then stops at the next row it finds."""
     stop = threading.Event()
-    future = _QUERIES.submit(answer, kb, query, accept, dataset, base_iri, limits, stop)
+    work = functools.partial(answer, kb, query, accept, dataset, base_iri, limits, stop)
     try:
-        return await asyncio.wait_for(asyncio.wrap_future(future), timeout=limits.query_timeout_s)
+        return await asyncio.wait_for(anyio.to_thread.run_sync(work, abandon_on_cancel=True),
+                                      timeout=limits.query_timeout_s)
     except TimeoutError:
         stop.set()
         return problem(503, _timeout_message(limits))

@@ -109,9 +109,11 @@ async def _delete(kb, graph) -> Response:
     return Response(status_code=204)
 
 
-@router.api_route("/store", methods=["GET", "HEAD"], response_class=Response, responses=_READ)
+@router.head("/store", response_class=Response, responses=_READ, operation_id="head_indirect",
+             summary="Head Indirect")
+@router.get("/store", response_class=Response, responses=_READ)
 async def read_indirect(request: Request, graph: str | None = _GRAPH, default: str | None = _DEFAULT,
-                       kb: KnowledgeBase = Depends(get_kb)) -> Response:
+                        kb: KnowledgeBase = Depends(get_kb)) -> Response:
     """The graph ``?graph=IRI``, or the default graph with ``?default``."""
     named, graph = _indirect(request)   # from the raw parameters: ?graph may repeat, ?default has no value
     if not named:
@@ -156,7 +158,9 @@ async def delete_indirect(request: Request, graph: str | None = _GRAPH, default:
     return await _delete(kb, graph)
 
 
-@router.api_route("/store/{path:path}", methods=["GET", "HEAD"], response_class=Response, responses=_READ)
+@router.head("/store/{path:path}", response_class=Response, responses=_READ, operation_id="head_direct",
+             summary="Head Direct")
+@router.get("/store/{path:path}", response_class=Response, responses=_READ)
 async def read_direct(request: Request, path: str, kb: KnowledgeBase = Depends(get_kb)) -> Response:
     """The graph whose IRI is this URL."""
     return await _read(kb, _direct(request), request)

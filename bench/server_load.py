@@ -1,0 +1,182 @@
+"""Server load benchmark: concurrent command-post queries against `sss serve`, beside `oxigraph serve`.
+
+Both servers hold the same knowledge base (the ontology and ``rules_scene(N)`` with the rules' facts),
+on disk, and run as subprocesses on 127.0.0.1. For each command-post query, wrk (Debian's ``wrk``,
+which ``make bench`` installs) keeps C connections busy with it for D seconds; the table gives
+requests per second, p50 and p95 latency and the non-2xx answers, and SSS's throughput as a share of
+Oxigraph's on the same query in the same run. wrk is a C program: a Python client on the same two
+cores would cap both servers at its own speed.
+While SSS is loaded, a stream of small ingests (``POST /graphs``, one document each) runs beside the
+queries; afterwards the knowledge base must hold every ingested triple (and each ingest's provenance
+record), and no request may have failed. The baseline is ``oxigraph serve --union-default-graph``:
+the engine SSS embeds, with no Python in front of it.
+
+    python bench/server_load.py [--buildings 20000] [--clients 16] [--seconds 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import httpx
+import pyoxigraph as ox
+
+from sss_kb.rules import run_rules
+from sss_kb.rules.scenes import rules_scene
+from sss_kb.store import KnowledgeBase
+from sss_kb.vocab import SPARQL_PREFIXES
+
+from timing import markdown_table  # bench/timing.py: the script's own folder is on the path
+
+BIN = Path(sys.executable).parent
+TOKEN = "bench-token"
+GRAPH = "https://w3id.org/sss/graph/ingest/load-scene"
+QUERIES = {
+    "collapsed buildings, LIMIT 10": "SELECT ?b WHERE { ?b sss:hasDamageLevel sss:Collapsed } LIMIT 10",
+    "unchecked by victim probability": """SELECT ?b ?p WHERE { ?b sss:victimProbability ?p ;
+        sss:isChecked false . ?p sss:victimProbabilityRank ?r } ORDER BY DESC(?r) LIMIT 20""",
+    "buildings per damage level": """SELECT ?d (COUNT(?b) AS ?n) WHERE { ?b sss:hasDamageLevel ?d }
+        GROUP BY ?d ORDER BY ?d""",
+}
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait(url: str, proc: subprocess.Popen, timeout: float = 120) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise RuntimeError(f"{url}: the server exited with {proc.returncode}")
+        try:
+            httpx.get(url, timeout=2)
+            return
+        except httpx.TransportError:
+            time.sleep(0.2)
+    raise TimeoutError(url)
+
+
+def build(n: int, folder: Path) -> tuple[Path, Path]:
+    """The knowledge base of ``n`` buildings for SSS, and the same quads loaded into an Oxigraph store."""
+    sss_dir, oxi_dir = folder / "sss", folder / "oxigraph"
+    kb = KnowledgeBase(sss_dir)
+    kb.ensure_ontology()
+    nt, _ = rules_scene(n)
+    kb.store.load(nt.encode(), format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(GRAPH))
+    run_rules(kb)
+    dump = kb.store.dump(format=ox.RdfFormat.N_QUADS)
+    kb.close()
+    store = ox.Store(str(oxi_dir))
+    store.load(dump, format=ox.RdfFormat.N_QUADS)
+    store.flush()
+    del store
+    return sss_dir, oxi_dir
+
+
+_REPORT = """
+done = function(summary, latency, requests)
+  io.write(string.format("SSS %d %f %f %f %d\\n", summary.requests, summary.duration / 1e6,
+           latency:percentile(50) / 1e3, latency:percentile(95) / 1e3,
+           summary.errors.status + summary.errors.connect + summary.errors.read + summary.errors.timeout))
+end
+"""
+
+
+def hammer(url: str, query: str, clients: int, seconds: float, script: Path) -> dict:
+    """wrk with ``clients`` connections sending ``query`` for ``seconds``: the rate, p50 and p95 (ms), errors."""
+    target = str(httpx.URL(url, params={"query": SPARQL_PREFIXES + query}))
+    out = subprocess.run(["wrk", f"-t{min(2, clients)}", f"-c{clients}", f"-d{seconds:g}s", "--timeout", "30s",
+                          "-s", str(script),
+                          "-H", "Accept: application/sparql-results+json", target],
+                         capture_output=True, text=True, check=True).stdout
+    n, took, p50, p95, errors = next(line for line in out.splitlines() if line.startswith("SSS ")).split()[1:]
+    return {"rate": int(n) / float(took), "p50": float(p50), "p95": float(p95), "errors": int(errors)}
+
+
+async def ingest_stream(base: str, seconds: float) -> tuple[int, int, int]:
+    """Small ingests (10 buildings' facts each) one after the other for ``seconds``: (ingests, triples, errors)."""
+    done = triples = errors = 0
+    stop = time.monotonic() + seconds
+    async with httpx.AsyncClient(timeout=60) as http:
+        while time.monotonic() < stop:
+            doc = "".join(f"<https://w3id.org/sss/data/load-{done}-{i}> a <https://w3id.org/sss/ontology#Building> ;"
+                          f" <https://w3id.org/sss/ontology#isChecked> false .\n" for i in range(10))
+            r = await http.post(base + "/graphs", content=doc.encode(), headers={
+                "content-type": "text/turtle", "authorization": f"Bearer {TOKEN}"})
+            if r.status_code == 201:
+                triples += r.json()["triples"]
+            else:
+                errors += 1
+            done += 1
+            await asyncio.sleep(0.05)
+    return done, triples, errors
+
+
+def quads(base: str) -> int:
+    return httpx.get(base + "/health").json()["quads"]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--buildings", type=int, default=20_000)
+    ap.add_argument("--clients", type=int, default=16)
+    ap.add_argument("--seconds", type=float, default=20.0)
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory(prefix="sss-load-") as tmp:
+        sss_dir, oxi_dir = build(args.buildings, Path(tmp))
+        sss_port, oxi_port = free_port(), free_port()
+        env = {**os.environ, "SSS_TOKEN": TOKEN}
+        sss = subprocess.Popen([str(BIN / "sss"), "--data", str(sss_dir), "serve", "--port", str(sss_port),
+                                "--log-level", "warning"], env=env, stdout=subprocess.DEVNULL)
+        oxi = subprocess.Popen([str(BIN / "oxigraph"), "serve", "--location", str(oxi_dir), "--bind",
+                                f"127.0.0.1:{oxi_port}", "--union-default-graph"], stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL)
+        try:
+            sss_base, oxi_base = f"http://127.0.0.1:{sss_port}", f"http://127.0.0.1:{oxi_port}"
+            wait(sss_base + "/health", sss)
+            wait(oxi_base + "/", oxi)
+            rows, checks = [], []
+            script = Path(tmp) / "report.lua"
+            script.write_text(_REPORT)
+            for label, query in QUERIES.items():
+                base_line = hammer(oxi_base + "/query", query, args.clients, args.seconds, script)
+                before = quads(sss_base)
+                with ThreadPoolExecutor(1) as pool:   # the ingests beside the queries
+                    ingesting = pool.submit(asyncio.run, ingest_stream(sss_base, args.seconds))
+                    ours = hammer(sss_base + "/sparql", query, args.clients, args.seconds, script)
+                    ingests, triples, ingest_errors = ingesting.result()
+                # each ingest adds its triples and its provenance record to the knowledge base, nothing else
+                grown = quads(sss_base) - before
+                checks.append((label, ingests, triples, ingest_errors, grown))
+                for name, r in (("oxigraph serve", base_line), ("sss serve, ingests beside", ours)):
+                    rows.append([label, name, f"{r['rate']:,.0f}", f"{r['p50']:.1f}", f"{r['p95']:.1f}",
+                                 r["errors"], f"{ours['rate'] / base_line['rate']:.2f}" if r is ours else ""])
+        finally:
+            for p in (sss, oxi):
+                p.terminate()
+                p.wait(timeout=30)
+    print(f"Concurrent queries over {args.buildings:,} buildings, {args.clients} clients, {args.seconds:g} s each:")
+    print(markdown_table(["query", "server", "requests/s", "p50 ms", "p95 ms", "errors", "SSS / Oxigraph"], rows))
+    print()
+    print("Ingests beside the queries (POST /graphs, 10 buildings each):")
+    print(markdown_table(["during", "ingests", "triples", "errors", "quads added"],
+                         [[label, n, t, e, g] for label, n, t, e, g in checks]))
+    bad = [c for c in checks if c[3] or c[4] < c[2]] + [r for r in rows if r[5]]
+    if bad:
+        raise SystemExit(f"errors or lost writes under load: {bad}")
+
+
+if __name__ == "__main__":
+    main()
