@@ -23,7 +23,7 @@ from __future__ import annotations
 import json
 import math
 
-from .qstrr.relations import NAMES
+from .qstrr.relations import CONVERSE_NAMES, NAMES
 from .spatial_relations import EPS, Region, region_relations
 from .store import KnowledgeBase, KnowledgeBaseError
 from .vocab import DATA, INFERRED_PROVENANCE_GRAPH, SPARQL_PREFIXES, SSS, STAGING_GRAPH_BASE
@@ -265,15 +265,9 @@ def space_at(kb: KnowledgeBase, x: float, y: float, z: float, *, size: tuple[flo
                                  pairs={("robot", "object"), ("robot", "cell")})
         out["robot_box"] = {"bbox_min": lo, "bbox_max": hi}
         out["relations"] = sorted(({"relation": r, "object": b} if a == robot.iri else
-                                   {"relation": _converse(r), "object": a} for a, r, b in found),
+                                   {"relation": CONVERSE_NAMES[r], "object": a} for a, r, b in found),
                                   key=lambda d: (d["relation"], d["object"]))
     return out
-
-
-def _converse(name: str) -> str:
-    from .qstrr.relations import CONVERSE_NAMES
-
-    return CONVERSE_NAMES[name]
 
 
 def objects_geojson(kb: KnowledgeBase, **filters) -> dict:

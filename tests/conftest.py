@@ -66,6 +66,16 @@ def start_server(cmd: list[str], url: str, env=None) -> subprocess.Popen:
     return proc
 
 
+def serve_sss(data, *args, env: dict | None = None) -> tuple[str, subprocess.Popen]:
+    """`sss serve` on the knowledge base in ``data``, on a free port of 127.0.0.1, with the write token
+    :data:`TOKEN` unless ``env`` says otherwise, and ``args`` as further options; (its base URL, the process)."""
+    port = free_port()
+    base = f"http://127.0.0.1:{port}"
+    proc = start_server([str(BIN / "sss"), "--data", str(data), "serve", "--port", str(port), "--log-level",
+                         "warning", *[str(a) for a in args]], base + "/health", env={"SSS_TOKEN": TOKEN, **(env or {})})
+    return base, proc
+
+
 def stop_server(proc: subprocess.Popen) -> None:
     proc.terminate()
     try:

@@ -5,7 +5,7 @@ import httpx
 import pytest
 import rdflib
 import rdflib.compare
-from conftest import BIN, TOKEN, WRITE, free_port, run_sss, start_server, stop_server
+from conftest import BIN, TOKEN, WRITE, free_port, run_sss, serve_sss, start_server, stop_server
 
 from sss_kb.demo import QUESTIONS
 from sss_kb.vocab import SPARQL_PREFIXES, VERSION_IRI
@@ -20,11 +20,7 @@ data:b9 a sss:ResidentialBuilding ; sss:hasDamageLevel sss:Collapsed ; sss:isChe
 def server(tmp_path_factory):
     data = tmp_path_factory.mktemp("kb")
     run_sss("demo", "--example", "--no-check", data=data, check=True)
-    port = free_port()
-    base = f"http://127.0.0.1:{port}"
-    proc = start_server([str(BIN / "sss"), "--data", str(data), "serve", "--port", str(port),
-                         "--max-body-mb", "1", "--log-level", "warning"], base + "/health",
-                        env={"SSS_TOKEN": TOKEN})
+    base, proc = serve_sss(data, "--max-body-mb", 1)
     yield base
     stop_server(proc)
 

@@ -3,7 +3,7 @@ answering, and the knowledge base is exactly as it was (its N-Quads export, byte
 
 import httpx
 import pytest
-from conftest import BIN, TOKEN, WRITE, free_port, run_sss, start_server, stop_server
+from conftest import WRITE, run_sss, serve_sss, stop_server
 
 SERVICE = "SELECT * WHERE { SERVICE <http://10.255.255.1/sparql> { ?s ?p ?o } }"
 
@@ -12,11 +12,7 @@ SERVICE = "SELECT * WHERE { SERVICE <http://10.255.255.1/sparql> { ?s ?p ?o } }"
 def server(tmp_path_factory):
     data = tmp_path_factory.mktemp("kb")
     run_sss("demo", "--example", "--no-check", data=data, check=True)
-    port = free_port()
-    base = f"http://127.0.0.1:{port}"
-    proc = start_server([str(BIN / "sss"), "--data", str(data), "serve", "--port", str(port), "--log-level",
-                         "warning", "--max-body-mb", "1", "--query-timeout", "2", "--max-rows", "20000"],
-                        base + "/health", env={"SSS_TOKEN": TOKEN})
+    base, proc = serve_sss(data, "--max-body-mb", 1, "--query-timeout", 2, "--max-rows", 20000)
     yield base
     stop_server(proc)
 

@@ -3,7 +3,7 @@ server error, no undocumented status code or media type, every JSON answer as it
 
 import pytest
 import schemathesis
-from conftest import BIN, TOKEN, WRITE, free_port, start_server, stop_server
+from conftest import WRITE, serve_sss, stop_server
 from hypothesis import HealthCheck, settings
 from schemathesis.specs.openapi import checks
 
@@ -13,11 +13,7 @@ CHECKS = [checks.status_code_conformance, checks.content_type_conformance, check
 
 @pytest.fixture(scope="module")
 def served(tmp_path_factory):
-    data = tmp_path_factory.mktemp("kb")
-    port = free_port()
-    base = f"http://127.0.0.1:{port}"
-    proc = start_server([str(BIN / "sss"), "--data", str(data), "serve", "--port", str(port), "--log-level",
-                         "warning", "--query-timeout", "5"], base + "/health", env={"SSS_TOKEN": TOKEN})
+    base, proc = serve_sss(tmp_path_factory.mktemp("kb"), "--query-timeout", 5)
     yield base
     stop_server(proc)
 

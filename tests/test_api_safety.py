@@ -6,7 +6,7 @@ import threading
 
 import httpx
 import pytest
-from conftest import BIN, free_port, start_server, stop_server
+from conftest import serve_sss, stop_server
 
 WRITE_TOKEN, READ_TOKEN = "write-secret", "read-secret"
 ASK = {"query": "ASK { ?s ?p ?o }"}
@@ -18,11 +18,7 @@ def bearer(token):
 
 
 def serve(tmp_path, env, *args):
-    port = free_port()
-    base = f"http://127.0.0.1:{port}"
-    proc = start_server([str(BIN / "sss"), "--data", str(tmp_path), "serve", "--port", str(port),
-                         "--log-level", "warning", *args], base + "/health", env=env)
-    return base, proc
+    return serve_sss(tmp_path, *args, env=env)
 
 
 def quads(base, headers=None):

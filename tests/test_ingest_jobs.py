@@ -5,18 +5,14 @@ import time
 
 import httpx
 import pytest
-from conftest import BIN, TOKEN, WRITE, free_port, start_server, stop_server
+from conftest import TOKEN, WRITE, serve_sss, stop_server
 
 from extractors.io import write_cloud
 
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
-    port = free_port()
-    base = f"http://127.0.0.1:{port}"
-    proc = start_server([str(BIN / "sss"), "--data", str(tmp_path_factory.mktemp("kb")), "serve", "--port",
-                         str(port), "--log-level", "warning", "--max-upload-mb", "64"], base + "/health",
-                        env={"SSS_TOKEN": TOKEN})
+    base, proc = serve_sss(tmp_path_factory.mktemp("kb"), "--max-upload-mb", 64)
     yield base
     stop_server(proc)
 

@@ -4,7 +4,7 @@ for a GIS, RCC8 relations and the space at a point; against a real `sss serve` o
 import httpx
 import pyproj
 import pytest
-from conftest import BIN, free_port, start_server, stop_server
+from conftest import serve_sss, stop_server
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -31,10 +31,7 @@ def site(small_scan, tmp_path_factory):
     report = ingest_model(kb, model, time=TIME, robot=ROBOT, scanner=SCANNER)
     run_rules(kb)
     kb.close()
-    port = free_port()
-    base = f"http://127.0.0.1:{port}"
-    proc = start_server([str(BIN / "sss"), "--data", str(data), "serve", "--port", str(port), "--log-level",
-                         "warning"], base + "/health")
+    base, proc = serve_sss(data)
     yield base, model, report
     stop_server(proc)
 

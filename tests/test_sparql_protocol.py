@@ -5,7 +5,7 @@ import os
 
 import httpx
 import pytest
-from conftest import BIN, ROOT, TOKEN, WRITE, free_port, start_server, stop_server
+from conftest import ROOT, WRITE, serve_sss, stop_server
 from w3c_protocol import Step, check, is_update, read_manifest, run_test
 
 W3C = ROOT.parent / "shared" / "w3c-sparql-tests"
@@ -23,10 +23,7 @@ XML = "application/sparql-results+xml"
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
-    port = free_port()
-    base = f"http://127.0.0.1:{port}"
-    proc = start_server([str(BIN / "sss"), "--data", str(tmp_path_factory.mktemp("kb")), "serve", "--port",
-                         str(port), "--log-level", "warning"], base + "/health", env={"SSS_TOKEN": TOKEN})
+    base, proc = serve_sss(tmp_path_factory.mktemp("kb"))
     yield base
     stop_server(proc)
 

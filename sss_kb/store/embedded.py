@@ -275,10 +275,7 @@ class KnowledgeBase:
             what = {ONTOLOGY_GRAPH: "ontology", SITE_GRAPH: "site's objects, which sss ingest writes"}.get(
                 graph, "inferred facts")
             raise KnowledgeBaseError(f"<{graph}> is reserved for the {what}")
-        try:
-            ox.NamedNode(graph)
-        except ValueError as exc:
-            raise KnowledgeBaseError(f"graph name {graph!r} is not an absolute IRI: {exc}") from None
+        _graph_node(graph)
         if not replace and self.holds_data(graph):
             raise KnowledgeBaseError(f"graph <{graph}> already holds data; pass replace=True (--replace) to replace it")
 
@@ -386,10 +383,7 @@ class KnowledgeBase:
                 (INFERRED_GRAPH + "/", STAGING_GRAPH_BASE)):
             raise KnowledgeBaseError(f"<{graph}> is a graph SSS keeps itself; write it with sss ontology, "
                                      "sss ingest or sss rules run")
-        try:
-            ox.NamedNode(graph)
-        except ValueError as exc:
-            raise KnowledgeBaseError(f"graph name {graph!r} is not an absolute IRI: {exc}") from None
+        _graph_node(graph)
 
     def holds_data(self, graph: str) -> bool:
         """Whether the named graph holds any triple (without counting them all)."""

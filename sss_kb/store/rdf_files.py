@@ -83,9 +83,10 @@ def parse_rdf_file(path: str | os.PathLike, fmt: str | None = None, graph: str |
     if not path.is_file():
         raise LoadError(f"{path}: no such file")
     syntax = rdf_format_for(path, fmt)
-    if syntax.oxigraph == ox.RdfFormat.RDF_XML:
-        _check_well_formed_xml(path)
     with path.open("rb") as f:
+        if syntax.oxigraph == ox.RdfFormat.RDF_XML:
+            _check_well_formed_xml(f, str(path))
+            f.seek(0)
         return _parse(f, str(path), syntax, graph, path.resolve().as_uri())
 
 
@@ -120,7 +121,7 @@ def parse_rdf_data(data: bytes, fmt: str, *, name: str = "request body", graph: 
 
     syntax = formats.rdf_format(fmt)
     if syntax.oxigraph == ox.RdfFormat.RDF_XML:
-        _check_well_formed_xml_data(data, name)
+        _check_well_formed_xml(io.BytesIO(data), name)
     return _parse(io.BytesIO(data), name, syntax, graph, base_iri)
 
 
@@ -138,25 +139,13 @@ def _parse(readable, name: str, syntax, graph: str | None, base_iri: str | None)
         raise LoadError(f"{name}: cannot parse as {syntax.oxigraph.name}: {exc}; nothing was loaded") from exc
 
 
-def _check_well_formed_xml_data(data: bytes, name: str) -> None:
-    import xml.parsers.expat
-
-    parser = xml.parsers.expat.ParserCreate()
-    try:
-        parser.Parse(data, True)
-    except xml.parsers.expat.ExpatError as exc:
-        raise LoadError(f"{name}:{exc.lineno}: malformed XML: {xml.parsers.expat.errors.messages[exc.code]}; "
-                        "nothing was loaded") from None
-
-
-def _check_well_formed_xml(path: Path) -> None:
+def _check_well_formed_xml(readable, name: str) -> None:
     """Oxigraph's RDF/XML parser accepts a truncated document silently; expat does not."""
     import xml.parsers.expat
 
     parser = xml.parsers.expat.ParserCreate()
     try:
-        with path.open("rb") as f:
-            parser.ParseFile(f)
+        parser.ParseFile(readable)
     except xml.parsers.expat.ExpatError as exc:
-        raise LoadError(f"{path}:{exc.lineno}: malformed XML: {xml.parsers.expat.errors.messages[exc.code]}; "
+        raise LoadError(f"{name}:{exc.lineno}: malformed XML: {xml.parsers.expat.errors.messages[exc.code]}; "
                         "nothing was loaded") from None
