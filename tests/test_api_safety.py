@@ -179,8 +179,10 @@ def test_a_runaway_query_is_stopped_by_time_and_by_rows(tmp_path):
         # millions of rows, read as Oxigraph makes them: over the row limit long before the end
         r = httpx.get(base + "/sparql", params={"query": "SELECT * { ?a ?b ?c . ?d ?e ?f }"}, timeout=60)
         assert r.status_code == 413 and "more than 5000 rows" in r.json()["error"]
-        # a query that finds no row for seconds: answered at the time limit, and the server goes on
-        slow = 'SELECT ?a { ?a <urn:p> ?c . ?d ?e ?f FILTER (CONCAT(STR(?c), STR(?f)) = "none") }'
+        # 27 million joins that find no row: tens of seconds on any machine, answered at the
+        # time limit, and the server goes on
+        slow = ('SELECT ?a { ?a <urn:p> ?c . ?d <urn:p> ?f . ?g <urn:p> ?h '
+                'FILTER (CONCAT(STR(?c), STR(?f), STR(?h)) = "none") }')
         started = time.monotonic()
         r = httpx.get(base + "/sparql", params={"query": slow}, timeout=60)
         took = time.monotonic() - started
