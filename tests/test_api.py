@@ -135,8 +135,8 @@ def test_same_answers_as_a_real_oxigraph_server(server, oxigraph_server):
 @pytest.mark.slow
 def test_consistency_endpoint_names_individuals(server):
     r = httpx.post(server + "/update", headers=WRITE, data={"update": SPARQL_PREFIXES +
-                   "INSERT DATA { GRAPH <https://example.org/manual> { data:b9 sss:DC data:building-1 . "
-                   "data:b9 sss:EC data:building-1 } }"})
+                   "INSERT DATA { GRAPH <https://example.org/manual> { data:b9 a sss:ResidentialBuilding ; "
+                   "sss:DC data:building-1 ; sss:EC data:building-1 } }"})
     assert r.status_code == 204
     report = httpx.post(server + "/ontology/check", timeout=300).json()
     assert report["consistent"] is False
