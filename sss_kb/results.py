@@ -5,6 +5,7 @@ from __future__ import annotations
 import pyoxigraph as ox
 
 from .formats import rdf_format, results_format, results_names
+from .store.remote import GraphResult
 from .vocab import PREFIXES
 
 FORMATS = tuple(results_names())
@@ -92,6 +93,11 @@ def solutions_rows(result) -> tuple[list[str], list[list]]:
     return variables, rows
 
 
+def is_graph(result) -> bool:
+    """Whether a query's result is a graph (CONSTRUCT, DESCRIBE), from the embedded store or a remote one."""
+    return isinstance(result, (ox.QueryTriples, GraphResult))
+
+
 def serialize_result(result, fmt: str = "json") -> str:
     """Serialise the result of :meth:`KnowledgeBase.query` in one of :data:`FORMATS`.
 
@@ -119,7 +125,7 @@ def serialize_result(result, fmt: str = "json") -> str:
     fmt = fmt.lower()
     if fmt not in FORMATS:
         raise ValueError(f"unknown result format {fmt!r}; use one of {', '.join(FORMATS)}")
-    if isinstance(result, ox.QueryTriples):
+    if is_graph(result):
         if fmt == "table":
             triples = list(result)
             return table(["subject", "predicate", "object"], [[t.subject, t.predicate, t.object] for t in triples])

@@ -15,13 +15,36 @@ TOKEN = "sss-test-token"   # the write token of the servers the tests start
 WRITE = {"authorization": f"Bearer {TOKEN}"}
 
 
-@pytest.fixture
-def kb():
+@pytest.fixture(scope="session")
+def oxigraph_server():
+    """A real `oxigraph serve` (the PyPI package, in memory) on 127.0.0.1, for the remote back end; its URL."""
+    base, proc = serve_oxigraph()
+    yield base
+    stop_server(proc)
+
+
+@pytest.fixture(params=["embedded", "remote"])
+def new_kb(request):
+    """An empty knowledge base on each back end: an embedded store in memory, and a real Oxigraph server
+    (emptied first) reached over the SPARQL and Graph Store protocols."""
     from sss_kb.store import KnowledgeBase
 
-    k = KnowledgeBase()
-    k.ensure_ontology()
-    return k
+    if request.param == "embedded":
+        yield KnowledgeBase()
+        return
+    base = request.getfixturevalue("oxigraph_server")
+    httpx.post(base + "/update", content=b"DROP ALL", headers={"content-type": "application/sparql-update"},
+               timeout=30).raise_for_status()
+    k = KnowledgeBase(store=base)
+    yield k
+    k.close()
+
+
+@pytest.fixture
+def kb(new_kb):
+    """:func:`new_kb` with the ontology loaded."""
+    new_kb.ensure_ontology()
+    return new_kb
 
 
 @pytest.fixture(scope="session")
@@ -66,13 +89,26 @@ def start_server(cmd: list[str], url: str, env=None) -> subprocess.Popen:
     return proc
 
 
-def serve_sss(data, *args, env: dict | None = None) -> tuple[str, subprocess.Popen]:
-    """`sss serve` on the knowledge base in ``data``, on a free port of 127.0.0.1, with the write token
-    :data:`TOKEN` unless ``env`` says otherwise, and ``args`` as further options; (its base URL, the process)."""
+def serve_sss(data, *args, env: dict | None = None, store: str | None = None) -> tuple[str, subprocess.Popen]:
+    """`sss serve` on the knowledge base in ``data`` (or in the remote ``store``), on a free port of
+    127.0.0.1, with the write token :data:`TOKEN` unless ``env`` says otherwise, and ``args`` as further
+    options; (its base URL, the process)."""
     port = free_port()
     base = f"http://127.0.0.1:{port}"
-    proc = start_server([str(BIN / "sss"), "--data", str(data), "serve", "--port", str(port), "--log-level",
+    where = ["--store", store] if store else ["--data", str(data)]
+    proc = start_server([str(BIN / "sss"), *where, "serve", "--port", str(port), "--log-level",
                          "warning", *[str(a) for a in args]], base + "/health", env={"SSS_TOKEN": TOKEN, **(env or {})})
+    return base, proc
+
+
+def serve_oxigraph(location=None, *args) -> tuple[str, subprocess.Popen]:
+    """A real `oxigraph serve` (the PyPI package) on a free port of 127.0.0.1, in ``location`` or in memory;
+    (its base URL, the process)."""
+    port = free_port()
+    base = f"http://127.0.0.1:{port}"
+    where = ["--location", str(location)] if location else []
+    proc = start_server([str(BIN / "oxigraph"), "serve", *where, "--bind", f"127.0.0.1:{port}",
+                         *[str(a) for a in args]], base + "/")
     return base, proc
 
 

@@ -35,8 +35,8 @@ def rows(kb, query):
     return [[t.value if t is not None else None for t in row] for row in kb.query(SPARQL_PREFIXES + query)]
 
 
-def test_every_object_is_observed_with_its_numbers_by_an_individual_of_its_class(small_model):
-    kb = KnowledgeBase()
+def test_every_object_is_observed_with_its_numbers_by_an_individual_of_its_class(small_model, new_kb):
+    kb = new_kb
     kb.ensure_ontology()
     report = ingest_model(kb, small_model, time=TIME, robot="https://w3id.org/sss/data/ugv-1",
                           scanner="https://w3id.org/sss/data/scanner-1")
@@ -131,8 +131,8 @@ def test_a_crs_without_an_authority_gets_its_own_iri_and_its_wkt_is_recorded():
     assert any(q.object.value.startswith(f"<{iri}> POLYGON") for q in quads)
 
 
-def test_cells_carry_their_status_and_the_relations_are_consistent(small_model):
-    kb = KnowledgeBase()
+def test_cells_carry_their_status_and_the_relations_are_consistent(small_model, new_kb):
+    kb = new_kb
     report = ingest_model(kb, small_model, time=TIME)
     statuses = dict(rows(kb, """SELECT ?s (COUNT(?c) AS ?n) WHERE { ?c a sss:SpaceCell ; sss:hasSpaceStatus ?st .
         BIND (STRAFTER(STR(?st), "#") AS ?s) } GROUP BY ?s"""))
@@ -160,8 +160,8 @@ def test_the_same_scan_twice_is_one_graph_with_the_same_individuals(small_model,
     assert [i["g"] for i in kb.ingests()] == [first.graph]
 
 
-def test_a_graph_holding_other_data_is_refused_and_kept(small_model):
-    kb = KnowledgeBase()
+def test_a_graph_holding_other_data_is_refused_and_kept(small_model, new_kb):
+    kb = new_kb
     kb.update("INSERT DATA { GRAPH <urn:g:field-notes> { <urn:x> <urn:p> 'a victim heard' } }")
     with pytest.raises(KnowledgeBaseError, match="already holds data"):
         ingest_model(kb, small_model, time=TIME, graph="urn:g:field-notes")
@@ -174,11 +174,11 @@ def test_a_bad_scan_time_is_named(bad, message):
         ingest_model(KnowledgeBase(), SemanticModel(source="x"), time=bad)
 
 
-def test_a_model_file_with_several_stations_gives_their_poses(tmp_path):
+def test_a_model_file_with_several_stations_gives_their_poses(tmp_path, new_kb):
     cell = SpaceCell(index=[0, 0, 0], bbox_min=[0, 0, 0], bbox_max=[10, 10, 10], status="free", points=0, fill=0.0)
     path = tmp_path / "model.json"
     SemanticModel(source="scan.las", space_cells=[cell], scanner_origins=[[1, 2, 1.5], [8, 9, 1.5]]).to_json(path)
-    kb = KnowledgeBase()
+    kb = new_kb
     ingest_file(kb, path, time=TIME)
     poses = rows(kb, "SELECT ?x WHERE { ?s a sss:Scan ; sss:stationPose [ sss:x ?x ] } ORDER BY ?x")
     assert [float(r[0]) for r in poses] == [1.0, 8.0]
@@ -312,8 +312,8 @@ def test_an_ingest_that_dies_after_its_commit_is_finished_by_the_next_open(tmp_p
         assert store_lines(kb) == whole
 
 
-def test_the_report_says_what_was_added(small_model):
-    text = ingest_model(KnowledgeBase(), small_model, time=TIME).text()
+def test_the_report_says_what_was_added(small_model, new_kb):
+    text = ingest_model(new_kb, small_model, time=TIME).text()
     lines = text.splitlines()
     assert lines[0].startswith("added scan <")
     counts = small_model.counts()
@@ -356,9 +356,9 @@ def test_an_ingested_scan_conforms_to_the_shapes(small_model):
 
 
 @pytest.mark.parametrize("source", ['C:\\scans\\site "north".las', "scan\twith\ncontrol.las", "Łódź-ściana.laz"])
-def test_a_source_name_of_any_characters_reads_back_as_written(source):
+def test_a_source_name_of_any_characters_reads_back_as_written(source, new_kb):
     """The mapping writes N-Triples text: quotes, backslashes, control characters and non-ASCII are escaped."""
-    kb = KnowledgeBase()
+    kb = new_kb
     hut = SemanticObject(id=0, area_class="building", bbox_min=[0, 0, 0], bbox_max=[6, 4, 3], points=800,
                          centroid=[3, 2, 1.5])
     report = ingest_model(kb, SemanticModel(source=source, objects=[hut]), time=TIME)
@@ -368,8 +368,8 @@ def test_a_source_name_of_any_characters_reads_back_as_written(source):
     assert report.triples == len(map_model(SemanticModel(source=source, objects=[hut]), time=TIME).quads)
 
 
-def test_a_robot_that_is_not_an_iri_is_refused_before_anything_is_written():
-    kb = KnowledgeBase()
+def test_a_robot_that_is_not_an_iri_is_refused_before_anything_is_written(new_kb):
+    kb = new_kb
     hut = SemanticObject(id=0, area_class="building", bbox_min=[0, 0, 0], bbox_max=[6, 4, 3], points=800,
                          centroid=[3, 2, 1.5])
     with pytest.raises(ValueError, match="ugv 1"):

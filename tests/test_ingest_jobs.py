@@ -5,16 +5,24 @@ import time
 
 import httpx
 import pytest
-from conftest import TOKEN, WRITE, serve_sss, stop_server
+from conftest import TOKEN, WRITE, serve_oxigraph, serve_sss, stop_server
 
 from extractors.io import write_cloud
 
 
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    base, proc = serve_sss(tmp_path_factory.mktemp("kb"), "--max-upload-mb", 64)
+@pytest.fixture(scope="module", params=["embedded", "remote"])
+def server(request, tmp_path_factory):
+    """`sss serve` with its store on disk, and with its store in a real `oxigraph serve`."""
+    if request.param == "embedded":
+        base, proc = serve_sss(tmp_path_factory.mktemp("kb"), "--max-upload-mb", 64)
+        yield base
+        stop_server(proc)
+        return
+    store, oxigraph = serve_oxigraph()
+    base, proc = serve_sss(None, "--max-upload-mb", 64, store=store)
     yield base
     stop_server(proc)
+    stop_server(oxigraph)
 
 
 @pytest.fixture(scope="module")

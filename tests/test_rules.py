@@ -43,8 +43,8 @@ DAMAGE_FROM_LOSS = {None: None, 0.05: "LightDamage", 0.15: "MediumDamage", 0.3: 
 TRIAGE_BY_K = ["TriageA", "TriageB", "TriageC", "TriageE", "TriageD", "TriageF"]
 
 
-def scene_kb(path=None, **kw) -> tuple[KnowledgeBase, list[dict]]:
-    kb = KnowledgeBase(path)
+def scene_kb(path=None, kb=None, **kw) -> tuple[KnowledgeBase, list[dict]]:
+    kb = KnowledgeBase(path) if kb is None else kb
     kb.ensure_ontology()
     nt, buildings = rules_scene(**kw)
     kb.store.load(nt.encode(), format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(SCENE_GRAPH))
@@ -73,8 +73,8 @@ def inferred_lines(kb) -> dict[str, set[bytes]]:
 
 
 @pytest.mark.parametrize("time_of_day", ["Daytime", "Night"])
-def test_victim_probability_follows_the_truth_table(time_of_day):
-    kb, buildings = scene_kb(time=time_of_day)
+def test_victim_probability_follows_the_truth_table(time_of_day, new_kb):
+    kb, buildings = scene_kb(kb=new_kb, time=time_of_day)
     run_rules(kb)
     found = values(kb, "victimProbability")
     assert len(buildings) == len(input_combinations()) == 180
@@ -82,8 +82,8 @@ def test_victim_probability_follows_the_truth_table(time_of_day):
         assert found[b["iri"]] == [VICTIM_TRUTH_TABLE[answers(b, time_of_day)]], b
 
 
-def test_damage_update_raises_the_estimate_and_runs_before_the_victim_rule():
-    kb, buildings = scene_kb()
+def test_damage_update_raises_the_estimate_and_runs_before_the_victim_rule(new_kb):
+    kb, buildings = scene_kb(kb=new_kb)
     run_rules(kb)
     damage = values(kb, "hasDamageLevel")
     for b in buildings:
@@ -120,8 +120,8 @@ def test_worksite_triage_follows_the_insarag_matrix(kb):
     assert triage[d + "w-live-here"] == ["TriageB"]         # a live victim in the worksite itself
 
 
-def test_ugv_passability_by_class(demo_kb):
-    kb = KnowledgeBase()
+def test_ugv_passability_by_class(demo_kb, new_kb):
+    kb = new_kb
     kb.store.extend(demo_kb.store.quads_for_pattern(None, None, None, None))
     kb.update(SPARQL_PREFIXES + "INSERT DATA { data:tree-1 sss:ugvPassable true }")
     run_rules(kb)
@@ -135,8 +135,8 @@ def test_ugv_passability_by_class(demo_kb):
         assert passable[s] == [want], (s, c)
 
 
-def test_every_inferred_fact_names_its_rule_and_the_facts_it_came_from():
-    kb, _ = scene_kb(n_buildings=60)
+def test_every_inferred_fact_names_its_rule_and_the_facts_it_came_from(new_kb):
+    kb, _ = scene_kb(kb=new_kb, n_buildings=60)
     report = run_rules(kb)
     rules = {r.iri for r in load_rules()}
     facts = kb.graph_size(INFERRED_GRAPH)

@@ -5,7 +5,7 @@ import os
 
 import httpx
 import pytest
-from conftest import ROOT, WRITE, serve_sss, stop_server
+from conftest import ROOT, WRITE, serve_oxigraph, serve_sss, stop_server
 from w3c_protocol import Step, check, is_update, read_manifest, run_test
 
 W3C = ROOT.parent / "shared" / "w3c-sparql-tests"
@@ -21,11 +21,19 @@ JSON = "application/sparql-results+json"
 XML = "application/sparql-results+xml"
 
 
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    base, proc = serve_sss(tmp_path_factory.mktemp("kb"))
+@pytest.fixture(scope="module", params=["embedded", "remote"])
+def server(request, tmp_path_factory):
+    """`sss serve` on each back end: its own store on disk, and a real `oxigraph serve` it reaches by HTTP."""
+    if request.param == "embedded":
+        base, proc = serve_sss(tmp_path_factory.mktemp("kb"))
+        yield base
+        stop_server(proc)
+        return
+    store, oxigraph = serve_oxigraph(tmp_path_factory.mktemp("oxigraph"))
+    base, proc = serve_sss(None, store=store)
     yield base
     stop_server(proc)
+    stop_server(oxigraph)
 
 
 def update(base, text, **params):

@@ -13,11 +13,11 @@ from ..jobs import JobQueue
 from ..store import KnowledgeBase
 from .auth import Tokens, require_read
 from .deps import Limits
-from .errors import install_error_handlers
+from .errors import install_error_handlers, problems
 from .routers import OPEN_ROUTERS, ROUTERS
 
 
-def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int = 64 * 1024 * 1024,
+def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max_body_bytes: int = 64 * 1024 * 1024,
                max_query_chars: int = 1_000_000, max_upload_bytes: int = 4 * 1024**3,
                query_timeout_s: float = 10.0, max_result_rows: int = 1_000_000,
                token: str | None = None, read_token: str | None = None,
@@ -26,8 +26,9 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
 
     Parameters
     ----------
-    data_dir : str or path-like, optional
-        The knowledge base directory; in memory when None.
+    data_dir : str, path-like or KnowledgeBase, optional
+        The knowledge base directory, or a knowledge base already open (on a remote store); in memory when
+        None.
     max_body_bytes : int, optional
         Largest request body accepted, in bytes (larger ones get 413).
     max_query_chars : int, optional
@@ -60,7 +61,7 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
     >>> r.status_code, r.json()["error"].startswith("SPARQL syntax error")
     (400, True)
     """
-    kb = KnowledgeBase(data_dir)
+    kb = data_dir if isinstance(data_dir, KnowledgeBase) else KnowledgeBase(data_dir)
     kb.ensure_ontology()
     # swagger-ui and redoc from the fastapi-offline package: the field has no network for a CDN
     app = FastAPIOffline(title="SSS knowledge base", version=__version__,
@@ -72,10 +73,11 @@ def create_app(data_dir: str | os.PathLike | None = None, *, max_body_bytes: int
     app.state.jobs = JobQueue(kb)
     app.state.tokens = Tokens(write=token or None, read=read_token or None)
     install_error_handlers(app)
+    # any route may find a remote store gone (sss serve --store)
     for router in OPEN_ROUTERS:
-        app.include_router(router)
+        app.include_router(router, responses=problems(502))
     for router in ROUTERS:
-        app.include_router(router, dependencies=[Depends(require_read)])
+        app.include_router(router, dependencies=[Depends(require_read)], responses=problems(502))
     if cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=list(cors_origins), allow_methods=["GET", "POST"],
                            allow_headers=["Authorization", "Content-Type", "Accept"])

@@ -16,7 +16,7 @@ from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field
 from starlette.exceptions import HTTPException
 
-from ..store import KnowledgeBaseError
+from ..store import KnowledgeBaseError, StoreUnavailable
 
 _log = logging.getLogger("sss.api")
 
@@ -29,6 +29,7 @@ _DESCRIPTIONS = {
     406: "None of the media types the Accept header names is one this answer can take",
     415: "The request body's media type (or charset) is not one this endpoint reads",
     422: "A parameter that is not of its declared type",
+    502: "The remote store the knowledge base lives in (sss serve --store) does not answer",
     503: "The query ran past the server's time limit and was stopped",
 }
 
@@ -88,6 +89,10 @@ async def _kb_error(request: Request, exc: KnowledgeBaseError) -> JSONResponse:
     return problem(400, str(exc))
 
 
+async def _store_unavailable(request: Request, exc: StoreUnavailable) -> JSONResponse:
+    return problem(502, str(exc))
+
+
 async def _internal_error(request: Request, exc: Exception) -> JSONResponse:
     # the traceback goes to the server's log, never to the client
     _log.error("%s %s failed", request.method, request.url.path, exc_info=exc)
@@ -100,3 +105,4 @@ def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(HTTPException, _http_error)
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(KnowledgeBaseError, _kb_error)
+    app.add_exception_handler(StoreUnavailable, _store_unavailable)

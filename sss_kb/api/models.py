@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel
+from pydantic import BaseModel, Field
 
 
 class Health(BaseModel):
-    """The server is up: its version, the stored ontology's version IRI and the store's size in quads."""
+    """The server is up: its version, where the knowledge base is kept, the stored ontology's version IRI
+    and the store's size in quads."""
 
     status: str
     version: str
+    store: str = Field(description="'memory', the knowledge base's directory, or the URL of its remote store")
     ontology: str | None
     quads: int
 

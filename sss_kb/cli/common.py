@@ -7,10 +7,11 @@ from pathlib import Path
 
 
 def open_kb(args, *, ontology: bool = True):
-    """The knowledge base in ``--data`` (or ``$SSS_DATA``), with the current ontology loaded."""
-    from ..store import KnowledgeBase, data_dir_from_env
+    """The knowledge base in ``--store`` or ``--data`` (or ``$SSS_STORE``, ``$SSS_DATA``), with the current
+    ontology loaded."""
+    from ..store import open_knowledge_base
 
-    kb = KnowledgeBase(data_dir_from_env(args.data))
+    kb = open_knowledge_base(args.data, args.store)
     if ontology:
         kb.ensure_ontology()
     return kb

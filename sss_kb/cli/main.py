@@ -17,6 +17,8 @@ def build_parser() -> argparse.ArgumentParser:
                                 "disaster area in an OWL knowledge base, from robots' laser scans.")
     p.add_argument("--version", action="version", version=f"sss {__version__}")
     p.add_argument("--data", metavar="DIR", help="knowledge base directory (default: $SSS_DATA or ./sss-data)")
+    p.add_argument("--store", metavar="URL", help="keep the knowledge base in a remote SPARQL 1.1 store instead, "
+                   "e.g. http://127.0.0.1:7878 for `oxigraph serve` (default: $SSS_STORE)")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for group in GROUPS:
         group.register(sub)

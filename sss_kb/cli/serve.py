@@ -10,9 +10,9 @@ def cmd_serve(args) -> int:
     import uvicorn
 
     from ..api import create_app
-    from ..store import data_dir_from_env
+    from ..store import open_knowledge_base
 
-    app = create_app(data_dir_from_env(args.data), max_body_bytes=args.max_body_mb * 1024 * 1024,
+    app = create_app(open_knowledge_base(args.data, args.store), max_body_bytes=args.max_body_mb * 1024 * 1024,
                      max_upload_bytes=args.max_upload_mb * 1024 * 1024, query_timeout_s=args.query_timeout,
                      max_result_rows=args.max_rows,
                      token=args.token or os.environ.get("SSS_TOKEN"),

@@ -185,7 +185,7 @@ def _run(store: ox.Store, rules: list[Rule]) -> InferenceReport:
     # USING names graphs only: facts in the default graph are read through a copy, made and dropped in the run
     default = f"{STAGING_BASE}{run}/default"
     copy, drop = [], []
-    if next(iter(store.quads_for_pattern(None, None, None, ox.DefaultGraph())), None) is not None:
+    if bool(store.query("ASK { ?s ?p ?o }")):   # the default graph alone
         asserted.append(default)
         copy, drop = [f"ADD DEFAULT TO <{default}>"], [f"DROP SILENT GRAPH <{default}>"]
     if not any(_recursive(s) for s in shapes):

@@ -225,7 +225,13 @@ def validate_store(store: ox.Store, checks: list[Check] | None = None) -> list[V
     checks = _installed_checks(shapes_path().stat().st_mtime_ns) if checks is None else checks
     graphs = [g for g in store.named_graphs()
               if g.value != INFERRED_PROVENANCE_GRAPH and not g.value.startswith(STAGING_GRAPH_BASE)]
-    graphs.append(ox.DefaultGraph())
+    if isinstance(store, ox.Store):
+        graphs.append(ox.DefaultGraph())
+    elif bool(store.query("ASK { ?s ?p ?o }")):
+        # the SPARQL protocol cannot name a remote store's default graph beside named ones: check a copy
+        copy = ox.Store()
+        copy.load(store.dump(format=ox.RdfFormat.N_QUADS), format=ox.RdfFormat.N_QUADS)
+        return validate_store(copy, checks)
     found = set()
     for check in checks:
         for row in store.query(check.query, default_graph=graphs):

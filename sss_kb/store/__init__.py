@@ -1,4 +1,4 @@
-"""The knowledge base: an Oxigraph store with one named graph per ingest.
+"""The knowledge base: an Oxigraph store (embedded, or a remote SPARQL store) with one named graph per ingest.
 
 Graphs
 ------
@@ -21,6 +21,7 @@ from .embedded import IngestResult, KnowledgeBase
 from .errors import KnowledgeBaseError, LoadError, QueryError
 from .provenance import provenance_quads
 from .rdf_files import parse_rdf_file, rdf_format_for
+from .remote import RemoteStore, StoreUnavailable
 
 DEFAULT_DATA_DIR = "./sss-data"
 
@@ -52,5 +53,43 @@ def data_dir_from_env(explicit: str | os.PathLike | None = None) -> Path:
     return Path(explicit or os.environ.get("SSS_DATA") or DEFAULT_DATA_DIR)
 
 
+def open_knowledge_base(data: str | os.PathLike | None = None, store: str | None = None) -> KnowledgeBase:
+    """The knowledge base the command line names: ``store`` (``--store URL``), else ``data`` (``--data DIR``),
+    else ``$SSS_STORE``, else ``$SSS_DATA``, else ``./sss-data``.
+
+    Parameters
+    ----------
+    data : str or path-like, optional
+        The knowledge base directory given on the command line.
+    store : str, optional
+        The URL of a remote SPARQL store given on the command line (``http://host:7878`` for
+        ``oxigraph serve``).
+
+    Returns
+    -------
+    kb : KnowledgeBase
+        Open; a remote store has answered.
+
+    Raises
+    ------
+    StoreUnavailable
+        The remote store does not answer.
+
+    Examples
+    --------
+    >>> from unittest import mock
+    >>> with mock.patch.dict(os.environ, {"SSS_STORE": "http://127.0.0.1:1"}):
+    ...     kb = open_knowledge_base()
+    Traceback (most recent call last):
+    ...
+    sss_kb.store.remote.StoreUnavailable: cannot reach the store at http://127.0.0.1:1: [Errno 111] Connection refused
+    """
+    url = store or (None if data else os.environ.get("SSS_STORE"))
+    if url:
+        return KnowledgeBase(store=url)
+    return KnowledgeBase(data_dir_from_env(data))
+
+
 __all__ = ["DEFAULT_DATA_DIR", "IngestResult", "KnowledgeBase", "KnowledgeBaseError", "LoadError", "QueryError",
-           "data_dir_from_env", "parse_rdf_file", "provenance_quads", "rdf_format_for"]
+           "RemoteStore", "StoreUnavailable", "data_dir_from_env", "open_knowledge_base", "parse_rdf_file",
+           "provenance_quads", "rdf_format_for"]

@@ -1,4 +1,11 @@
-"""The embedded knowledge base: an Oxigraph store in a directory (or in memory), one named graph per ingest."""
+"""The knowledge base: an Oxigraph store in a directory or in memory, or a remote SPARQL store; one named
+graph per ingest.
+
+The two back ends are behind one interface, the part of ``pyoxigraph.Store`` this module calls
+(:mod:`sss_kb.store.remote` lists it): an embedded ``pyoxigraph.Store``, or a
+:class:`~sss_kb.store.remote.RemoteStore` that speaks the SPARQL 1.1 and Graph Store protocols to an
+Oxigraph server or another SPARQL store. Every write is one request to either, and so one transaction.
+"""
 
 from __future__ import annotations
 
@@ -26,6 +33,7 @@ from ..vocab import (
 from .errors import KnowledgeBaseError, LoadError, QueryError
 from .provenance import now, provenance_quads
 from .rdf_files import parse_rdf_data, parse_rdf_file, rdf_format_for
+from .remote import RemoteStore
 from .sparql_text import SparqlTextError, named_graph_iris, names_dataset, operations, rewrite_where, with_dataset
 
 _OWL_VERSION_IRI = ox.NamedNode("http://www.w3.org/2002/07/owl#versionIRI")
@@ -52,6 +60,9 @@ class KnowledgeBase:
     ----------
     path : str or path-like, optional
         The directory the store persists in (created when missing); in memory when None.
+    store : str or RemoteStore, optional
+        A remote SPARQL store (its URL: ``http://host:7878`` for ``oxigraph serve``) to keep the knowledge
+        base in, in place of a directory.
 
     Examples
     --------
@@ -64,9 +75,13 @@ class KnowledgeBase:
     ['https://example.org/g']
     """
 
-    def __init__(self, path: str | os.PathLike | None = None):
-        self.path = Path(path) if path is not None else None
-        if self.path is not None:
+    def __init__(self, path: str | os.PathLike | None = None, *, store: str | RemoteStore | None = None):
+        self.path = Path(path) if path is not None and store is None else None
+        self.remote = store is not None
+        if store is not None:
+            self.store = store if isinstance(store, RemoteStore) else RemoteStore(store)
+            self._publish_staged()   # an ingest whose process died after its commit: finish it
+        elif self.path is not None:
             if self.path.exists() and not self.path.is_dir():
                 raise KnowledgeBaseError(f"{self.path} is a file, not a knowledge base directory")
             self.path.mkdir(parents=True, exist_ok=True)
@@ -86,6 +101,8 @@ class KnowledgeBase:
         """Write a persistent store to disk and let go of it (and of the directory's lock)."""
         if self.path is not None:
             self.store.flush()
+        if self.remote:
+            self.store.close()
         del self.store
 
     def __enter__(self) -> KnowledgeBase:
@@ -116,16 +133,18 @@ class KnowledgeBase:
         loaded : bool
             False when the current version was already there.
 
-        Replacing the previous version and loading the new one is one update,
-        so a reader never sees a knowledge base without its ontology.
+        The new version replaces the previous one in one commit, so a reader never sees a knowledge base
+        without its ontology.
         """
         if not force and self.ontology_version() == VERSION_IRI:
             return False
         from ..ontology import merged_graph
 
         nt = merged_graph().serialize(format="nt", encoding="utf-8").decode("utf-8")
-        self.store.update(f"DROP SILENT GRAPH <{ONTOLOGY_GRAPH}> ;\n"
-                          f"INSERT DATA {{ GRAPH <{ONTOLOGY_GRAPH}> {{\n{nt}\n}} }}")
+        lines = [line[:-2] for line in nt.splitlines() if line.endswith(" .")]
+        # a load and a move rather than one INSERT DATA: a remote store may cap an update's size (Oxigraph's
+        # server at 1 MiB), not a load's
+        self._commit({ONTOLOGY_GRAPH: lines}, [ONTOLOGY_GRAPH] if self.holds_data(ONTOLOGY_GRAPH) else [])
         return True
 
     # -- loading ------------------------------------------------------------
@@ -387,11 +406,12 @@ class KnowledgeBase:
 
     def holds_data(self, graph: str) -> bool:
         """Whether the named graph holds any triple (without counting them all)."""
-        return next(iter(self.store.quads_for_pattern(None, None, None, _graph_node(graph))), None) is not None
+        return bool(self.store.query(f"ASK {{ GRAPH {_graph_node(graph)} {{ ?s ?p ?o }} }}"))
 
     def graph_size(self, graph: str) -> int:
         """How many triples the named graph holds."""
-        return sum(1 for _ in self.store.quads_for_pattern(None, None, None, _graph_node(graph)))
+        rows = self.store.query(f"SELECT (COUNT(*) AS ?n) {{ GRAPH {_graph_node(graph)} {{ ?s ?p ?o }} }}")
+        return int(next(iter(rows))[0].value)
 
     def graphs(self) -> list[str]:
         """The IRIs of the named graphs, sorted (an ingest's staging graphs left out)."""
@@ -457,9 +477,12 @@ class KnowledgeBase:
             if self.store.contains_named_graph(_STAGED):
                 # an ingest between its commit and its move: the union without the staging graphs
                 graphs = [ox.NamedNode(g) for g in self.graphs()]
-                return self.store.query(sparql, default_graph=[*graphs, ox.DefaultGraph()], named_graphs=graphs,
-                                        base_iri=base_iri)
+                # the protocol cannot name a remote store's default graph: it is left out for that moment
+                default = graphs if self.remote else [*graphs, ox.DefaultGraph()]
+                return self.store.query(sparql, default_graph=default, named_graphs=graphs, base_iri=base_iri)
             return self.store.query(sparql, use_default_graph_as_union=True, base_iri=base_iri)
+        except KnowledgeBaseError:
+            raise   # a remote store that does not answer, a graph name that is not an IRI
         except SyntaxError as exc:
             raise QueryError(f"SPARQL syntax error: {exc}") from None
         except (OSError, RuntimeError, ValueError) as exc:
@@ -501,6 +524,8 @@ class KnowledgeBase:
             self.store.update(text, base_iri=base_iri)
         except SparqlTextError as exc:
             raise QueryError(f"SPARQL Update refused: {exc}") from None
+        except KnowledgeBaseError:
+            raise
         except SyntaxError as exc:
             raise QueryError(f"SPARQL Update syntax error: {exc}") from None
         except (OSError, RuntimeError, ValueError) as exc:

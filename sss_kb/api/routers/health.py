@@ -14,5 +14,7 @@ router = APIRouter(tags=["health"])
 
 @router.get("/health", response_model=Health)
 def health(kb: KnowledgeBase = Depends(get_kb)) -> Health:
-    """Status, SSS version, the stored ontology's version IRI and the number of quads."""
-    return Health(status="ok", version=__version__, ontology=kb.ontology_version(), quads=len(kb))
+    """Status, SSS version, where the knowledge base is kept, the stored ontology's version IRI and the number
+    of quads; 502 when the remote store it is kept in does not answer."""
+    store = kb.store.url if kb.remote else str(kb.path) if kb.path else "memory"
+    return Health(status="ok", version=__version__, store=store, ontology=kb.ontology_version(), quads=len(kb))

@@ -38,7 +38,7 @@ from ...formats import (
     results_format_for_media_type,
     results_formats,
 )
-from ...results import serialize_result, solutions_json
+from ...results import is_graph, serialize_result, solutions_json
 from ...store import KnowledgeBase
 from ...store.sparql_text import fetching_keyword
 from ..auth import require_write
@@ -126,7 +126,7 @@ def answer(kb: KnowledgeBase, query: str, accept: str, dataset: dict[str, list[s
     result = kb.query(query, default_graphs=dataset.get("default-graph-uri", []) if given else None,
                       named_graphs=dataset.get("named-graph-uri", []) if given else None, base_iri=base_iri)
     try:
-        if isinstance(result, ox.QueryTriples):
+        if is_graph(result):
             fmt = rdf_format_for_media_type(_choose(accept, GRAPH_TYPES, DEFAULT_GRAPH_TYPE))
             triples = _read_within(result, limits, "triples", stop)
             return Response(ox.serialize(triples, format=fmt.oxigraph) or b"", media_type=fmt.media_type)
