@@ -20,9 +20,18 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PY) -m extractors.warmup
 	touch $(STAMP)
 
-# open3d needs libusb-1.0 at import time.
+# open3d needs libusb-1.0 at import time; the browser tests drive Debian's chromium.
 .PHONY: system-deps
 system-deps:
+	@if ! command -v chromium >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "installing chromium (the browser tests drive it headless)"; \
+	    (apt-get install -y -qq chromium >/dev/null 2>&1 || \
+	     (apt-get update -qq && apt-get install -y -qq chromium >/dev/null)) ; \
+	  else \
+	    echo "the browser tests need chromium; run: sudo apt-get install -y chromium (they are skipped without it)"; \
+	  fi; \
+	fi
 	@if ! ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then \
 	  if [ "$$(id -u)" = 0 ]; then \
 	    echo "installing libusb-1.0-0 (needed by open3d)"; \

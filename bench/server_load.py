@@ -6,8 +6,8 @@ which ``make bench`` installs) keeps C connections busy with it for D seconds; t
 requests per second, p50 and p95 latency and the non-2xx answers, and SSS's throughput as a share of
 Oxigraph's on the same query in the same run. wrk is a C program: a Python client on the same two
 cores would cap both servers at its own speed.
-While SSS is loaded, a stream of small ingests (``POST /graphs``, one document each) runs beside the
-queries; afterwards the knowledge base must hold every ingested triple (and each ingest's provenance
+SSS is measured alone, then while a stream of small ingests (``POST /graphs``, one document each) runs
+beside the queries; afterwards the knowledge base must hold every ingested triple (and each ingest's provenance
 record), and no request may have failed. The baseline is ``oxigraph serve --union-default-graph``:
 the engine SSS embeds, with no Python in front of it.
 
@@ -124,8 +124,19 @@ async def ingest_stream(base: str, seconds: float) -> tuple[int, int, int]:
     return done, triples, errors
 
 
+def median_ms(run, times: int = 9) -> float:
+    """The median wall time of ``run()`` in milliseconds, after one run to warm the caches."""
+    run()
+    took = []
+    for _ in range(times):
+        t0 = time.perf_counter()
+        run()
+        took.append((time.perf_counter() - t0) * 1000)
+    return sorted(took)[times // 2]
+
+
 def quads(base: str) -> int:
-    return httpx.get(base + "/health").json()["quads"]
+    return httpx.get(base + "/health", params={"quads": "true"}, timeout=60).json()["quads"]
 
 
 def main() -> None:
@@ -136,10 +147,14 @@ def main() -> None:
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="sss-load-") as tmp:
         sss_dir, oxi_dir = build(args.buildings, Path(tmp))
+        with KnowledgeBase(sss_dir) as kb:   # the engine alone, in this process, before the server opens it
+            in_process = {label: median_ms(lambda q=q: list(kb.query(SPARQL_PREFIXES + q)))
+                          for label, q in QUERIES.items()}
         sss_port, oxi_port = free_port(), free_port()
         env = {**os.environ, "SSS_TOKEN": TOKEN}
-        sss = subprocess.Popen([str(BIN / "sss"), "--data", str(sss_dir), "serve", "--port", str(sss_port),
-                                "--log-level", "warning"], env=env, stdout=subprocess.DEVNULL)
+        sss_cmd = [str(BIN / "sss"), "--data", str(sss_dir), "serve", "--port", str(sss_port), "--log-level",
+                   "warning"]
+        sss = subprocess.Popen(sss_cmd, env=env, stdout=subprocess.DEVNULL)
         oxi = subprocess.Popen([str(BIN / "oxigraph"), "serve", "--location", str(oxi_dir), "--bind",
                                 f"127.0.0.1:{oxi_port}", "--union-default-graph"], stdout=subprocess.DEVNULL,
                                stderr=subprocess.DEVNULL)
@@ -147,11 +162,15 @@ def main() -> None:
             sss_base, oxi_base = f"http://127.0.0.1:{sss_port}", f"http://127.0.0.1:{oxi_port}"
             wait(sss_base + "/health", sss)
             wait(oxi_base + "/", oxi)
-            rows, checks = [], []
+            rows, checks, baselines = [], [], {}
+            with httpx.Client(timeout=60) as http:
+                over_http = {label: median_ms(lambda q=q: http.get(oxi_base + "/query", params={
+                    "query": SPARQL_PREFIXES + q}).raise_for_status()) for label, q in QUERIES.items()}
             script = Path(tmp) / "report.lua"
             script.write_text(_REPORT)
             for label, query in QUERIES.items():
                 base_line = hammer(oxi_base + "/query", query, args.clients, args.seconds, script)
+                alone = hammer(sss_base + "/sparql", query, args.clients, args.seconds, script)
                 before = quads(sss_base)
                 with ThreadPoolExecutor(1) as pool:   # the ingests beside the queries
                     ingesting = pool.submit(asyncio.run, ingest_stream(sss_base, args.seconds))
@@ -160,15 +179,30 @@ def main() -> None:
                 # each ingest adds its triples and its provenance record to the knowledge base, nothing else
                 grown = quads(sss_base) - before
                 checks.append((label, ingests, triples, ingest_errors, grown))
-                for name, r in (("oxigraph serve", base_line), ("sss serve, ingests beside", ours)):
+                for name, r in (("oxigraph serve", base_line), ("sss serve", alone),
+                                ("sss serve, ingests beside", ours)):
                     rows.append([label, name, f"{r['rate']:,.0f}", f"{r['p50']:.1f}", f"{r['p95']:.1f}",
-                                 r["errors"], f"{ours['rate'] / base_line['rate']:.2f}" if r is ours else ""])
+                                 r["errors"], f"{r['rate'] / base_line['rate']:.2f}" if r is not base_line else ""])
+                baselines[label] = base_line
+            # the same server with GET /sparql through FastAPI's routing (sss_kb/api/fast_query.py off)
+            sss.terminate()
+            sss.wait(timeout=30)
+            sss = subprocess.Popen(sss_cmd, env={**env, "SSS_QUERY_FAST_PATH": "0"}, stdout=subprocess.DEVNULL)
+            wait(sss_base + "/health", sss)
+            label, query = next(iter(QUERIES.items()))
+            r = hammer(sss_base + "/sparql", query, args.clients, args.seconds, script)
+            rows.insert(2, [label, "sss serve, without the fast path", f"{r['rate']:,.0f}", f"{r['p50']:.1f}",
+                            f"{r['p95']:.1f}", r["errors"], f"{r['rate'] / baselines[label]['rate']:.2f}"])
         finally:
             for p in (sss, oxi):
                 p.terminate()
                 p.wait(timeout=30)
     print(f"Concurrent queries over {args.buildings:,} buildings, {args.clients} clients, {args.seconds:g} s each:")
     print(markdown_table(["query", "server", "requests/s", "p50 ms", "p95 ms", "errors", "SSS / Oxigraph"], rows))
+    print()
+    print("One query at a time, median of 9 (the engine SSS embeds against the server it is compared with):")
+    print(markdown_table(["query", "pyoxigraph in process, ms", "oxigraph serve over HTTP, ms"],
+                         [[label, f"{in_process[label]:.2f}", f"{over_http[label]:.2f}"] for label in QUERIES]))
     print()
     print("Ingests beside the queries (POST /graphs, 10 buildings each):")
     print(markdown_table(["during", "ingests", "triples", "errors", "quads added"],

@@ -45,7 +45,8 @@ def bindings(resp):
 @pytest.mark.slow
 def test_health(server):
     h = httpx.get(server + "/health").json()
-    assert h["status"] == "ok" and h["ontology"] == VERSION_IRI and h["quads"] > 2000
+    assert h["status"] == "ok" and h["ontology"] == VERSION_IRI and h["quads"] is None   # cheap for monitors
+    assert httpx.get(server + "/health", params={"quads": "true"}).json()["quads"] > 2000
 
 
 @pytest.mark.e2e
@@ -80,10 +81,10 @@ def test_bad_requests_are_refused_with_a_reason(server):
 
 @pytest.mark.e2e
 def test_ingest_is_all_or_nothing_and_update_works(server):
-    before = httpx.get(server + "/health").json()["quads"]
+    before = httpx.get(server + "/health", params={"quads": "true"}).json()["quads"]
     r = httpx.post(server + "/graphs", content=SCENE + "data:b10 a ", headers={"content-type": "text/turtle", **WRITE})
     assert r.status_code == 400 and r.json()["error"].startswith("request body:4: syntax error")
-    assert httpx.get(server + "/health").json()["quads"] == before
+    assert httpx.get(server + "/health", params={"quads": "true"}).json()["quads"] == before
     r = httpx.post(server + "/graphs", params={"robot": "https://w3id.org/sss/data/uav-1"}, content=SCENE,
                    headers={"content-type": "text/turtle", **WRITE})
     assert r.status_code == 201, r.text

@@ -22,7 +22,7 @@ def serve(tmp_path, env, *args):
 
 
 def quads(base, headers=None):
-    return httpx.get(base + "/health", headers=headers or {}).json()["quads"]
+    return httpx.get(base + "/health", params={"quads": "true"}, headers=headers or {}).json()["quads"]
 
 
 @pytest.mark.e2e

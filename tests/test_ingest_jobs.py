@@ -45,7 +45,7 @@ def follow(base, job_id, timeout=240):
 
 
 def quads(base):
-    return httpx.get(base + "/health").json()["quads"]
+    return httpx.get(base + "/health", params={"quads": "true"}).json()["quads"]
 
 
 @pytest.mark.e2e

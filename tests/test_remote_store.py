@@ -151,7 +151,7 @@ def test_the_compose_file_runs_sss_on_its_oxigraph_service(tmp_path):
         sss = start_server([str(BIN / sss_cmd[0]), *[local.get(a, a) for a in sss_cmd[1:]]],
                            f"http://127.0.0.1:{sss_port}/health")
         try:
-            health = httpx.get(f"http://127.0.0.1:{sss_port}/health").json()
+            health = httpx.get(f"http://127.0.0.1:{sss_port}/health", params={"quads": "true"}).json()
             assert health["store"] == f"http://127.0.0.1:{ox_port}" and health["quads"] > 1000
         finally:
             stop_server(sss)

@@ -14,6 +14,8 @@ from ..store import KnowledgeBase
 from .auth import Tokens, require_read
 from .deps import Limits
 from .errors import install_error_handlers, problems
+from .fast_query import QueryFastPath
+from .query_threads import QueryThreads
 from .routers import OPEN_ROUTERS, ROUTERS
 
 
@@ -21,7 +23,7 @@ def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max
                max_query_chars: int = 1_000_000, max_upload_bytes: int = 4 * 1024**3,
                query_timeout_s: float = 10.0, max_result_rows: int = 1_000_000,
                token: str | None = None, read_token: str | None = None,
-               cors_origins: tuple[str, ...] = ()) -> FastAPI:
+               cors_origins: tuple[str, ...] = (), query_threads: int = 2) -> FastAPI:
     """The FastAPI app over the knowledge base in ``data_dir``, with the current ontology loaded.
 
     Parameters
@@ -45,6 +47,8 @@ def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max
         The bearer token reads need (the write token reads too); reads are open without one.
     cors_origins : tuple of str, optional
         Origins whose pages may call the API from a browser; none by default.
+    query_threads : int, optional
+        Threads that run SPARQL queries (:mod:`sss_kb.api.query_threads`); about the number of cores.
 
     Returns
     -------
@@ -71,6 +75,7 @@ def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max
                               max_upload_bytes=max_upload_bytes, query_timeout_s=query_timeout_s,
                               max_result_rows=max_result_rows)
     app.state.jobs = JobQueue(kb)
+    app.state.query_threads = QueryThreads(threads=query_threads)
     app.state.tokens = Tokens(write=token or None, read=read_token or None)
     install_error_handlers(app)
     # any route may find a remote store gone (sss serve --store)
@@ -78,6 +83,8 @@ def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max
         app.include_router(router, responses=problems(502))
     for router in ROUTERS:
         app.include_router(router, dependencies=[Depends(require_read)], responses=problems(502))
+    if os.environ.get("SSS_QUERY_FAST_PATH", "1") != "0":
+        app.add_middleware(QueryFastPath)   # inside the CORS middleware, added after it
     if cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=list(cors_origins), allow_methods=["GET", "POST"],
                            allow_headers=["Authorization", "Content-Type", "Accept"])

@@ -34,7 +34,7 @@ def _matches(given: str, expected: str | None) -> bool:
     return expected is not None and secrets.compare_digest(given.encode(), expected.encode())
 
 
-def require_write(request: Request) -> None:
+async def require_write(request: Request) -> None:
     """A route that changes the knowledge base: 403 on a read-only server, 401 without a token, 403 with a
     wrong one."""
     tokens: Tokens = request.app.state.tokens
@@ -48,7 +48,15 @@ def require_write(request: Request) -> None:
         raise HTTPException(403, "the token is not the server's write token")
 
 
-def require_read(request: Request) -> None:
+def may_read(tokens: Tokens, request: Request) -> bool:
+    """Whether the request may read: reads are open, or it carries the read or the write token."""
+    if tokens.read is None:
+        return True
+    given = _bearer(request)
+    return given is not None and (_matches(given, tokens.read) or _matches(given, tokens.write))
+
+
+async def require_read(request: Request) -> None:
     """A route that reads the knowledge base: open unless a read token is set; then the read or the write
     token (401 without, 403 with another)."""
     tokens: Tokens = request.app.state.tokens

@@ -1,4 +1,5 @@
-"""What the routes receive through ``Depends``: the knowledge base and the request limits, from ``app.state``."""
+"""What the routes receive through ``Depends``: the knowledge base, the request limits and the query threads,
+from ``app.state``."""
 
 from __future__ import annotations
 
@@ -34,11 +35,16 @@ class Limits:
     max_result_rows: int = 1_000_000
 
 
-def get_kb(request: Request) -> KnowledgeBase:
+async def get_kb(request: Request) -> KnowledgeBase:
     """The app's knowledge base."""
     return request.app.state.kb
 
 
-def get_limits(request: Request) -> Limits:
+async def get_limits(request: Request) -> Limits:
     """The app's request limits."""
     return request.app.state.limits
+
+
+async def get_query_threads(request: Request):
+    """The app's query threads (:class:`sss_kb.api.query_threads.QueryThreads`)."""
+    return request.app.state.query_threads

@@ -85,12 +85,14 @@ async def _validation_error(request: Request, exc: RequestValidationError) -> JS
     return problem(422, "; ".join(f"{_where(e)}: {e.get('msg', 'invalid')}" for e in exc.errors()))
 
 
+def kb_problem(exc: KnowledgeBaseError) -> JSONResponse:
+    """The answer to a knowledge base's refusal: 400 naming the problem, or 502 when its remote store does
+    not answer."""
+    return problem(502 if isinstance(exc, StoreUnavailable) else 400, str(exc))
+
+
 async def _kb_error(request: Request, exc: KnowledgeBaseError) -> JSONResponse:
-    return problem(400, str(exc))
-
-
-async def _store_unavailable(request: Request, exc: StoreUnavailable) -> JSONResponse:
-    return problem(502, str(exc))
+    return kb_problem(exc)
 
 
 async def _internal_error(request: Request, exc: Exception) -> JSONResponse:
@@ -105,4 +107,3 @@ def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(HTTPException, _http_error)
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(KnowledgeBaseError, _kb_error)
-    app.add_exception_handler(StoreUnavailable, _store_unavailable)

@@ -7,13 +7,13 @@ from pydantic import BaseModel, Field
 
 class Health(BaseModel):
     """The server is up: its version, where the knowledge base is kept, the stored ontology's version IRI
-    and the store's size in quads."""
+    and, when asked, the store's size in quads."""
 
     status: str
     version: str
     store: str = Field(description="'memory', the knowledge base's directory, or the URL of its remote store")
     ontology: str | None
-    quads: int
+    quads: int | None = Field(None, description="the number of quads, with ?quads=true")
 
 
 class Ingest(BaseModel):

@@ -17,7 +17,7 @@ def cmd_serve(args) -> int:
                      max_result_rows=args.max_rows,
                      token=args.token or os.environ.get("SSS_TOKEN"),
                      read_token=args.read_token or os.environ.get("SSS_READ_TOKEN"),
-                     cors_origins=tuple(args.cors_origin or ()))
+                     cors_origins=tuple(args.cors_origin or ()), query_threads=args.query_threads)
     if app.state.tokens.write is None:
         print("sss serve: no write token (--token or SSS_TOKEN): the knowledge base is read-only over HTTP",
               file=sys.stderr)
@@ -35,6 +35,8 @@ def register(sub) -> None:
     s.add_argument("--query-timeout", type=float, default=10.0, metavar="S",
                    help="seconds a query may run while its answer is read; then it is stopped (503)")
     s.add_argument("--max-rows", type=int, default=1_000_000, help="most rows or triples a query may answer (413)")
+    s.add_argument("--query-threads", type=int, default=2, metavar="N",
+                   help="threads that run SPARQL queries; about the number of cores (default 2)")
     s.add_argument("--log-level", default="info")
     s.add_argument("--token", help="bearer token that writes need (default $SSS_TOKEN; without one the server is "
                                    "read-only); prefer the variable, which other users cannot see in ps")

@@ -21,7 +21,7 @@ router = APIRouter(tags=["ingest"])
 CLOUD_FORMATS = ("las", "laz", "ply", "pcd", "xyz", "txt", "pts", "e57", "json")
 
 
-def get_jobs(request: Request) -> JobQueue:
+async def get_jobs(request: Request) -> JobQueue:
     return request.app.state.jobs
 
 

@@ -15,12 +15,10 @@ without a query answers the service description.
 
 from __future__ import annotations
 
-import asyncio
 import functools
 import threading
 from urllib.parse import parse_qsl
 
-import anyio.to_thread
 import pyoxigraph as ox
 from fastapi import APIRouter, Depends, HTTPException, Request, Response
 from starlette.concurrency import run_in_threadpool
@@ -43,8 +41,9 @@ from ...store import KnowledgeBase
 from ...store.sparql_text import fetching_keyword
 from ..auth import require_write
 from ..bodies import checked_request, content_type, read_body, request_body_doc
-from ..deps import Limits, get_kb, get_limits
+from ..deps import Limits, get_kb, get_limits, get_query_threads
 from ..errors import problem, problems
+from ..query_threads import QueryThreads
 
 router = APIRouter(tags=["sparql"])
 
@@ -103,14 +102,14 @@ def _read_within(items, limits: Limits, what: str, stop: threading.Event) -> lis
 
 
 async def run_query(kb: KnowledgeBase, query: str, accept: str, dataset: dict[str, list[str]], base_iri: str,
-                    limits: Limits) -> Response:
-    """:func:`answer` on a worker thread, answered 503 at the server's time limit even while Oxigraph is still
-    looking for a first row; the thread's reading then stops at the next row it finds."""
+                    limits: Limits, threads: QueryThreads) -> Response:
+    """:func:`answer` on one of the server's query threads, answered 503 at the server's time limit even
+    while Oxigraph is still looking for a first row; the thread's reading then stops at the next row it
+    finds, and a new thread takes its place meanwhile."""
     stop = threading.Event()
     work = functools.partial(answer, kb, query, accept, dataset, base_iri, limits, stop)
     try:
-        return await asyncio.wait_for(anyio.to_thread.run_sync(work, abandon_on_cancel=True),
-                                      timeout=limits.query_timeout_s)
+        return await threads.run(work, timeout=limits.query_timeout_s)
     except TimeoutError:
         stop.set()
         return problem(503, _timeout_message(limits))
@@ -194,13 +193,26 @@ async def _posted(request: Request, field: str, media: str, limits: Limits) -> l
 
 
 def _endpoint(request: Request, path: str) -> str:
-    return str(request.base_url).rstrip("/") + path
+    """This endpoint's URL as the request reached it: the base of its relative IRIs."""
+    scope = request.scope
+    server = scope.get("server")
+    return _endpoint_url(scope.get("scheme", "http"), request.headers.get("host"),
+                         tuple(server) if server else None, scope.get("root_path", ""), path)
+
+
+@functools.lru_cache(maxsize=256)
+def _endpoint_url(scheme: str, host: str | None, server: tuple | None, root_path: str, path: str) -> str:
+    # Starlette's base_url (which checks the Host header), built once per host a client names
+    headers = [(b"host", host.encode("latin-1"))] if host is not None else []
+    scope = {"type": "http", "scheme": scheme, "server": server, "root_path": root_path, "path": path,
+             "query_string": b"", "headers": headers}
+    return str(Request(scope).base_url).rstrip("/") + path
 
 
 @router.get("/sparql", response_class=Response, responses={
     **_ANSWERS, **problems(400, 406, 413, 422, 503)})
-async def query_get(request: Request, kb: KnowledgeBase = Depends(get_kb),
-                    limits: Limits = Depends(get_limits)) -> Response:
+async def query_get(request: Request, kb: KnowledgeBase = Depends(get_kb), limits: Limits = Depends(get_limits),
+                    threads: QueryThreads = Depends(get_query_threads)) -> Response:
     """A SPARQL 1.1 query in the ``query`` parameter, over the union of all graphs unless the query
     (FROM) or ``default-graph-uri`` / ``named-graph-uri`` name its dataset. Without ``query``: the
     SPARQL service description."""
@@ -209,19 +221,19 @@ async def query_get(request: Request, kb: KnowledgeBase = Depends(get_kb),
         return _service_description(request)
     text = _one(params, "query", limits)
     return await run_query(kb, text, request.headers.get("accept", ""), _lists(params, _DATASET),
-                           _endpoint(request, "/sparql"), limits)
+                           _endpoint(request, "/sparql"), limits, threads)
 
 
 @router.post("/sparql", response_class=Response, responses={**_ANSWERS, **problems(400, 406, 413, 415, 503)},
              openapi_extra={"requestBody": request_body_doc("query", SPARQL_QUERY_TYPE)})
-async def query_post(request: Request, kb: KnowledgeBase = Depends(get_kb),
-                     limits: Limits = Depends(get_limits)) -> Response:
+async def query_post(request: Request, kb: KnowledgeBase = Depends(get_kb), limits: Limits = Depends(get_limits),
+                     threads: QueryThreads = Depends(get_query_threads)) -> Response:
     """A SPARQL 1.1 query as the request body, or as the ``query`` field of a form; the dataset
     parameters in the URL or the form."""
     params = await _posted(request, "query", SPARQL_QUERY_TYPE, limits)
     text = _one(params, "query", limits)
     return await run_query(kb, text, request.headers.get("accept", ""), _lists(params, _DATASET),
-                           _endpoint(request, "/sparql"), limits)
+                           _endpoint(request, "/sparql"), limits, threads)
 
 
 @router.post("/update", status_code=204, response_class=Response, dependencies=[Depends(require_write)],
