@@ -11,7 +11,7 @@ beside the queries; afterwards the knowledge base must hold every ingested tripl
 record), and no request may have failed. The baseline is ``oxigraph serve --union-default-graph``:
 the engine SSS embeds, with no Python in front of it.
 
-    python bench/server_load.py [--buildings 20000] [--clients 16] [--seconds 20]
+    python bench/server_load.py [--buildings 20000] [--clients 16] [--seconds 20] [--rate 300]
 """
 
 from __future__ import annotations
@@ -94,6 +94,16 @@ end
 """
 
 
+def paced(script: Path, clients: int, rate: float) -> Path:
+    """The wrk script, each connection waiting ``clients / rate`` seconds on average between requests: about
+    ``rate`` requests a second in all while answers are quick (wrk cannot hold a rate; the achieved one is
+    reported)."""
+    out = script.with_name(f"paced-{rate:g}.lua")
+    # a uniform wait around the mean, so the connections do not fire together in bursts
+    out.write_text(f"function delay() return math.random() * {2000 * clients / rate:.1f} end\n" + script.read_text())
+    return out
+
+
 def hammer(url: str, query: str, clients: int, seconds: float, script: Path) -> dict:
     """wrk with ``clients`` connections sending ``query`` for ``seconds``: the rate, p50 and p95 (ms), errors."""
     target = str(httpx.URL(url, params={"query": SPARQL_PREFIXES + query}))
@@ -144,6 +154,8 @@ def main() -> None:
     ap.add_argument("--buildings", type=int, default=20_000)
     ap.add_argument("--clients", type=int, default=16)
     ap.add_argument("--seconds", type=float, default=20.0)
+    ap.add_argument("--rate", type=float, help="also send each query at about this many requests a second, "
+                    "and report the latency at that rate")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="sss-load-") as tmp:
         sss_dir, oxi_dir = build(args.buildings, Path(tmp))
@@ -152,8 +164,9 @@ def main() -> None:
                           for label, q in QUERIES.items()}
         sss_port, oxi_port = free_port(), free_port()
         env = {**os.environ, "SSS_TOKEN": TOKEN}
+        # no query time limit, as for oxigraph serve: a heavy query on a large site is measured, not stopped
         sss_cmd = [str(BIN / "sss"), "--data", str(sss_dir), "serve", "--port", str(sss_port), "--log-level",
-                   "warning"]
+                   "warning", "--query-timeout", "3600"]
         sss = subprocess.Popen(sss_cmd, env=env, stdout=subprocess.DEVNULL)
         oxi = subprocess.Popen([str(BIN / "oxigraph"), "serve", "--location", str(oxi_dir), "--bind",
                                 f"127.0.0.1:{oxi_port}", "--union-default-graph"], stdout=subprocess.DEVNULL,
@@ -184,6 +197,14 @@ def main() -> None:
                     rows.append([label, name, f"{r['rate']:,.0f}", f"{r['p50']:.1f}", f"{r['p95']:.1f}",
                                  r["errors"], f"{r['rate'] / base_line['rate']:.2f}" if r is not base_line else ""])
                 baselines[label] = base_line
+            at_rate = []
+            if args.rate:
+                slow = paced(script, args.clients, args.rate)
+                for label, query in QUERIES.items():
+                    for name, url in (("oxigraph serve", oxi_base + "/query"), ("sss serve", sss_base + "/sparql")):
+                        r = hammer(url, query, args.clients, args.seconds, slow)
+                        at_rate.append([label, name, f"{r['rate']:,.0f}", f"{r['p50']:.1f}", f"{r['p95']:.1f}",
+                                        r["errors"]])
             # the same server with GET /sparql through FastAPI's routing (sss_kb/api/fast_query.py off)
             sss.terminate()
             sss.wait(timeout=30)
@@ -199,6 +220,11 @@ def main() -> None:
                 p.wait(timeout=30)
     print(f"Concurrent queries over {args.buildings:,} buildings, {args.clients} clients, {args.seconds:g} s each:")
     print(markdown_table(["query", "server", "requests/s", "p50 ms", "p95 ms", "errors", "SSS / Oxigraph"], rows))
+    if at_rate:
+        print()
+        print(f"Each query sent at about {args.rate:g} requests a second ({args.clients} connections, each waiting "
+              f"{1000 * args.clients / args.rate:.0f} ms on average between requests):")
+        print(markdown_table(["query", "server", "requests/s", "p50 ms", "p95 ms", "errors"], at_rate))
     print()
     print("One query at a time, median of 9 (the engine SSS embeds against the server it is compared with):")
     print(markdown_table(["query", "pyoxigraph in process, ms", "oxigraph serve over HTTP, ms"],
@@ -207,7 +233,7 @@ def main() -> None:
     print("Ingests beside the queries (POST /graphs, 10 buildings each):")
     print(markdown_table(["during", "ingests", "triples", "errors", "quads added"],
                          [[label, n, t, e, g] for label, n, t, e, g in checks]))
-    bad = [c for c in checks if c[3] or c[4] < c[2]] + [r for r in rows if r[5]]
+    bad = [c for c in checks if c[3] or c[4] < c[2]] + [r for r in rows + at_rate if r[5]]
     if bad:
         raise SystemExit(f"errors or lost writes under load: {bad}")
 
