@@ -185,14 +185,12 @@ class RemoteStore:
                    headers={"content-type": "application/sparql-update"}).close()
 
     # -- the Graph Store Protocol -------------------------------------------
-    def load(self, input: bytes, format: ox.RdfFormat, *, to_graph=None, lenient: bool = False,
-             base_iri: str | None = None) -> None:
-        """POST a document to the dataset (or to ``to_graph``): one transaction in the store."""
+    def load(self, input: bytes, format: ox.RdfFormat, *, to_graph=None, lenient: bool = False) -> None:
+        """POST a document to the dataset (or to ``to_graph``): one transaction in the store. Its relative
+        IRIs resolve against the graph's name, as the Graph Store Protocol says."""
         params: list[tuple[str, str]] = _target(to_graph) if to_graph is not None else []
         if lenient:
             params.append(("lenient", ""))
-        if base_iri and not format.supports_datasets:
-            params.append(("base", base_iri))
         self._send("POST", self.store_endpoint, params=params, content=bytes(input),
                    headers={"content-type": format.media_type}).close()
 
