@@ -105,7 +105,16 @@ def paced(script: Path, clients: int, rate: float) -> Path:
 
 
 def hammer(url: str, query: str, clients: int, seconds: float, script: Path) -> dict:
-    """wrk with ``clients`` connections sending ``query`` for ``seconds``: the rate, p50 and p95 (ms), errors."""
+    """wrk with ``clients`` connections sending ``query`` for ``seconds``: the rate, p50 and p95 (ms), errors.
+    Then it waits until the server has done the queries still queued when wrk stopped, so that they do not
+    weigh on the next measurement."""
+    try:
+        return _hammer(url, query, clients, seconds, script)
+    finally:
+        httpx.get(url, params={"query": "ASK {}"}, timeout=3600)   # answered once the queue ahead is done
+
+
+def _hammer(url: str, query: str, clients: int, seconds: float, script: Path) -> dict:
     target = str(httpx.URL(url, params={"query": SPARQL_PREFIXES + query}))
     out = subprocess.run(["wrk", f"-t{min(2, clients)}", f"-c{clients}", f"-d{seconds:g}s", "--timeout", "30s",
                           "-s", str(script),
