@@ -1,11 +1,12 @@
 """The threads the server runs SPARQL queries on: a few, not one per request.
 
-Oxigraph evaluates a query while holding Python's GIL for most of the work, so more threads than
-cores add no speed, only the cost of handing the GIL between them (anyio's default pool, which FastAPI
-uses, has forty). A query past the server's time limit is answered 503 at once, but its thread cannot be
-interrupted while Oxigraph looks for a row; that thread is given up and a new one takes its place, so
-the pool keeps its size. Given-up threads end with their query; at most ``max_stopped`` of them run at
-a time, and past that a query waits for a thread (still within its own time limit).
+Oxigraph lets go of Python's GIL while it evaluates, so as many threads as cores keep the cores busy;
+more add no speed, only the cost of handing the GIL between them as each thread turns rows into Python
+objects (anyio's default pool, which FastAPI uses, has forty). A query past the server's time limit is
+answered 503 at once, but its thread cannot be interrupted while Oxigraph looks for a row; that thread
+is given up and a new one takes its place, so the pool keeps its size. Given-up threads end with their
+query; at most ``max_stopped`` of them run at a time, and past that a query waits for a thread (still
+within its own time limit).
 """
 
 from __future__ import annotations

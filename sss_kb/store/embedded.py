@@ -77,7 +77,6 @@ class KnowledgeBase:
 
     def __init__(self, path: str | os.PathLike | None = None, *, store: str | RemoteStore | None = None):
         self.path = Path(path) if path is not None and store is None else None
-        self.remote = store is not None
         if store is not None:
             self.store = store if isinstance(store, RemoteStore) else RemoteStore(store)
             self._publish_staged()   # an ingest whose process died after its commit: finish it
@@ -95,6 +94,11 @@ class KnowledgeBase:
             self._publish_staged()   # an ingest killed after its commit: finish it
         else:
             self.store = ox.Store()
+
+    @property
+    def remote(self) -> bool:
+        """Whether the knowledge base is kept in a remote store."""
+        return isinstance(self.store, RemoteStore)
 
     # -- life cycle ---------------------------------------------------------
     def close(self) -> None:

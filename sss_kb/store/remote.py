@@ -3,11 +3,12 @@ knowledge base uses.
 
 The knowledge base (:class:`sss_kb.store.KnowledgeBase`) is written against one interface, the methods of
 ``pyoxigraph.Store`` it calls: ``query``, ``update``, ``load``, ``dump``, ``extend``, ``quads_for_pattern``,
-``named_graphs``, ``contains_named_graph``, ``remove_graph``, ``len`` and ``flush``. :class:`RemoteStore`
-implements them with the three protocols every SPARQL 1.1 store speaks:
+``named_graphs``, ``contains_named_graph``, ``remove_graph``, iteration, ``len`` and ``flush``.
+:class:`RemoteStore` implements them with the three protocols every SPARQL 1.1 store speaks:
 
-- queries by the SPARQL 1.1 Protocol (``POST <url>/query``, ``application/sparql-query``); their results
-  stream back and are parsed by Oxigraph as they are read, so a row limit stops the download;
+- queries by the SPARQL 1.1 Protocol (a form POSTed to ``<url>/query``, which carries the dataset
+  however many graphs it names); their results stream back and are parsed by Oxigraph as they are read,
+  so a row limit stops the download;
 - updates by the protocol too (``POST <url>/update``); one request is one transaction in the store;
 - loads and dumps by the Graph Store HTTP Protocol (``<url>/store``): a TriG or N-Quads document POSTed to
   the dataset is one transaction, which is what an ingest's commit needs.
@@ -31,7 +32,6 @@ import pyoxigraph as ox
 from .errors import KnowledgeBaseError
 
 _RESULTS_JSON = "application/sparql-results+json"
-_NQUADS = "application/n-quads"
 _NTRIPLES = "application/n-triples"
 
 
