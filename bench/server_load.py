@@ -214,15 +214,20 @@ def main() -> None:
                         r = hammer(url, query, args.clients, args.seconds, slow)
                         at_rate.append([label, name, f"{r['rate']:,.0f}", f"{r['p50']:.1f}", f"{r['p95']:.1f}",
                                         r["errors"]])
-            # the same server with GET /sparql through FastAPI's routing (sss_kb/api/fast_query.py off)
-            sss.terminate()
-            sss.wait(timeout=30)
-            sss = subprocess.Popen(sss_cmd, env={**env, "SSS_QUERY_FAST_PATH": "0"}, stdout=subprocess.DEVNULL)
-            wait(sss_base + "/health", sss)
+            # the same server with every query on a thread (sss_kb/api/quick_queries.py off), then also
+            # with GET /sparql through FastAPI's routing (sss_kb/api/fast_query.py off)
             label, query = next(iter(QUERIES.items()))
-            r = hammer(sss_base + "/sparql", query, args.clients, args.seconds, script)
-            rows.insert(2, [label, "sss serve, without the fast path", f"{r['rate']:,.0f}", f"{r['p50']:.1f}",
-                            f"{r['p95']:.1f}", r["errors"], f"{r['rate'] / baselines[label]['rate']:.2f}"])
+            for k, (name, extra, fast) in enumerate((
+                    ("sss serve, every query on a thread", ["--inline-query-ms", "0"], "1"),
+                    ("sss serve, on a thread and through the routing", ["--inline-query-ms", "0"], "0"))):
+                sss.terminate()
+                sss.wait(timeout=30)
+                sss = subprocess.Popen(sss_cmd + extra, env={**env, "SSS_QUERY_FAST_PATH": fast},
+                                       stdout=subprocess.DEVNULL)
+                wait(sss_base + "/health", sss)
+                r = hammer(sss_base + "/sparql", query, args.clients, args.seconds, script)
+                rows.insert(2 + k, [label, name, f"{r['rate']:,.0f}", f"{r['p50']:.1f}", f"{r['p95']:.1f}",
+                                    r["errors"], f"{r['rate'] / baselines[label]['rate']:.2f}"])
         finally:
             for p in (sss, oxi):
                 p.terminate()

@@ -23,6 +23,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import pyoxigraph as ox
@@ -269,6 +270,7 @@ def results_format(name: str) -> ResultsFormat:
         raise UnknownFormatError(f"unknown result format {name!r}; use one of {', '.join(_RESULTS)}") from None
 
 
+@functools.lru_cache(maxsize=64)
 def results_format_for_media_type(media_type: str) -> ResultsFormat | None:
     """The SPARQL results format with this media type, or None."""
     media = media_type.split(";")[0].strip().lower()

@@ -168,10 +168,11 @@ def solutions_json(variables: list[str], rows: list[list]) -> bytes:
     """SELECT results (variable names and rows of terms, None for unbound) as SPARQL 1.1 Query Results JSON.
 
     >>> solutions_json(["b"], [[ox.NamedNode("urn:b1")], [None]])
-    b'{"head": {"vars": ["b"]}, "results": {"bindings": [{"b": {"type": "uri", "value": "urn:b1"}}, {}]}}'
+    b'{"head":{"vars":["b"]},"results":{"bindings":[{"b":{"type":"uri","value":"urn:b1"}},{}]}}'
     """
     import json
 
     bindings = [{v: json_term(t) for v, t in zip(variables, row, strict=True) if t is not None} for row in rows]
+    # compact, as Oxigraph's own writer is (sss_kb.api.quick_queries hands it some of the same answers)
     return json.dumps({"head": {"vars": variables}, "results": {"bindings": bindings}},
-                      ensure_ascii=False).encode("utf-8")
+                      ensure_ascii=False, separators=(",", ":")).encode("utf-8")

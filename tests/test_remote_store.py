@@ -8,7 +8,7 @@ that does not answer is named as such.
 
 import httpx
 import pytest
-from conftest import WRITE, run_sss, serve_oxigraph, serve_sss, stop_server
+from conftest import BIN, WRITE, run_sss, serve_oxigraph, serve_sss, start_server, stop_server
 
 from extractors.model import SemanticModel, SemanticObject
 from sss_kb.store import KnowledgeBase, StoreUnavailable
@@ -58,6 +58,35 @@ def test_the_cli_keeps_the_knowledge_base_in_the_store(store, tmp_path):
     assert INFERRED_GRAPH in graphs_in(store)
     listed = run_sss("--store", store, "kb", "graphs", check=True).stdout
     assert [g for g in got if g.startswith("https://w3id.org/sss/graph/ingest/")][0] in listed
+
+
+@pytest.mark.e2e
+def test_a_store_whose_endpoints_are_named_one_by_one(store, tmp_path):
+    """`--store-query`, `--store-update`, `--store-data` and `--store-union graphs`, as for Fuseki or GraphDB:
+    the base URL here leads nowhere, so every request must go to the endpoints named."""
+    from conftest import free_port
+
+    nowhere = f"http://127.0.0.1:{free_port()}"
+    named = ["--store", nowhere, "--store-query", store + "/query", "--store-update", store + "/update",
+             "--store-data", store + "/store", "--store-union", "graphs"]
+    run_sss(*named, "ingest", hut_model(tmp_path), "--time", "2026-05-04T09:30:00Z", check=True)
+    run_sss(*named, "rules", "run", check=True)
+    assert {ONTOLOGY_GRAPH, INFERRED_GRAPH} <= graphs_in(store)
+    out = run_sss(*named, "query", "--format", "csv",
+                  "SELECT ?b WHERE { ?b a <https://w3id.org/sss/ontology#Building> }", check=True).stdout
+    assert len(out.splitlines()) == 2
+    port = free_port()
+    base = f"http://127.0.0.1:{port}"
+    proc = start_server([str(BIN / "sss"), *named, "serve", "--port", str(port), "--log-level", "warning"],
+                        base + "/health")
+    try:
+        r = httpx.get(base + "/sparql", params={"query": "SELECT ?b WHERE { ?b a "
+                                                          "<https://w3id.org/sss/ontology#Building> }"})
+        assert r.status_code == 200 and len(r.json()["results"]["bindings"]) == 1
+    finally:
+        stop_server(proc)
+    r = run_sss("--store-query", store + "/query", "query", "ASK {}", data=tmp_path / "kb")
+    assert r.returncode == 1 and "query_endpoint given without a remote store" in r.stderr
 
 
 @pytest.mark.e2e

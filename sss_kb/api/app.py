@@ -16,6 +16,7 @@ from .deps import Limits
 from .errors import install_error_handlers, problems
 from .fast_query import QueryFastPath
 from .query_threads import QueryThreads
+from .quick_queries import QuickQueries
 from .routers import OPEN_ROUTERS, ROUTERS
 
 
@@ -23,7 +24,8 @@ def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max
                max_query_chars: int = 1_000_000, max_upload_bytes: int = 4 * 1024**3,
                query_timeout_s: float = 10.0, max_result_rows: int = 1_000_000,
                token: str | None = None, read_token: str | None = None,
-               cors_origins: tuple[str, ...] = (), query_threads: int = 2) -> FastAPI:
+               cors_origins: tuple[str, ...] = (), query_threads: int = 2,
+               inline_query_ms: float = 2.0) -> FastAPI:
     """The FastAPI app over the knowledge base in ``data_dir``, with the current ontology loaded.
 
     Parameters
@@ -49,6 +51,9 @@ def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max
         Origins whose pages may call the API from a browser; none by default.
     query_threads : int, optional
         Threads that run SPARQL queries (:mod:`sss_kb.api.query_threads`); about the number of cores.
+    inline_query_ms : float, optional
+        A request seen to take at most this much CPU time on a query thread is answered on the event
+        loop when it comes again on the same data (:mod:`sss_kb.api.quick_queries`); 0 turns that off.
 
     Returns
     -------
@@ -76,6 +81,7 @@ def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max
                               max_result_rows=max_result_rows)
     app.state.jobs = JobQueue(kb)
     app.state.query_threads = QueryThreads(threads=query_threads)
+    app.state.quick_queries = QuickQueries(inline_ms=inline_query_ms)
     app.state.tokens = Tokens(write=token or None, read=read_token or None)
     install_error_handlers(app)
     # any route may find a remote store gone (sss serve --store)

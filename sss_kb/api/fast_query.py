@@ -11,6 +11,9 @@ the server's error and CORS middleware, so those apply to it as to every route.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Mapping
+from types import MappingProxyType
 from urllib.parse import parse_qsl
 
 from fastapi import HTTPException, Request
@@ -36,21 +39,43 @@ class QueryFastPath:
 
     @staticmethod
     async def _answer(request: Request):
-        from .routers.sparql import _DATASET, _endpoint, _lists, _one, run_query
+        from .routers.sparql import _endpoint, run_query
 
         state = request.app.state
         if not may_read(state.tokens, request):
             return None   # the route answers 401 or 403
-        # as Starlette reads them, without building its multi-dict
-        params = parse_qsl(request.scope["query_string"].decode("latin-1"), keep_blank_values=True)
-        if not any(k == "query" for k, _ in params):
-            return None   # the service description
+        parsed = _parsed(request.scope["query_string"], state.limits)
+        if parsed is None:
+            return None   # the service description, or a request the route refuses with its reason
+        text, dataset = parsed
         try:
-            text = _one(params, "query", state.limits)
-        except HTTPException:
-            return None   # the route names the problem
-        try:
-            return await run_query(state.kb, text, request.headers.get("accept", ""), _lists(params, _DATASET),
-                                   _endpoint(request, "/sparql"), state.limits, state.query_threads)
+            return await run_query(state.kb, text, request.headers.get("accept", ""), dataset,
+                                   _endpoint(request, "/sparql"), state.limits, state.query_threads,
+                                   state.quick_queries)
         except KnowledgeBaseError as exc:
             return kb_problem(exc)
+
+
+def _parsed(query_string: bytes, limits) -> tuple[str, Mapping[str, tuple[str, ...]]] | None:
+    """The query and the dataset parameters of a GET's query string, or None when the route must answer."""
+    if len(query_string) > 16 * 1024:   # not kept: a long query is rarely sent twice
+        return _parse(query_string, limits)
+    return _parse_remembered(query_string, limits)
+
+
+def _parse(query_string: bytes, limits) -> tuple[str, Mapping[str, tuple[str, ...]]] | None:
+    from .routers.sparql import _DATASET, _lists, _one
+
+    # as Starlette reads them, without building its multi-dict
+    params = parse_qsl(query_string.decode("latin-1"), keep_blank_values=True)
+    if not any(k == "query" for k, _ in params):
+        return None
+    try:
+        text = _one(params, "query", limits)
+    except HTTPException:
+        return None
+    return text, MappingProxyType({k: tuple(v) for k, v in _lists(params, _DATASET).items()})
+
+
+# a command post sends the same URLs again and again; what is kept cannot be changed by a request
+_parse_remembered = functools.lru_cache(maxsize=256)(_parse)

@@ -9,12 +9,19 @@ from pathlib import Path
 def open_kb(args, *, ontology: bool = True):
     """The knowledge base in ``--store`` or ``--data`` (or ``$SSS_STORE``, ``$SSS_DATA``), with the current
     ontology loaded."""
-    from ..store import open_knowledge_base
-
-    kb = open_knowledge_base(args.data, args.store)
+    kb = store_from_args(args)
     if ontology:
         kb.ensure_ontology()
     return kb
+
+
+def store_from_args(args):
+    """The knowledge base in ``--store`` (with its ``--store-*`` endpoints) or ``--data``, as it is."""
+    from ..store import open_knowledge_base
+
+    return open_knowledge_base(args.data, args.store, query_endpoint=args.store_query,
+                               update_endpoint=args.store_update, store_endpoint=args.store_data,
+                               union=args.store_union)
 
 
 def read_sparql(args) -> str:

@@ -19,6 +19,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", metavar="DIR", help="knowledge base directory (default: $SSS_DATA or ./sss-data)")
     p.add_argument("--store", metavar="URL", help="keep the knowledge base in a remote SPARQL 1.1 store instead, "
                    "e.g. http://127.0.0.1:7878 for `oxigraph serve` (default: $SSS_STORE)")
+    # stores other than Oxigraph's server name their endpoints otherwise (README, "A managed store")
+    p.add_argument("--store-query", metavar="URL", help="the store's SPARQL query endpoint (default: URL/query)")
+    p.add_argument("--store-update", metavar="URL", help="the store's SPARQL update endpoint (default: URL/update)")
+    p.add_argument("--store-data", metavar="URL",
+                   help="the store's Graph Store Protocol endpoint, which takes TriG (default: URL/store)")
+    p.add_argument("--store-union", choices=("oxigraph", "graphs"), default="oxigraph",
+                   help="how a query reads every graph: Oxigraph's union-default-graph parameter, or the "
+                        "named graphs listed in each request, for any store (default: oxigraph)")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for group in GROUPS:
         group.register(sub)

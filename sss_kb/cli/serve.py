@@ -10,18 +10,21 @@ def cmd_serve(args) -> int:
     import uvicorn
 
     from ..api import create_app
-    from ..store import open_knowledge_base
+    from .common import store_from_args
 
-    app = create_app(open_knowledge_base(args.data, args.store), max_body_bytes=args.max_body_mb * 1024 * 1024,
+    app = create_app(store_from_args(args), max_body_bytes=args.max_body_mb * 1024 * 1024,
                      max_upload_bytes=args.max_upload_mb * 1024 * 1024, query_timeout_s=args.query_timeout,
                      max_result_rows=args.max_rows,
                      token=args.token or os.environ.get("SSS_TOKEN"),
                      read_token=args.read_token or os.environ.get("SSS_READ_TOKEN"),
-                     cors_origins=tuple(args.cors_origin or ()), query_threads=args.query_threads)
+                     cors_origins=tuple(args.cors_origin or ()), query_threads=args.query_threads,
+                     inline_query_ms=args.inline_query_ms)
     if app.state.tokens.write is None:
         print("sss serve: no write token (--token or SSS_TOKEN): the knowledge base is read-only over HTTP",
               file=sys.stderr)
-    uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level)
+    # an access log line is INFO: below that level uvicorn need not build one per request
+    uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level,
+                access_log=args.log_level.lower() in ("trace", "debug", "info"))
     return 0
 
 
@@ -37,6 +40,9 @@ def register(sub) -> None:
     s.add_argument("--max-rows", type=int, default=1_000_000, help="most rows or triples a query may answer (413)")
     s.add_argument("--query-threads", type=int, default=2, metavar="N",
                    help="threads that run SPARQL queries; about the number of cores (default 2)")
+    s.add_argument("--inline-query-ms", type=float, default=2.0, metavar="MS",
+                   help="a query seen to take at most this much CPU time on a thread runs on the event loop when it "
+                        "comes again on the same data (default 2; 0 turns it off)")
     s.add_argument("--log-level", default="info")
     s.add_argument("--token", help="bearer token that writes need (default $SSS_TOKEN; without one the server is "
                                    "read-only); prefer the variable, which other users cannot see in ps")

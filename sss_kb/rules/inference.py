@@ -108,7 +108,7 @@ def run_rules(kb, rules: list[Rule] | None = None) -> InferenceReport:
     ['https://w3id.org/sss/ontology#HighVictimProbability']
     """
     rules = load_rules() if rules is None else rules
-    with _RUN:
+    with _RUN, kb.writing():
         if kb.path is None:
             return _run(kb.store, rules)
         # Oxigraph on disk writes a large transaction slowly (bench/rules.py): infer in a copy in memory,

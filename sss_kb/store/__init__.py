@@ -53,7 +53,9 @@ def data_dir_from_env(explicit: str | os.PathLike | None = None) -> Path:
     return Path(explicit or os.environ.get("SSS_DATA") or DEFAULT_DATA_DIR)
 
 
-def open_knowledge_base(data: str | os.PathLike | None = None, store: str | None = None) -> KnowledgeBase:
+def open_knowledge_base(data: str | os.PathLike | None = None, store: str | None = None, *,
+                        query_endpoint: str | None = None, update_endpoint: str | None = None,
+                        store_endpoint: str | None = None, union: str = "oxigraph") -> KnowledgeBase:
     """The knowledge base the command line names: ``store`` (``--store URL``), else ``data`` (``--data DIR``),
     else ``$SSS_STORE``, else ``$SSS_DATA``, else ``./sss-data``.
 
@@ -64,6 +66,8 @@ def open_knowledge_base(data: str | os.PathLike | None = None, store: str | None
     store : str, optional
         The URL of a remote SPARQL store given on the command line (``http://host:7878`` for
         ``oxigraph serve``).
+    query_endpoint, update_endpoint, store_endpoint, union : optional
+        The remote store's endpoints and union, as :class:`RemoteStore` takes them; only with a store.
 
     Returns
     -------
@@ -85,8 +89,13 @@ def open_knowledge_base(data: str | os.PathLike | None = None, store: str | None
     sss_kb.store.remote.StoreUnavailable: cannot reach the store at http://127.0.0.1:1: [Errno 111] Connection refused
     """
     url = store or (None if data else os.environ.get("SSS_STORE"))
+    endpoints = {"query_endpoint": query_endpoint, "update_endpoint": update_endpoint,
+                 "store_endpoint": store_endpoint}
     if url:
-        return KnowledgeBase(store=url)
+        return KnowledgeBase(store=RemoteStore(url, **endpoints, union=union))
+    named = [k for k, v in endpoints.items() if v] + (["union"] if union != "oxigraph" else [])
+    if named:
+        raise KnowledgeBaseError(f"{', '.join(named)} given without a remote store (--store URL or $SSS_STORE)")
     return KnowledgeBase(data_dir_from_env(data))
 
 

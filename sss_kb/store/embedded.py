@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import tempfile
 import uuid
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -76,6 +77,7 @@ class KnowledgeBase:
     """
 
     def __init__(self, path: str | os.PathLike | None = None, *, store: str | RemoteStore | None = None):
+        self.generation = 0   # writes through this object (see `writing`)
         self.path = Path(path) if path is not None and store is None else None
         if store is not None:
             self.store = store if isinstance(store, RemoteStore) else RemoteStore(store)
@@ -94,6 +96,17 @@ class KnowledgeBase:
             self._publish_staged()   # an ingest killed after its commit: finish it
         else:
             self.store = ox.Store()
+
+    @contextmanager
+    def writing(self):
+        """Around every write to the store, here and in the modules that write to ``store`` themselves (the
+        rules): `generation` counts them, once each is done (or has failed, and may have changed something),
+        so that what was measured on the data before it is known to be old. Another process writing to a
+        remote store is not counted."""
+        try:
+            yield
+        finally:
+            self.generation += 1
 
     @property
     def remote(self) -> bool:
@@ -204,7 +217,8 @@ class KnowledgeBase:
         if replace and self.holds_data(graph):
             self._commit({graph: _lines(quads)}, [graph])
         else:
-            self.store.extend(quads)  # atomic in Oxigraph
+            with self.writing():
+                self.store.extend(quads)  # atomic in Oxigraph
         return IngestResult(graph=graph, triples=n, source=source)
 
     def load_data(self, data: bytes, fmt: str, *, name: str = "request body", graph: str | None = None,
@@ -319,7 +333,8 @@ class KnowledgeBase:
                                     for name, stage in staged.items()])]
         body = "\n".join((f"GRAPH <{name}> {{\n" if name else "{\n") + " .\n".join(lines) + " .\n}"
                          for name, lines in blocks if lines)
-        self.store.load(body.encode("utf-8"), format=ox.RdfFormat.TRIG, lenient=True)
+        with self.writing():
+            self.store.load(body.encode("utf-8"), format=ox.RdfFormat.TRIG, lenient=True)
         if staged:
             self._publish_staged()
 
@@ -335,7 +350,8 @@ class KnowledgeBase:
             if self.store.contains_named_graph(ox.NamedNode(stage)):   # none when the graph's new content is empty
                 ops.append(f"MOVE <{stage}> TO {into}")
         ops.append(f"DROP GRAPH <{_STAGED.value}>")
-        self.store.update(" ;\n".join(ops))
+        with self.writing():
+            self.store.update(" ;\n".join(ops))
 
     # -- the Graph Store Protocol: one graph at a time, None for the default graph ----------------------
     def has_graph(self, graph: str | None) -> bool:
@@ -367,8 +383,9 @@ class KnowledgeBase:
         created = not self.has_graph(graph)
         if not quads:
             target = "DEFAULT" if graph is None else f"<{graph}>"
-            self.store.update("CLEAR SILENT DEFAULT" if graph is None else
-                              f"DROP SILENT GRAPH {target} ;\nCREATE GRAPH {target}")
+            with self.writing():
+                self.store.update("CLEAR SILENT DEFAULT" if graph is None else
+                                  f"DROP SILENT GRAPH {target} ;\nCREATE GRAPH {target}")
         else:
             self._commit({graph or "": _lines(quads)}, [] if created else [graph or ""])
         return created
@@ -386,9 +403,11 @@ class KnowledgeBase:
         quads = [q for data, fmt in documents for q in parse_rdf_data(data, fmt, graph=graph, base_iri=base_iri)]
         created = not self.has_graph(graph)
         if quads:
-            self.store.extend(quads)   # atomic in Oxigraph
+            with self.writing():
+                self.store.extend(quads)   # atomic in Oxigraph
         elif created:
-            self.store.update(f"CREATE GRAPH <{graph}>")
+            with self.writing():
+                self.store.update(f"CREATE GRAPH <{graph}>")
         return created
 
     def delete_graph(self, graph: str | None) -> bool:
@@ -396,7 +415,8 @@ class KnowledgeBase:
         self._check_writable(graph)
         if not self.has_graph(graph):
             return False
-        self.store.update("CLEAR DEFAULT" if graph is None else f"DROP GRAPH <{graph}>")
+        with self.writing():
+            self.store.update("CLEAR DEFAULT" if graph is None else f"DROP GRAPH <{graph}>")
         return True
 
     def _check_writable(self, graph: str | None) -> None:
@@ -525,7 +545,8 @@ class KnowledgeBase:
                                     [n.value for n in _nodes(using_named_graphs, "using-named-graph-uri")])
             else:
                 text = self._over_union(sparql)
-            self.store.update(text, base_iri=base_iri)
+            with self.writing():
+                self.store.update(text, base_iri=base_iri)
         except SparqlTextError as exc:
             raise QueryError(f"SPARQL Update refused: {exc}") from None
         except KnowledgeBaseError:

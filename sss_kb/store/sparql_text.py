@@ -158,6 +158,7 @@ def _classify(op: Operation) -> None:
         op.kind = first
 
 
+@functools.lru_cache(maxsize=512)
 def names_dataset(query: str) -> bool:
     """Whether a query names its own dataset (FROM or FROM NAMED); False for text too broken to tell,
     which the engine then reports.
@@ -169,6 +170,26 @@ def names_dataset(query: str) -> bool:
         return any(t.keyword == "FROM" for t in tokens(query) if t.depth == 0)
     except SparqlTextError:
         return False
+
+
+@functools.lru_cache(maxsize=512)
+def solution_limit(query: str) -> int | None:
+    """The LIMIT on a query's own solutions (a subquery's aside): the most rows a SELECT can answer; None
+    when it has none, or for text too broken to tell.
+
+    >>> solution_limit("SELECT ?b { { SELECT ?b { ?b ?p ?o } LIMIT 5000 } } ORDER BY ?b LIMIT 20 OFFSET 5")
+    20
+    >>> solution_limit("SELECT ?b { ?b <urn:limit> 3 }") is None
+    True
+    """
+    try:
+        toks = tokens(query)
+    except SparqlTextError:
+        return None
+    for t, after in zip(toks, toks[1:], strict=False):
+        if t.depth == 0 and t.keyword == "LIMIT" and after.kind == "name" and after.text.isdigit():
+            return int(after.text)
+    return None
 
 
 def with_dataset(update: str, default: list[str], named: list[str]) -> str:
@@ -275,6 +296,7 @@ def named_graph_iris(update: str) -> set[str]:
 _FETCHING = re.compile(r"\b(SERVICE|LOAD)\b", re.IGNORECASE)
 
 
+@functools.lru_cache(maxsize=512)
 def fetching_keyword(text: str) -> str | None:
     """The keyword by which a query or update would make the server fetch a URL it is given: SERVICE (a
     federated query) or LOAD (an update that reads a document from the web); None when there is none.

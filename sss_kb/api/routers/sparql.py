@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import functools
 import threading
+import time
+from collections.abc import Mapping, Sequence
 from urllib.parse import parse_qsl
 
 import pyoxigraph as ox
@@ -38,12 +40,13 @@ from ...formats import (
 )
 from ...results import is_graph, serialize_result, solutions_json
 from ...store import KnowledgeBase
-from ...store.sparql_text import fetching_keyword
+from ...store.sparql_text import fetching_keyword, solution_limit
 from ..auth import require_write
 from ..bodies import checked_request, content_type, read_body, request_body_doc
 from ..deps import Limits, get_kb, get_limits, get_query_threads
 from ..errors import problem, problems
 from ..query_threads import QueryThreads
+from ..quick_queries import QuickQueries
 
 router = APIRouter(tags=["sparql"])
 
@@ -56,6 +59,9 @@ DEFAULT_GRAPH_TYPE = rdf_format("ttl").media_type
 _ANSWERS = {200: {"description": "SELECT and ASK results, or the CONSTRUCT / DESCRIBE graph",
                   "content": {m: {} for m in SELECT_TYPES + GRAPH_TYPES}}}
 _DATASET = ("default-graph-uri", "named-graph-uri")
+# A SELECT whose own LIMIT is at most this is written whole by Oxigraph, without a Python object per
+# term; its writing cannot be stopped at the time limit, and it is short.
+_WHOLE_ROWS = 10_000
 _USING = ("using-graph-uri", "using-named-graph-uri")
 
 
@@ -68,10 +74,15 @@ class NotAcceptable(Exception):
 
 
 def _choose(accept: str, offered: list[str], default: str) -> str:
-    chosen = negotiate(accept, offered, default)
+    chosen = _negotiated(accept, tuple(offered), default)
     if chosen is None:
         raise NotAcceptable(accept, offered)
     return chosen
+
+
+@functools.lru_cache(maxsize=256)   # clients send the same few Accept headers
+def _negotiated(accept: str, offered: tuple[str, ...], default: str) -> str | None:
+    return negotiate(accept, offered, default)
 
 
 class OverLimit(Exception):
@@ -87,7 +98,7 @@ def _timeout_message(limits: Limits) -> str:
             "(sss serve --query-timeout)")
 
 
-def _read_within(items, limits: Limits, what: str, stop: threading.Event) -> list:
+def _read_within(items, limits: Limits, what: str, stop: threading.Event | None) -> list:
     """The items of a lazy result, read while the query stays within the row limit and is not told to stop;
     Oxigraph computes them as they are read, so stopping the reading stops the query."""
     out = []
@@ -95,19 +106,38 @@ def _read_within(items, limits: Limits, what: str, stop: threading.Event) -> lis
         if k >= limits.max_result_rows:
             raise OverLimit(413, f"the query has more than {limits.max_result_rows} {what}; add a LIMIT or narrow "
                                  "it (sss serve --max-rows)")
-        if k % 256 == 0 and stop.is_set():
+        if k % 256 == 0 and stop is not None and stop.is_set():
             raise OverLimit(503, _timeout_message(limits))
         out.append(item)
     return out
 
 
-async def run_query(kb: KnowledgeBase, query: str, accept: str, dataset: dict[str, list[str]], base_iri: str,
-                    limits: Limits, threads: QueryThreads) -> Response:
+async def run_query(kb: KnowledgeBase, query: str, accept: str, dataset: Mapping[str, Sequence[str]],
+                    base_iri: str, limits: Limits, threads: QueryThreads,
+                    quick: QuickQueries | None = None) -> Response:
     """:func:`answer` on one of the server's query threads, answered 503 at the server's time limit even
     while Oxigraph is still looking for a first row; the thread's reading then stops at the next row it
-    finds, and a new thread takes its place meanwhile."""
+    finds, and a new thread takes its place meanwhile. A request ``quick`` has seen finish in a moment on
+    the same data is answered on the event loop instead (:mod:`sss_kb.api.quick_queries`)."""
+    if kb.remote or len(query) > 16 * 1024:   # a long query is rarely sent twice: not remembered
+        quick = None
+    key = (query, accept, tuple(tuple(dataset.get(k, ())) for k in _DATASET), base_iri)
+    generation = kb.generation   # before the query reads the store
+    if quick is not None and quick.allows(key, generation, limits.max_result_rows):
+        started = time.thread_time()
+        response, _ = answer(kb, query, accept, dataset, base_iri, limits, whole=True)
+        if time.thread_time() - started > quick.inline_s:
+            quick.forget(key)
+        return response
     stop = threading.Event()
-    work = functools.partial(answer, kb, query, accept, dataset, base_iri, limits, stop)
+
+    def work() -> Response:
+        started = time.thread_time()
+        response, rows = answer(kb, query, accept, dataset, base_iri, limits, stop)
+        if quick is not None and rows is not None:
+            quick.measured(key, generation, time.thread_time() - started, rows)
+        return response
+
     try:
         return await threads.run(work, timeout=limits.query_timeout_s)
     except TimeoutError:
@@ -115,12 +145,17 @@ async def run_query(kb: KnowledgeBase, query: str, accept: str, dataset: dict[st
         return problem(503, _timeout_message(limits))
 
 
-def answer(kb: KnowledgeBase, query: str, accept: str, dataset: dict[str, list[str]], base_iri: str,
-           limits: Limits, stop: threading.Event | None = None) -> Response:
+def answer(kb: KnowledgeBase, query: str, accept: str, dataset: Mapping[str, Sequence[str]], base_iri: str,
+           limits: Limits, stop: threading.Event | None = None, *, whole: bool = False) -> tuple[Response, int | None]:
     """Run ``query`` over ``dataset`` (the protocol's graph parameters) within the server's limits, and
-    serialise its result in the media type ``accept`` prefers; 406 when it accepts none."""
+    serialise its result in the media type ``accept`` prefers; 406 when it accepts none.
+
+    Returns the response and the rows (or triples) it holds, or at most holds; None for an error, or for
+    rows not counted. SELECT results go whole to Oxigraph's serialiser, uncounted, when ``whole`` says
+    the query is known to answer few or when its own LIMIT is small (``_WHOLE_ROWS``); else they are read
+    row by row, within the row limit and until ``stop`` is set, and then written.
+    """
     # pyoxigraph's results must be consumed in the thread that made them: this runs whole in one thread
-    stop = stop or threading.Event()
     given = any(dataset.get(k) for k in _DATASET)
     result = kb.query(query, default_graphs=dataset.get("default-graph-uri", []) if given else None,
                       named_graphs=dataset.get("named-graph-uri", []) if given else None, base_iri=base_iri)
@@ -128,21 +163,24 @@ def answer(kb: KnowledgeBase, query: str, accept: str, dataset: dict[str, list[s
         if is_graph(result):
             fmt = rdf_format_for_media_type(_choose(accept, GRAPH_TYPES, DEFAULT_GRAPH_TYPE))
             triples = _read_within(result, limits, "triples", stop)
-            return Response(ox.serialize(triples, format=fmt.oxigraph) or b"", media_type=fmt.media_type)
+            return Response(ox.serialize(triples, format=fmt.oxigraph) or b"", media_type=fmt.media_type), len(triples)
         if isinstance(result, ox.QueryBoolean):
             fmt = results_format_for_media_type(_choose(accept, ASK_TYPES, DEFAULT_RESULT_TYPE))
-            return Response(serialize_result(result, fmt.name), media_type=fmt.media_type)
+            return Response(serialize_result(result, fmt.name), media_type=fmt.media_type), 1
         fmt = results_format_for_media_type(_choose(accept, SELECT_TYPES, DEFAULT_RESULT_TYPE))
+        most = solution_limit(query)
+        if whole or (most is not None and most <= min(limits.max_result_rows, _WHOLE_ROWS)):
+            return Response(result.serialize(format=fmt.oxigraph), media_type=fmt.media_type), most
         variables = [v.value for v in result.variables]
         rows = _read_within(([sol[v] for v in variables] for sol in result), limits, "rows", stop)
         body = solutions_json(variables, rows)
         if fmt.name != "json":   # Oxigraph's own writer, from the rows read
             body = ox.parse_query_results(body, format=ox.QueryResultsFormat.JSON).serialize(format=fmt.oxigraph)
-        return Response(body, media_type=fmt.media_type)
+        return Response(body, media_type=fmt.media_type), len(rows)
     except NotAcceptable as exc:
-        return problem(406, str(exc))
+        return problem(406, str(exc)), None
     except OverLimit as exc:
-        return problem(exc.status, str(exc))
+        return problem(exc.status, str(exc)), None
 
 
 def _one(params: list[tuple[str, str]], name: str, limits: Limits) -> str:
@@ -221,7 +259,7 @@ async def query_get(request: Request, kb: KnowledgeBase = Depends(get_kb), limit
         return _service_description(request)
     text = _one(params, "query", limits)
     return await run_query(kb, text, request.headers.get("accept", ""), _lists(params, _DATASET),
-                           _endpoint(request, "/sparql"), limits, threads)
+                           _endpoint(request, "/sparql"), limits, threads, request.app.state.quick_queries)
 
 
 @router.post("/sparql", response_class=Response, responses={**_ANSWERS, **problems(400, 406, 413, 415, 503)},
@@ -233,7 +271,7 @@ async def query_post(request: Request, kb: KnowledgeBase = Depends(get_kb), limi
     params = await _posted(request, "query", SPARQL_QUERY_TYPE, limits)
     text = _one(params, "query", limits)
     return await run_query(kb, text, request.headers.get("accept", ""), _lists(params, _DATASET),
-                           _endpoint(request, "/sparql"), limits, threads)
+                           _endpoint(request, "/sparql"), limits, threads, request.app.state.quick_queries)
 
 
 @router.post("/update", status_code=204, response_class=Response, dependencies=[Depends(require_write)],
