@@ -11,7 +11,10 @@ beside the queries; afterwards the knowledge base must hold every ingested tripl
 record), and no request may have failed. The baseline is ``oxigraph serve --union-default-graph``:
 the engine SSS embeds, with no Python in front of it.
 
-    python bench/server_load.py [--buildings 20000] [--clients 16] [--seconds 20] [--rate 300]
+SSS alone and Oxigraph take turns (``--rounds``), and SSS's share is the median of the turns' shares;
+a query too slow for a turn to hold five rounds of the clients' requests gets one turn of ``--seconds``.
+
+    python bench/server_load.py [--buildings 20000] [--clients 16] [--seconds 20] [--rounds 4] [--rate 300]
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import argparse
 import asyncio
 import os
 import socket
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -143,6 +147,12 @@ async def ingest_stream(base: str, seconds: float) -> tuple[int, int, int]:
     return done, triples, errors
 
 
+def merged(runs: list[dict]) -> dict:
+    """Turns of one server as one measurement: the rate over all of them, the median p50 and p95, the errors."""
+    return {"rate": statistics.mean(r["rate"] for r in runs), "p50": statistics.median(r["p50"] for r in runs),
+            "p95": statistics.median(r["p95"] for r in runs), "errors": sum(r["errors"] for r in runs)}
+
+
 def median_ms(run, times: int = 9) -> float:
     """The median wall time of ``run()`` in milliseconds, after one run to warm the caches."""
     run()
@@ -162,7 +172,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--buildings", type=int, default=20_000)
     ap.add_argument("--clients", type=int, default=16)
-    ap.add_argument("--seconds", type=float, default=20.0)
+    ap.add_argument("--seconds", type=float, default=20.0, help="each measurement's length")
+    ap.add_argument("--rounds", type=int, default=4, help="SSS alone and Oxigraph take turns this many times, "
+                    "--seconds / --rounds each, so that a drift in the machine's speed weighs on both alike; one "
+                    "turn for a query too slow to be answered many times in a turn")
     ap.add_argument("--rate", type=float, help="also send each query at about this many requests a second, "
                     "and report the latency at that rate")
     args = ap.parse_args()
@@ -191,8 +204,14 @@ def main() -> None:
             script = Path(tmp) / "report.lua"
             script.write_text(_REPORT)
             for label, query in QUERIES.items():
-                base_line = hammer(oxi_base + "/query", query, args.clients, args.seconds, script)
-                alone = hammer(sss_base + "/sparql", query, args.clients, args.seconds, script)
+                # a turn holds several rounds of the clients' requests, or there is one turn of --seconds
+                wave_s = args.clients * over_http[label] / 1000 / (os.cpu_count() or 1)
+                rounds = args.rounds if args.seconds / args.rounds >= 5 * wave_s else 1
+                turns = [(hammer(oxi_base + "/query", query, args.clients, args.seconds / rounds, script),
+                          hammer(sss_base + "/sparql", query, args.clients, args.seconds / rounds, script))
+                         for _ in range(rounds)]
+                base_line, alone = merged([t[0] for t in turns]), merged([t[1] for t in turns])
+                alone["ratio"] = statistics.median(b["rate"] / a["rate"] for a, b in turns)
                 before = quads(sss_base)
                 with ThreadPoolExecutor(1) as pool:   # the ingests beside the queries
                     ingesting = pool.submit(asyncio.run, ingest_stream(sss_base, args.seconds))
@@ -203,8 +222,9 @@ def main() -> None:
                 checks.append((label, ingests, triples, ingest_errors, grown))
                 for name, r in (("oxigraph serve", base_line), ("sss serve", alone),
                                 ("sss serve, ingests beside", ours)):
+                    share = "" if r is base_line else f"{r.get('ratio', r['rate'] / base_line['rate']):.2f}"
                     rows.append([label, name, f"{r['rate']:,.0f}", f"{r['p50']:.1f}", f"{r['p95']:.1f}",
-                                 r["errors"], f"{r['rate'] / base_line['rate']:.2f}" if r is not base_line else ""])
+                                 r["errors"], share])
                 baselines[label] = base_line
             at_rate = []
             if args.rate:

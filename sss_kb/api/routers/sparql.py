@@ -5,12 +5,13 @@ body; an update by a form or an ``application/sparql-update`` body. The dataset 
 (``default-graph-uri``, ``named-graph-uri``; ``using-graph-uri``, ``using-named-graph-uri``) replace
 the request's own dataset, and an update that names both is refused. Relative IRIs resolve against
 the endpoint's URL. A query past the server's time limit is answered 503 and its reading stops at
-the next row Oxigraph finds (a query that finds none goes on in its thread until it ends); one
-past the row limit is answered 413. SERVICE and LOAD are refused (400): they would make the server fetch any URL a
-request names. Answers are negotiated from the Accept header with its q-values: SELECT results
-as SPARQL JSON, XML, CSV or TSV, ASK results as JSON or XML, CONSTRUCT and DESCRIBE graphs as
-Turtle, N-Triples, RDF/XML or JSON-LD, and 406 when none of them is acceptable. GET ``/sparql``
-without a query answers the service description.
+the next row Oxigraph finds (a query that finds none, or a SELECT with a small LIMIT, which Oxigraph
+writes whole, goes on in its thread until it ends); one past the row limit is answered 413. SERVICE
+and LOAD are refused (400): they would make the server fetch any URL a request names. Answers are
+negotiated from the Accept header with its q-values: SELECT results as SPARQL JSON, XML, CSV or TSV,
+ASK results as JSON or XML, CONSTRUCT and DESCRIBE graphs as Turtle, N-Triples, RDF/XML or JSON-LD,
+and 406 when none of them is acceptable. GET ``/sparql`` without a query answers the service
+description.
 """
 
 from __future__ import annotations
