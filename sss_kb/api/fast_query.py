@@ -21,6 +21,7 @@ from fastapi import HTTPException, Request
 from ..store import KnowledgeBaseError
 from .auth import may_read
 from .errors import kb_problem
+from .quick_queries import REMEMBERED_CHARS
 
 
 class QueryFastPath:
@@ -58,7 +59,7 @@ class QueryFastPath:
 
 def _parsed(query_string: bytes, limits) -> tuple[str, Mapping[str, tuple[str, ...]]] | None:
     """The query and the dataset parameters of a GET's query string, or None when the route must answer."""
-    if len(query_string) > 16 * 1024:   # not kept: a long query is rarely sent twice
+    if len(query_string) > REMEMBERED_CHARS:
         return _parse(query_string, limits)
     return _parse_remembered(query_string, limits)
 

@@ -22,6 +22,10 @@ import threading
 from collections import OrderedDict
 from collections.abc import Hashable
 
+# The longest request text (a query, a URL's query string) the server keeps in a cache: a long one is
+# rarely sent twice.
+REMEMBERED_CHARS = 16 * 1024
+
 
 class QuickQueries:
     """What the server has measured of the queries it was sent: which of them may run on its event loop.

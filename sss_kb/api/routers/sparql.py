@@ -47,7 +47,7 @@ from ..bodies import checked_request, content_type, read_body, request_body_doc
 from ..deps import Limits, get_kb, get_limits, get_query_threads
 from ..errors import problem, problems
 from ..query_threads import QueryThreads
-from ..quick_queries import QuickQueries
+from ..quick_queries import REMEMBERED_CHARS, QuickQueries
 
 router = APIRouter(tags=["sparql"])
 
@@ -120,7 +120,7 @@ async def run_query(kb: KnowledgeBase, query: str, accept: str, dataset: Mapping
     while Oxigraph is still looking for a first row; the thread's reading then stops at the next row it
     finds, and a new thread takes its place meanwhile. A request ``quick`` has seen finish in a moment on
     the same data is answered on the event loop instead (:mod:`sss_kb.api.quick_queries`)."""
-    if kb.remote or len(query) > 16 * 1024:   # a long query is rarely sent twice: not remembered
+    if kb.remote or len(query) > REMEMBERED_CHARS:
         quick = None
     key = (query, accept, tuple(tuple(dataset.get(k, ())) for k in _DATASET), base_iri)
     generation = kb.generation   # before the query reads the store
