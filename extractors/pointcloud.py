@@ -44,6 +44,11 @@ class PointCloud:
     scanner_origins : (k, 3) float64, optional
         Scanner positions in local coordinates.
     normals : (n, 3) float32, optional
+    return_number, number_of_returns : (n,) uint8, optional
+        Which return of its laser pulse a point is, and how many the pulse
+        gave (a pulse through a crown returns several times, a roof once).
+    nir : (n,) uint16, optional
+        Near-infrared reflectance, on the colours' scale (with red: NDVI).
     extra : dict of (n,) arrays
         Other per-point attributes (curvature, planarity, ...).
     crs_wkt : str, optional
@@ -78,13 +83,17 @@ class PointCloud:
     scanner_index: np.ndarray | None = None
     scanner_origins: np.ndarray | None = None
     normals: np.ndarray | None = None
+    return_number: np.ndarray | None = None
+    number_of_returns: np.ndarray | None = None
+    nir: np.ndarray | None = None
     extra: dict = field(default_factory=dict)
     crs_wkt: str | None = None
     source: str | None = None
     unit_factor: float = 1.0
     processing: dict | None = None
 
-    PER_POINT = ("intensity", "rgb", "classification", "instance", "scanner_index", "normals")
+    PER_POINT = ("intensity", "rgb", "classification", "instance", "scanner_index", "normals",
+                 "return_number", "number_of_returns", "nir")
 
     def __post_init__(self):
         self.xyz = np.ascontiguousarray(self.xyz, dtype=np.float64)
@@ -128,6 +137,13 @@ class PointCloud:
         """The points selected by a boolean mask or an index array, with all their attributes."""
         kw = {name: (None if getattr(self, name) is None else getattr(self, name)[index]) for name in self.PER_POINT}
         return replace(self, xyz=self.xyz[index], extra={k: v[index] for k, v in self.extra.items()}, **kw)
+
+    def later_returns(self) -> np.ndarray | None:
+        """Points whose pulse returned again after them (``return_number < number_of_returns``): light
+        that went on through foliage. None when the source records no returns."""
+        if self.return_number is None or self.number_of_returns is None:
+            return None
+        return np.asarray(self.return_number) < np.asarray(self.number_of_returns)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """The smallest and the largest local coordinate on each axis."""

@@ -178,3 +178,99 @@ def test_a_real_scan_with_nan_coordinates_is_refused(tmp_path):
     with pytest.raises(PointCloudError, match=r"sample_c_nan.ply: 2 point\(s\) have NaN or infinite coordinates "
                                               r"\(first: point 10"):
         read_cloud(path)
+
+
+# --- headers that put the whole coordinate in the integers (issue: IGN LiDAR HD) ---
+
+def _write_raw_las(path, world, *, offsets, scales, point_format=6, **fields):
+    import laspy
+
+    header = laspy.LasHeader(point_format=point_format, version="1.4")
+    header.offsets = offsets
+    header.scales = scales
+    las = laspy.LasData(header)
+    las.x, las.y, las.z = world[:, 0], world[:, 1], world[:, 2]
+    for k, v in fields.items():
+        setattr(las, k, v)
+    las.write(str(path))
+    return path
+
+
+def test_a_header_with_zero_offsets_reads_small_local_coordinates_and_writes_back(tmp_path):
+    rng = np.random.default_rng(3)
+    world = np.round(np.c_[rng.uniform(770550, 770600, 500), rng.uniform(6277550, 6277600, 500),
+                           rng.uniform(60, 79, 500)], 2)
+    path = _write_raw_las(tmp_path / "zero.las", world, offsets=[0.0, 0.0, 0.0], scales=[0.01, 0.01, 0.01])
+    c = read_cloud(path)
+    assert c.offset.tolist() == np.floor(world.min(axis=0)).tolist()      # not the header's zeros
+    assert np.abs(c.xyz).max() < 60 and np.abs(c.world - world).max() < 1e-6
+    out = write_las(c, tmp_path / "labels.las", classification=np.full(500, 2))
+    back = read_cloud(out)
+    assert np.abs(back.world - world).max() <= 0.0005 + 1e-9       # 1 mm integers
+    # a cloud whose own offset is 0, as a caller may build it, writes as well
+    raw = PointCloud(world.copy())
+    assert np.abs(read_cloud(write_las(raw, tmp_path / "raw.las")).world - world).max() <= 0.0005 + 1e-9
+
+
+@needs_data
+def test_ign_lidar_hd_tile_reads_near_its_offset_with_returns_and_near_infrared(tmp_path):
+    from conftest import run_sss
+
+    c = read_cloud(SHARED_DATA / "ign_lidarhd_77055_627760.laz")
+    assert len(c) == 60653 and c.offset[1] > 6.2e6 and np.abs(c.xyz).max() < 60
+    assert c.nir is not None and c.rgb is not None
+    assert c.number_of_returns.max() == 5 and (c.return_number <= c.number_of_returns).all()
+    later = c.later_returns()
+    assert 0.1 < later.mean() < 0.3     # light through the crowns
+    back = read_cloud(write_las(c, tmp_path / "copy.laz"))
+    assert (back.return_number == c.return_number).all() and (back.nir == c.nir).all()
+    assert np.abs(back.world - c.world).max() < 1e-6
+    labels = tmp_path / "L.las"
+    run_sss("extract", SHARED_DATA / "ign_lidarhd_77055_627760.laz", "--profile", "airborne",
+            "--labels-out", labels, check=True)
+    lab = read_cloud(labels)
+    assert len(lab) > 60000 and np.allclose(lab.world.min(axis=0), c.world.min(axis=0), atol=0.5)
+
+
+def test_the_las_frame_keeps_integers_in_range():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from extractors.io.las import frame_for
+
+    @settings(max_examples=200, deadline=None)
+    @given(st.lists(st.tuples(st.floats(-1e7, 1e7), st.floats(-1e7, 1e7), st.floats(-1e4, 1e4)),
+                    min_size=1, max_size=20))
+    def check(points):
+        world = np.array(points, dtype=np.float64)
+        offset, scale = frame_for(world)
+        ints = np.round((world - offset) / scale)
+        assert (ints >= 0).all() and (ints < 2 ** 31 - 1).all()
+        assert (np.abs(ints * scale + offset - world) <= scale / 2 + 1e-6 * np.abs(world).max()).all()
+        span = world.max(axis=0) - world.min(axis=0)
+        assert (scale[span < 2e6] == 0.001).all()     # the finest scale wherever it fits
+
+    check()
+
+
+def test_a_fourth_text_column_of_labels_is_a_label(tmp_path):
+    rng = np.random.default_rng(1)
+    xyz = rng.uniform(0, 100, (300, 3)) + [512000, 5403000, 300]
+    lab = rng.integers(0, 2, 300)
+    path = tmp_path / "samp.txt"
+    path.write_text("".join(f"{x:.2f}\t{y:.2f}\t{z:.2f}\t{k}\r\n" for (x, y, z), k in zip(xyz, lab, strict=True)))
+    c = read_cloud(path)
+    assert c.intensity is None and c.extra["label"].tolist() == lab.tolist()
+    assert np.abs(c.world - np.round(xyz, 2)).max() < 1e-6
+    # a scanner's intensities stay intensities
+    inten = rng.integers(0, 4096, 300)
+    path.write_text("".join(f"{x:.2f} {y:.2f} {z:.2f} {k}\n" for (x, y, z), k in zip(xyz, inten, strict=True)))
+    c = read_cloud(path)
+    assert "label" not in c.extra and c.intensity.tolist() == inten.tolist()
+
+
+@needs_data
+def test_isprs_text_sample_reads_its_labels():
+    c = read_cloud(SHARED_DATA / "isprs_samp12.txt")
+    assert len(c) == 52119 and c.offset[1] > 5.4e6 and np.abs(c.xyz).max() < 1000
+    assert set(np.unique(c.extra["label"])) == {0, 1} and c.intensity is None

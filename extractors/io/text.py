@@ -13,7 +13,9 @@ from .offset import split_offset
 def read_text(path: Path) -> tuple[PointCloud, float]:
     """The XYZ and PTS reader behind :func:`~extractors.io.read_cloud`: the cloud (text carries no unit), 1.0.
 
-    XYZ is ``x y z [i] [r g b]`` per line; PTS is a line with the point
+    XYZ is ``x y z [i] [r g b]`` per line, or ``x y z label`` (a fourth column
+    that :func:`is_label_column` calls labels goes to ``cloud.extra["label"]``,
+    never to the coordinates or the intensity); PTS is a line with the point
     count, then ``x y z i r g b`` per line. Columns are split by commas or
     spaces; lines starting with ``#`` are comments. A PTS intensity
     (-2048..2047) is moved up by 2048.
@@ -72,11 +74,35 @@ def read_text(path: Path) -> tuple[PointCloud, float]:
         raise PointCloudError(f"{path}: truncated: the header announces {announced} points, the file holds {len(data)}")
     xyz, offset = split_offset(data[:, :3])
     inten = rgb = None
-    if ncol in (4, 7):
+    extra = {}
+    if ncol == 4 and announced is None and is_label_column(data[:, 3]):
+        extra["label"] = data[:, 3].astype(np.int32)
+    elif ncol in (4, 7):
         inten = data[:, 3]
         if announced is not None:   # PTS intensity is -2048..2047
             inten = inten + 2048
         inten = np.clip(inten, 0, 65535).astype(np.uint16)
     if ncol in (6, 7):
         rgb = np.clip(data[:, ncol - 3:ncol], 0, 65535).astype(np.uint16)
-    return PointCloud(xyz, offset=offset, intensity=inten, rgb=rgb), 1.0
+    return PointCloud(xyz, offset=offset, intensity=inten, rgb=rgb, extra=extra), 1.0
+
+
+# a label column: whole numbers, this few distinct values, over at least this many points
+LABEL_MAX_VALUES = 16
+LABEL_MIN_POINTS = 100
+
+
+def is_label_column(values: np.ndarray) -> bool:
+    """Whether an XYZ file's fourth column holds labels rather than intensities: whole numbers with at
+    most 16 distinct values over at least 100 points (the ISPRS filter test's 0 and 1, or class codes).
+    A scanner's intensities take many more values over so many points.
+
+    Examples
+    --------
+    >>> is_label_column(np.tile([0.0, 1.0], 60)), is_label_column(np.arange(120.0)), is_label_column(np.zeros(5))
+    (True, False, False)
+    """
+    v = np.asarray(values, dtype=np.float64)
+    if len(v) < LABEL_MIN_POINTS or not np.isfinite(v).all() or (v != np.round(v)).any():
+        return False
+    return len(np.unique(v)) <= LABEL_MAX_VALUES
