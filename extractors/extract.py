@@ -24,7 +24,10 @@ from .segment import Segments
 from .space import STATUS_NAMES, SpaceGrid
 
 CODE_TO_CLASS = {code: name for name, code in AREA_CODES.items()}
-__all__ = ["PROFILES", "STAGES", "ExtractParams", "Extraction", "build_model", "extract"]
+__all__ = ["PROFILES", "PROFILE_CHOICES", "STAGES", "ExtractParams", "Extraction", "build_model", "extract",
+           "params_for"]
+# what --profile takes: a named profile, or "auto" (chosen from the cloud, extractors.scan_kind)
+PROFILE_CHOICES = ("auto", *PROFILES)
 
 
 @dataclass
@@ -53,7 +56,52 @@ class Extraction:
         return kept
 
 
-def extract(cloud: PointCloud, params=None, progress=None) -> Extraction:
+def params_for(cloud: PointCloud, profile: str = "auto", base: ExtractParams | None = None,
+               overrides: dict | None = None) -> tuple[ExtractParams, dict]:
+    """The parameters for ``cloud``: ``base``, then the profile, then ``overrides``; each later one wins.
+
+    Parameters
+    ----------
+    cloud : PointCloud
+        The cloud as read; ``profile="auto"`` looks at it (:func:`~extractors.scan_kind.scan_kind`).
+    profile : str
+        "auto", "terrestrial" or "airborne".
+    base : ExtractParams, optional
+        The parameters to start from (a pipeline file's); the defaults by default.
+    overrides : dict, optional
+        ``{"group.name": value}``, applied last.
+
+    Returns
+    -------
+    params : ExtractParams
+    choice : dict
+        The profile that ran and, for "auto", why and from which measures (``ScanKind.to_dict()``),
+        as ``model.stats["profile"]`` saves it.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> roofs = PointCloud(np.c_[rng.uniform(0, 40, (16000, 2)), rng.normal(0, 0.01, 16000)])
+    >>> p, choice = params_for(roofs, overrides={"segment.distance": 2.0})
+    >>> choice["profile"], p.area.ground_method, p.area.cell, p.segment.distance
+    ('airborne', 'surface', 3.0, 2.0)
+    >>> params_for(roofs, "terrestrial")[1]
+    {'chosen': 'terrestrial', 'profile': 'terrestrial'}
+    """
+    base = base or ExtractParams()
+    if profile == "auto":
+        from .scan_kind import scan_kind
+
+        kind = scan_kind(cloud)
+        params = base.with_profile(kind.profile).with_overrides(kind.overrides)
+        choice = kind.to_dict()
+    else:
+        params = base.with_profile(profile)
+        choice = {"chosen": profile, "profile": profile}
+    return params.with_overrides(overrides or {}), choice
+
+
+def extract(cloud: PointCloud, params=None, progress=None, profile: dict | None = None) -> Extraction:
     """Run the whole pipeline on a cloud: its stages in order, then the semantic model.
 
     Parameters
@@ -68,6 +116,9 @@ def extract(cloud: PointCloud, params=None, progress=None) -> Extraction:
     progress : callable, optional
         Called as ``progress(stage)`` when each stage of
         :data:`~extractors.params.STAGES` starts.
+    profile : dict, optional
+        The choice of profile behind ``params`` (:func:`params_for`), saved as
+        ``model.stats["profile"]``.
 
     Returns
     -------
@@ -112,6 +163,8 @@ def extract(cloud: PointCloud, params=None, progress=None) -> Extraction:
         "objects": len(model.objects),
         "seconds": {k: round(v, 3) for k, v in timings.items()},
     }
+    if profile is not None:
+        model.stats["profile"] = profile
     return Extraction(model, data.prep.keep, data.xyz, codes, data.segments.labels, data.prep.normals, data.prep,
                       data.space, data.area, data.segments, p, data.damage)
 

@@ -167,6 +167,19 @@ class AreaParams:
         With planarities or curvatures given: a cell with more than D groups is
         vegetation only when at least this fraction of its points is rough;
         otherwise it is a heap of planar slabs, i.e. rubble, and building.
+    rough_measure : str
+        What makes a point rough when both are given: "planarity" (below
+        ``rough_planarity``; tells leaves from rubble in a terrestrial scan) or
+        "curvature" (above ``rough_curvature``; a canopy seen from above is
+        planar enough at its normals' scale, but curved).
+    rough_returns : bool
+        A point whose pulse returned again after it (light that went on
+        through foliage) is rough too, where the file records the returns.
+    canopy_rough_fraction : float or None
+        A cell with a dominating or major group is vegetation instead of
+        building when at least this fraction of its points is rough: a crown
+        seen from above shows one direction. None: off (a terrestrial scan
+        sees crowns from the side, as many directions).
     seed : int
         Random seed of the RANSAC searches.
     """
@@ -197,6 +210,9 @@ class AreaParams:
     rough_curvature: float = 0.02
     rough_planarity: float = 0.3
     vegetation_rough_fraction: float = 0.35
+    rough_measure: str = "planarity"
+    rough_returns: bool = True
+    canopy_rough_fraction: float | None = None
     seed: int = 0
 
     def __post_init__(self):
@@ -209,6 +225,10 @@ class AreaParams:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if self.major_fraction is not None and not 0 < self.major_fraction <= 0.5:
             raise ValueError(f"major_fraction C must be in (0, 0.5], got {self.major_fraction}")
+        if self.rough_measure not in ("planarity", "curvature"):
+            raise ValueError(f"rough_measure must be 'planarity' or 'curvature', got {self.rough_measure!r}")
+        if self.canopy_rough_fraction is not None and not 0 < self.canopy_rough_fraction <= 1:
+            raise ValueError(f"canopy_rough_fraction is a fraction in (0, 1], got {self.canopy_rough_fraction}")
 
     @property
     def major(self) -> float:
@@ -244,7 +264,7 @@ class SegmentParams:
     heap_fraction : float
         With a heap mask given (points in cells of many direction groups):
         touching building and vegetation segments with more than this fraction
-        of heap points take the majority class (rubble or a crown).
+        of heap points take the majority class (rubble or a crown); 1: off.
     ground_cell, ground_clearance : float
         Building points less than ``ground_clearance`` (m) above the lowest
         ground point of their ``ground_cell`` (m) column do not count in the
@@ -351,15 +371,19 @@ class DamageParams:
 
 
 # Parameter sets for the two kinds of scan. The defaults (the paper's values) suit a terrestrial
-# scanner: millimetre noise, a few cm between points. An airborne scan has a point or two per
-# square metre, so the radii and cells grow, and its ground is found as the lowest surface.
+# scanner: millimetre noise, a few cm between points. An airborne scan has from one to a few dozen
+# points per square metre, so the radii and cells grow (--profile auto sizes the cells from the
+# density, extractors.scan_kind), its ground is found as the lowest surface, and a crown seen from
+# above, smooth in its directions but curved and passed through by the pulses, is vegetation. Heaps
+# of many directions there are crowns, not rubble: they do not take over the roofs they touch.
 PROFILES = {
     "terrestrial": {},
     "airborne": {
         "preprocess.filter_radius": 3.0, "preprocess.min_neighbours": 1, "preprocess.normal_radius": 3.0,
         "area.cell": 8.0, "area.cell_height": 8.0, "area.min_cell_points": 30,
         "area.ground_method": "surface", "area.ground_extension": False, "area.ground_link": 4.0,
-        "segment.distance": 1.5, "segment.merge_gap": 1.0,
+        "area.rough_measure": "curvature", "area.rough_curvature": 0.03, "area.canopy_rough_fraction": 0.6,
+        "segment.distance": 1.5, "segment.merge_gap": 1.0, "segment.heap_fraction": 1.0,
         "damage.enabled": False,
     },
 }

@@ -96,9 +96,13 @@ def run_space(data: StageData, p: SpaceParams) -> None:
 
 
 def run_area(data: StageData, p: AreaParams) -> None:
-    """Area classes of the kept points from their normals, curvature and planarity."""
+    """Area classes of the kept points from their normals, curvature, planarity and returns."""
     prep = data.prep
-    data.area = classify_area(data.xyz, prep.normals, p, curvature=prep.curvature, planarity=prep.planarity)
+    later = data.cloud.later_returns()
+    if later is not None:
+        later = later[prep.keep]
+    data.area = classify_area(data.xyz, prep.normals, p, curvature=prep.curvature, planarity=prep.planarity,
+                              later=later)
 
 
 def run_segment(data: StageData, p: SegmentParams) -> None:

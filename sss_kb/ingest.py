@@ -48,6 +48,9 @@ class IngestReport:
         ``height_loss`` (object IRI to the fraction of height it lost, for the buildings found lower).
     seconds : dict
         ``extract`` (when a cloud was given), ``map`` and ``store``.
+    profile : dict or None
+        The profile the extraction ran with and why (``model.stats["profile"]``); None for a model
+        that records none.
     """
 
     graph: str
@@ -59,6 +62,7 @@ class IngestReport:
     identities: dict[int, str] = field(default_factory=dict)
     site: dict = field(default_factory=dict)
     seconds: dict = field(default_factory=dict)
+    profile: dict | None = None
 
     def text(self) -> str:
         """The report as the lines ``sss ingest`` prints."""
@@ -150,7 +154,7 @@ def ingest_model(kb, model, *, time: str | None = None, robot: str | None = None
     return IngestReport(graph=graph, scan=mapped.scan, triples=result.triples, counts=mapped.counts,
                         classes=classes, replaced=replaced, seconds=seconds, identities=fusion.identities,
                         site={"matched": fusion.matched, "new": fusion.new, "unseen": fusion.unseen,
-                              "height_loss": fusion.height_loss})
+                              "height_loss": fusion.height_loss}, profile=(model.stats or {}).get("profile"))
 
 
 def _holds_scan(kb, graph: str, scan: str) -> bool:
@@ -170,7 +174,8 @@ def _date_time(text: str) -> str:
     return t.isoformat()
 
 
-def ingest_file(kb, path, *, params=None, units: str | None = None, progress=None, **kwargs) -> IngestReport:
+def ingest_file(kb, path, *, params=None, profile: str = "auto", units: str | None = None, progress=None,
+                **kwargs) -> IngestReport:
     """Ingest a point cloud, extracted with ``params``, or a semantic model saved as JSON (``.json``).
 
     Parameters
@@ -179,8 +184,12 @@ def ingest_file(kb, path, *, params=None, units: str | None = None, progress=Non
         The store to write to.
     path : str or path-like
         A cloud :func:`~extractors.io.read_cloud` reads, or a ``model.json`` from ``sss extract --out``.
-    params : ExtractParams, optional
-        The pipeline's parameters for a cloud (the paper's defaults when None).
+    params : ExtractParams or callable, optional
+        The pipeline's parameters for a cloud, or a function of the cloud as read that returns them with
+        the choice of profile behind them (``(params, choice)``, as
+        :func:`~extractors.extract.params_for` does). None: ``params_for(cloud, profile)``.
+    profile : str
+        With no ``params``: "auto" (chosen from the cloud), "terrestrial" or "airborne".
     units : str, optional
         The cloud's unit, as :func:`~extractors.io.read_cloud` takes it.
     progress : callable, optional
@@ -219,6 +228,13 @@ def ingest_file(kb, path, *, params=None, units: str | None = None, progress=Non
 
     t0 = _time.perf_counter()
     cloud = read_cloud(path, units=units)
-    ex = extract(cloud, params, progress=progress)
+    choice = None
+    if params is None:
+        from extractors.extract import params_for
+
+        params, choice = params_for(cloud, profile)
+    elif callable(params):
+        params, choice = params(cloud)
+    ex = extract(cloud, params, progress=progress, profile=choice)
     world = ex.xyz + np.asarray(cloud.offset, dtype=float)
     return ingest_model(kb, ex.model, xyz=world, seconds={"extract": _time.perf_counter() - t0}, **kwargs)

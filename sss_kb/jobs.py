@@ -86,7 +86,8 @@ class JobQueue:
         cleanup : bool, optional
             Remove the file's folder when the job ends (an upload's temporary folder).
         **kwargs
-            ``params``, ``units``, ``time``, ``robot``, ``scanner``, as :func:`~sss_kb.ingest.ingest_file` takes.
+            ``params``, ``profile``, ``units``, ``time``, ``robot``, ``scanner``, as
+            :func:`~sss_kb.ingest.ingest_file` takes.
         """
         from extractors.params import STAGES
 
@@ -117,7 +118,8 @@ class JobQueue:
             job.result = {"graph": report.graph, "scan": report.scan, "triples": report.triples,
                           "replaced": report.replaced, "counts": report.counts, "classes": dict(report.classes),
                           "site": {k: v for k, v in report.site.items() if k != "height_loss"},
-                          "seconds": {k: round(v, 3) for k, v in report.seconds.items()}}
+                          "seconds": {k: round(v, 3) for k, v in report.seconds.items()},
+                          "profile": report.profile}
             job.stages_done, job.stage, job.status = job.stages_total, None, "done"
         except Exception as exc:   # the job's record says what went wrong; the server goes on
             job.error = f"{type(exc).__name__}: {exc}" if not isinstance(exc, ValueError) else str(exc)

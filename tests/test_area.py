@@ -68,6 +68,41 @@ def test_foliage_is_vegetation_and_a_heap_of_slabs_is_building():
     assert (r0.codes[36000:] == 5).mean() > 0.5
 
 
+def _roof_and_crown_from_above(rng):
+    """Ground, a flat roof and a crown seen from above: the crown's normals point up like the roof's
+    (one direction group), but its points are curved and half of its pulses return again."""
+    ground = np.c_[rng.uniform(0, 40, (40000, 2)), np.zeros(40000)]
+    roof = np.c_[rng.uniform(4, 14, (8000, 2)), np.full(8000, 6.0)]
+    crown = np.c_[rng.uniform(24, 34, (8000, 2)), 6.0 + rng.normal(0, 0.3, 8000)]
+    xyz = np.vstack([ground, roof, crown])
+    normals = np.vstack([np.tile([0, 0, 1.0], (48000, 1)), unit(np.c_[rng.normal(0, 0.15, (8000, 2)),
+                                                                       np.ones(8000)])])
+    curvature = np.r_[np.zeros(48000), rng.uniform(0.02, 0.2, 8000)]
+    later = np.r_[np.zeros(48000, bool), rng.random(8000) < 0.5]
+    return xyz, normals, curvature, later
+
+
+def test_a_crown_seen_from_above_is_vegetation_with_the_canopy_rule():
+    xyz, normals, curvature, later = _roof_and_crown_from_above(np.random.default_rng(5))
+    air = AreaParams(cell=3.0, cell_height=3.0, min_cell_points=30, rough_measure="curvature",
+                     rough_curvature=0.03, canopy_rough_fraction=0.6)
+    r = classify_area(xyz, normals, air, curvature=curvature, later=later)
+    assert (r.codes[40000:48000] == 6).mean() > 0.95          # the roof stays building
+    assert (r.codes[48000:] == 5).mean() > 0.9                 # the crown is vegetation
+    # without the rule the crown's one direction makes it a roof, the paper's rule alone
+    off = classify_area(xyz, normals, AreaParams(cell=3.0, cell_height=3.0, min_cell_points=30,
+                                                 rough_measure="curvature"), curvature=curvature, later=later)
+    assert (off.codes[48000:] == 5).mean() < 0.05 and (off.codes[48000:] == 6).mean() > 0.5
+    # the returns alone make the crown rough enough where its curvature is not measured as rough
+    flat = np.r_[curvature[:48000], np.zeros(8000)]
+    returns_only = classify_area(xyz, normals, AreaParams(**{**air.__dict__, "canopy_rough_fraction": 0.4}),
+                                 curvature=flat, later=later)
+    assert (returns_only.codes[48000:] == 5).mean() > 0.9
+    no_returns = classify_area(xyz, normals, AreaParams(**{**air.__dict__, "canopy_rough_fraction": 0.4,
+                                                           "rough_returns": False}), curvature=flat, later=later)
+    assert (no_returns.codes[48000:] == 5).mean() < 0.05
+
+
 def test_ground_seed_is_the_ground_under_a_wide_roof():
     rng = np.random.default_rng(3)
     ground = np.c_[rng.uniform(0, 10, (2000, 2)), rng.normal(0, 0.01, 2000)]

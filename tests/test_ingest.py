@@ -196,7 +196,8 @@ def test_sss_ingest_extracts_a_cloud_and_reports_what_it_added(tmp_path):
     assert "added scan <https://w3id.org/sss/data/scan/" in out
     assert "objects: ground" in out and "space cells: free" in out and "sss:Building" in out
     again = run_sss("ingest", cloud, "--quiet", "--time", TIME, data=tmp_path / "kb", check=True).stdout
-    assert again.startswith("parameters:") and "\nreplaced scan" in again
+    assert again.startswith("profile auto: terrestrial, since the file records 1 scanner position")
+    assert "\nparameters:" in again and "\nreplaced scan" in again
     graphs = run_sss("kb", "graphs", data=tmp_path / "kb", check=True).stdout
     assert graphs.count("/graph/ingest/scan-") == 1
     bad = run_sss("ingest", cloud, "--time", "noon", data=tmp_path / "kb")

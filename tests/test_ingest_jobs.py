@@ -64,6 +64,7 @@ def test_an_uploaded_scan_is_extracted_and_ingested_as_a_job(server, laz):
     assert any(stage for status, stage in seen if status == "running") or len(seen) == 1
     result = done["result"]
     assert result["counts"]["objects"]["building"] > 0 and result["triples"] > 1000
+    assert result["profile"]["chosen"] == "auto" and result["profile"]["profile"] == "terrestrial"
     assert quads(server) > before + result["triples"] - 1
     objects = httpx.get(server + "/objects", params={"area": "building"}).json()
     assert objects["count"] == result["classes"]["Building"]
@@ -101,3 +102,12 @@ def test_an_upload_over_the_limit_is_refused_and_not_kept(tmp_path, monkeypatch)
     r = client.post("/ingest", params={"format": "las"}, content=b"x" * 5000)
     assert r.status_code == 413 and "--max-upload-mb" in r.json()["error"]
     assert client.get("/jobs").json() == [] and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.e2e
+def test_an_unknown_profile_is_refused_before_the_upload_is_kept(server, laz):
+    before = quads(server)
+    r = httpx.post(server + "/ingest", params={"format": "laz", "profile": "satellite"}, content=laz,
+                   headers=WRITE, timeout=60)
+    assert r.status_code == 422 and "profile" in r.text
+    assert quads(server) == before

@@ -259,5 +259,10 @@ def _classify_cells(p, xyz, normals, dirs, rough, rest, flat, ncell):
         # many directions on smooth faces is a heap of slabs (rubble), on rough ones foliage
         cls[scattered & (hist.rough >= p.vegetation_rough_fraction)] = C_VEGETATION
         building = building | (scattered & (hist.rough < p.vegetation_rough_fraction))
+    if rough is not None and p.canopy_rough_fraction is not None:
+        # a canopy seen from above shows one direction at the normals' scale, but its points are rough
+        canopy = building & (hist.rough >= p.canopy_rough_fraction)
+        building = building & ~canopy
+        cls[canopy] = C_VEGETATION
     cls[building] = C_BUILDING
     return cls, checked, scattered

@@ -71,14 +71,17 @@ def _find_ground(xyz, up, up_bins, p):
     return seed, np.r_[pn, pd], ground
 
 
-def _rough(curvature, planarity, p):
+def _rough(curvature, planarity, p, later=None):
     """Foliage-like neighbourhoods, or None. Planarity tells leaves from the faces and edges of
     rubble better than curvature does (rubble edges curve too, but stay planar on one side)."""
-    if planarity is not None:
-        return np.asarray(planarity) < p.rough_planarity
-    if curvature is not None:
-        return np.asarray(curvature) > p.rough_curvature
-    return None
+    r = None
+    if planarity is not None and (p.rough_measure == "planarity" or curvature is None):
+        r = np.asarray(planarity) < p.rough_planarity
+    elif curvature is not None:
+        r = np.asarray(curvature) > p.rough_curvature
+    if later is not None and p.rough_returns:
+        r = later.copy() if r is None else (r | later)
+    return r
 
 
 def _stats(seed, ground, extended, checked, corrected, cell_grid):
@@ -95,7 +98,8 @@ def _stats(seed, ground, extended, checked, corrected, cell_grid):
 
 
 def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | None = None,
-                  curvature: np.ndarray | None = None, planarity: np.ndarray | None = None) -> AreaResult:
+                  curvature: np.ndarray | None = None, planarity: np.ndarray | None = None,
+                  later: np.ndarray | None = None) -> AreaResult:
     """Classify every point of a cloud with normals into ground, building, vegetation or other.
 
     Parameters
@@ -144,7 +148,7 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     flats, shapes = _cell_index(xyz, lo, p.cell, p.cell_height if p.grid == "3d" else None, hi, factors=(1, 2, 4))
     flat, shape = flats[0], tuple(shapes[0])
     rest = np.flatnonzero(~ground)
-    rough = _rough(curvature, planarity, p)
+    rough = _rough(curvature, planarity, p, later)
     cls, checked, scattered = _classify_cells(p, xyz, normals, dirs, rough, rest, flat, int(np.prod(shape)))
     cell_grid = cls.reshape(shape)
     offsets = _neighbour_offsets(2 if p.grid == "2d" else 3)

@@ -84,12 +84,13 @@ def cmd_extract(args) -> int:
     from extractors.io import write_cloud
     from extractors.model import DAMAGE_STATES
 
-    params = pipeline_params(args)
+    setup = pipeline_setup(args)
     cloud = _read(args)
+    params, choice = setup(cloud)
     print("parameters: " + json.dumps(params.to_dict()))
     bar, progress = progress_bar(args.quiet)
     try:
-        ex = extract(cloud, params, progress=progress)
+        ex = extract(cloud, params, progress=progress, profile=choice)
     finally:
         if bar is not None:
             bar.close()
@@ -202,9 +203,11 @@ def pipeline_options(parser) -> None:
     """The options that set the pipeline's parameters and its progress bar (`sss extract`, `sss ingest`)."""
     from extractors.params import PROFILES, ExtractParams
 
-    parser.add_argument("--profile", choices=tuple(PROFILES), default="terrestrial",
-                        help="parameter set: terrestrial (the paper's defaults) or airborne (larger radii and "
-                        "cells, ground as the lowest surface); --GROUP-NAME options override it")
+    parser.add_argument("--profile", choices=("auto", *PROFILES), default="auto",
+                        help="parameter set: auto (the default: terrestrial or airborne, chosen from the cloud's "
+                        "scanner positions, returns and vertical surfaces, with cells from its density; it says "
+                        "why), terrestrial (the paper's values) or airborne (larger radii and cells, ground as the "
+                        "lowest surface); --GROUP-NAME options override it")
     parser.add_argument("--pipeline", metavar="PIPELINE.json", help="the stages' parameters from a pipeline file "
                         '({"pipeline": [{"stage": "preprocess", ...}, {"stage": "space", ...}, {"stage": "area", '
                         '...}, {"stage": "segment", ...}]}) or from a semantic model written by --out (the pipeline '
@@ -214,8 +217,11 @@ def pipeline_options(parser) -> None:
     override_flags(parser, ExtractParams())
 
 
-def pipeline_params(args):
-    """The pipeline's parameters: the pipeline file first, then the profile, then the flags; each later one wins."""
+def pipeline_setup(args):
+    """The pipeline's parameters for a cloud, as a function ``setup(cloud) -> (params, choice)``: the pipeline
+    file first, then the profile (auto: chosen from the cloud, printed with its reasons), then the flags;
+    each later one wins. The file and the flags are checked now, before any cloud is read."""
+    from extractors.extract import params_for
     from extractors.params import ExtractParams
     from extractors.pipeline import load_pipeline
 
@@ -223,7 +229,16 @@ def pipeline_params(args):
     if getattr(args, "grid", None):
         overrides["area.grid"] = args.grid
     base = load_pipeline(Path(args.pipeline)) if args.pipeline else ExtractParams()
-    return base.with_profile(args.profile).with_overrides(overrides)
+    base.with_overrides(overrides)
+
+    def setup(cloud):
+        from extractors.scan_kind import choice_text
+
+        params, choice = params_for(cloud, args.profile, base, overrides)
+        print(choice_text(choice))
+        return params, choice
+
+    return setup
 
 
 def register(sub) -> None:

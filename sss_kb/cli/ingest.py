@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from .common import open_kb
-from .extract import pipeline_options, pipeline_params, progress_bar
+from .extract import pipeline_options, pipeline_setup, progress_bar
 
 
 def cmd_ingest(args) -> int:
@@ -15,8 +15,13 @@ def cmd_ingest(args) -> int:
     params = None
     bar = progress = None
     if Path(args.input).suffix.lower() != ".json":
-        params = pipeline_params(args)
-        print("parameters: " + json.dumps(params.to_dict()))
+        setup = pipeline_setup(args)
+
+        def params(cloud):
+            chosen = setup(cloud)
+            print("parameters: " + json.dumps(chosen[0].to_dict()))
+            return chosen
+
         bar, progress = progress_bar(args.quiet)
     try:
         with open_kb(args) as kb:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import shutil
 import tempfile
 from pathlib import Path
+from typing import Literal
 
 from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response
 from fastapi.responses import JSONResponse
@@ -35,6 +36,9 @@ async def ingest(request: Request, response: Response,
                  name: str | None = Query(None, description="the file's name, as the job records it"),
                  time: str | None = Query(None, description="when the scan was made (xsd:dateTime)"),
                  robot: str | None = None, scanner: str | None = None, units: str | None = None,
+                 profile: Literal["auto", "terrestrial", "airborne"] = Query(
+                     "auto", description="the extraction's parameter set: auto (chosen from the cloud), "
+                                         "terrestrial or airborne"),
                  jobs: JobQueue = Depends(get_jobs), limits: Limits = Depends(get_limits)) -> JobRecord:
     """Upload a point cloud (or a ``model.json``) as the body and queue its extraction and ingest: 202 with
     the job, whose ``GET /jobs/{id}`` shows the stage, then the report or the error. The ingest commits all
@@ -59,7 +63,7 @@ async def ingest(request: Request, response: Response,
         shutil.rmtree(folder, ignore_errors=True)
         raise
     job = jobs.submit_ingest(path, source=name or f"upload.{fmt}", cleanup=True, time=time, robot=robot,
-                             scanner=scanner, units=units)
+                             scanner=scanner, units=units, profile=profile)
     response.headers["Location"] = f"/jobs/{job.id}"
     return JobRecord(**job.to_dict())
 

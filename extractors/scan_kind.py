@@ -1,0 +1,200 @@
+"""Which kind of scan a cloud is, terrestrial or airborne, and the cell sizes its point spacing needs.
+
+``--profile auto`` looks at the cloud before the pipeline runs:
+
+- scanner positions recorded with the points (E57 poses, SSS's own LAS): a
+  terrestrial scan;
+- pulses that returned more than once (a return number below the number of
+  returns, light through foliage): an airborne scan;
+- otherwise the share of points on vertical surfaces: a scanner on the
+  ground sees walls (18 to 44 % of the points of the scans measured), one in
+  the air sees roofs and ground (at most 11 %).
+
+An airborne scan's area cells then follow its density: a roof's column of
+cells holds twice ``min_cell_points`` points, and never less than 3 m across.
+A terrestrial scan keeps the paper's values. Every measure is taken on a
+sample of the points, so the choice costs a fraction of a second.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .pointcloud import PointCloud
+
+SAMPLE = 4000                # points whose neighbourhoods are measured
+NEIGHBOURS = 16              # the neighbourhood of a sampled point (itself included)
+VERTICAL_NZ = 0.3            # |n_z| below this: a point on a vertical surface
+TERRESTRIAL_VERTICAL = 0.15  # a larger share of vertical points: seen from the ground
+LATER_RETURNS = 0.01         # a larger share of points with later returns: seen from the air
+AIRBORNE_MIN_CELL = 3.0      # m: the smallest area cell an airborne scan gets
+AIRBORNE_RADIUS = 3.0        # m: the airborne profile's filter and normal radius, the smallest it gets
+RADIUS_SPACINGS = 3.0        # the filter and normal radii reach this many times the spacing
+CELL_POINTS = 2              # an airborne roof column of cells holds this many times min_cell_points
+
+
+@dataclass(frozen=True)
+class ScanKind:
+    """What ``--profile auto`` found in a cloud and chose.
+
+    Attributes
+    ----------
+    profile : str
+        "terrestrial" or "airborne".
+    reasons : list of str
+        Why, in words, first the deciding one.
+    measures : dict
+        ``spacing_m`` (median distance to the nearest point), ``spacing_spread`` (its 90th over its
+        10th percentile: a terrestrial scan thins out with range), ``points_per_m2`` (per occupied
+        square metre of the plan), ``vertical_share``, ``later_return_share`` (None without returns)
+        and ``scanner_origins``.
+    overrides : dict
+        The parameters derived from the measures, ``{"group.name": value}``, applied on top of the
+        profile.
+    """
+
+    profile: str
+    reasons: list = field(default_factory=list)
+    measures: dict = field(default_factory=dict)
+    overrides: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """As the model's statistics save it (``model.stats["profile"]``)."""
+        return {"chosen": "auto", **asdict(self)}
+
+    def text(self) -> str:
+        """One line for the command line."""
+        return choice_text(self.to_dict())
+
+
+def choice_text(choice: dict) -> str:
+    """A choice of profile as ``params_for`` records it, in one line.
+
+    Examples
+    --------
+    >>> choice_text({"chosen": "terrestrial", "profile": "terrestrial"})
+    'profile terrestrial (as asked)'
+    """
+    if choice.get("chosen") != "auto":
+        return f"profile {choice['profile']} (as asked)"
+    derived = ", ".join(f"{k} {v:g}" for k, v in choice.get("overrides", {}).items())
+    return (f"profile auto: {choice['profile']}, since " + "; ".join(choice["reasons"])
+            + (f" (from the density: {derived})" if derived else ""))
+
+
+def measure_scan(cloud: PointCloud, *, sample: int = SAMPLE, seed: int = 0) -> dict:
+    """The measures :func:`scan_kind` decides on (see :class:`ScanKind`), from a sample of the points.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> roof = PointCloud(np.c_[rng.uniform(0, 40, (16000, 2)), rng.normal(0, 0.01, 16000)])
+    >>> m = measure_scan(roof)
+    >>> round(m["points_per_m2"]), m["vertical_share"], m["later_return_share"]
+    (10, 0.0, None)
+    """
+    from scipy.spatial import cKDTree
+
+    xyz = cloud.xyz
+    n = len(xyz)
+    if n < NEIGHBOURS:
+        raise ValueError(f"{n} points are too few to tell the kind of scan; give --profile terrestrial or airborne")
+    rng = np.random.default_rng(seed)
+    idx = rng.choice(n, min(sample, n), replace=False)
+    tree = cKDTree(xyz)
+    dist, nb = tree.query(xyz[idx], NEIGHBOURS)
+    nearest = dist[:, 1]
+    centred = xyz[nb] - xyz[nb].mean(axis=1, keepdims=True)
+    _, vectors = np.linalg.eigh(np.einsum("nki,nkj->nij", centred, centred))
+    nz = np.abs(vectors[:, 2, 0])     # the smallest eigenvalue's vector: the normal
+    columns = len(np.unique(np.floor(xyz[:, :2]).astype(np.int64), axis=0))
+    later = cloud.later_returns()
+    lo, hi = np.percentile(nearest, [10, 90])
+    return {
+        "spacing_m": round(float(np.median(nearest)), 4),
+        "spacing_spread": round(float(hi / max(lo, 1e-6)), 2),
+        "points_per_m2": round(n / max(columns, 1), 2),
+        "vertical_share": round(float((nz < VERTICAL_NZ).mean()), 3),
+        "later_return_share": None if later is None else round(float(later.mean()), 3),
+        "scanner_origins": 0 if cloud.scanner_origins is None else int(len(cloud.scanner_origins)),
+    }
+
+
+def _half_metres(v: float) -> float:
+    return math.ceil(v * 2) / 2     # so that the record reads plainly
+
+
+def airborne_overrides(measures: dict, min_cell_points: int = 30) -> dict:
+    """The cells and radii an airborne scan of this density needs.
+
+    A roof's column of area cells holds ``CELL_POINTS * min_cell_points`` points, and is never under
+    3 m across. The radius filter and the normals reach ``RADIUS_SPACINGS`` times the spacing and
+    never less than the profile's 3 m: a scan with points 2 m apart would otherwise lose its
+    lone points, which are most of it.
+
+    Examples
+    --------
+    >>> airborne_overrides({"points_per_m2": 24.0, "spacing_m": 0.14})
+    {'area.cell': 3.0, 'area.cell_height': 3.0}
+    >>> airborne_overrides({"points_per_m2": 1.0, "spacing_m": 2.04})
+    {'area.cell': 8.0, 'area.cell_height': 8.0, 'preprocess.filter_radius': 6.5, 'preprocess.normal_radius': 6.5}
+    """
+    cell = _half_metres(max(AIRBORNE_MIN_CELL, math.sqrt(CELL_POINTS * min_cell_points
+                                                         / max(measures["points_per_m2"], 1e-6))))
+    out = {"area.cell": cell, "area.cell_height": cell}
+    radius = _half_metres(RADIUS_SPACINGS * measures["spacing_m"])
+    if radius > AIRBORNE_RADIUS:
+        out.update({"preprocess.filter_radius": radius, "preprocess.normal_radius": radius})
+    return out
+
+
+def scan_kind(cloud: PointCloud, *, sample: int = SAMPLE, seed: int = 0) -> ScanKind:
+    """Terrestrial or airborne, why, and the derived parameters (see the module's rules).
+
+    Parameters
+    ----------
+    cloud : PointCloud
+        The cloud as read (local metres).
+    sample : int
+        Points whose neighbourhoods are measured.
+    seed : int
+        Seed of the sample.
+
+    Returns
+    -------
+    kind : ScanKind
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> ground = np.c_[rng.uniform(0, 20, (6000, 2)), rng.normal(0, 0.01, 6000)]
+    >>> wall = np.c_[np.full(4000, 10.0), rng.uniform(0, 20, 4000), rng.uniform(0, 8, 4000)]
+    >>> scan_kind(PointCloud(np.vstack([ground, wall]))).profile
+    'terrestrial'
+    >>> scan_kind(PointCloud(ground)).profile
+    'airborne'
+    """
+    m = measure_scan(cloud, sample=sample, seed=seed)
+    reasons = []
+    if m["scanner_origins"]:
+        profile = "terrestrial"
+        reasons.append(f"the file records {m['scanner_origins']} scanner position(s)")
+    elif m["later_return_share"] is not None and m["later_return_share"] > LATER_RETURNS:
+        profile = "airborne"
+        reasons.append(f"{100 * m['later_return_share']:.0f} % of the points have later returns of their pulse "
+                       "(light through foliage)")
+    elif m["vertical_share"] >= TERRESTRIAL_VERTICAL:
+        profile = "terrestrial"
+        reasons.append(f"{100 * m['vertical_share']:.0f} % of the points lie on vertical surfaces (walls seen "
+                       f"from the ground; {100 * TERRESTRIAL_VERTICAL:.0f} % or more)")
+    else:
+        profile = "airborne"
+        reasons.append(f"only {100 * m['vertical_share']:.0f} % of the points lie on vertical surfaces (roofs and "
+                       f"ground seen from above; under {100 * TERRESTRIAL_VERTICAL:.0f} %)")
+    reasons.append(f"points {m['spacing_m']:.3f} m apart (spread {m['spacing_spread']:.1f}), "
+                   f"{m['points_per_m2']:.1f} per m2 of plan")
+    overrides = airborne_overrides(m) if profile == "airborne" else {}
+    return ScanKind(profile, reasons, m, overrides)
