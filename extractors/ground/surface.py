@@ -50,19 +50,30 @@ def _disk(r: int) -> np.ndarray:
 def _erode_disk(z: np.ndarray, r: int) -> np.ndarray:
     """Grey erosion with the disk of radius r (as ``_disk``), edges reflected as scipy.ndimage does.
 
-    One 1D minimum filter per row offset, as wide as the disk's chord there:
-    O(cells x r) instead of O(cells x r^2), which is what makes the openings
-    up to a 24 m window affordable on 1 m cells and several grid phases.
+    The disk is its chords: the row ``dy`` away from the centre is ``2 h + 1`` cells wide, with
+    ``h = isqrt(r^2 - dy^2)``. The minimum over a chord of half-width ``h + 1`` is the smaller of
+    the half-width ``h`` minima one cell to either side (and the centre, from ``h`` = 0), so the
+    rows are taken from the outer
+    chords in (``h`` grows) while one array of minima widens a cell at a time: about 3 r array
+    minima for the whole disk, each over the grid, instead of a 1D filter per chord.
     """
-    from scipy import ndimage
-
-    n = z.shape[0]
-    padded = np.pad(z, ((r, r), (0, 0)), mode="symmetric")
+    n, m = z.shape
+    # reflected by r on every side (numpy's "symmetric" is scipy's "reflect": d c b a | a b c d)
+    padded = np.pad(z, r, mode="symmetric")
     out = np.full_like(z, np.inf)
-    for dy in range(-r, r + 1):
-        half = math.isqrt(r * r - dy * dy)
-        rows = padded[r + dy:r + dy + n]
-        np.minimum(out, ndimage.minimum_filter1d(rows, 2 * half + 1, axis=1, mode="reflect"), out=out)
+    # the minimum over [x - h, x + h] along each row for the current h, and the next one's buffer;
+    # their first and last h columns go stale, and are never read
+    widened, spare = padded, np.empty_like(padded)
+    h = 0
+    for dy in sorted(range(-r, r + 1), key=abs, reverse=True):
+        need = math.isqrt(r * r - dy * dy)
+        while h < need:
+            np.minimum(widened[:, :-2], widened[:, 2:], out=spare[:, 1:-1])
+            if h == 0:      # the half-width 0 minima one cell to either side leave out the centre
+                np.minimum(spare[:, 1:-1], widened[:, 1:-1], out=spare[:, 1:-1])
+            widened, spare = spare, widened
+            h += 1
+        np.minimum(out, widened[r + dy:r + dy + n, r:r + m], out=out)
     return out
 
 
