@@ -134,7 +134,7 @@ def extract(cloud: PointCloud, params=None, progress=None, profile: dict | None 
     >>> ex.model.counts()["objects"], bool((ex.codes == AREA_CODES["ground"]).all())
     ({'ground': 1, 'building': 0, 'vegetation': 0, 'other': 0}, True)
     >>> [stage["stage"] for stage in ex.model.pipeline]
-    ['preprocess', 'space', 'area', 'segment', 'damage']
+    ['preprocess', 'space', 'area', 'segment', 'damage', 'kinds']
     """
     if params is None:
         p = ExtractParams()
@@ -150,7 +150,7 @@ def extract(cloud: PointCloud, params=None, progress=None, profile: dict | None 
         stage.run(data, getattr(p, stage.name))
         timings[stage.name] = time.perf_counter() - t
     t = _start("model", progress)
-    model = build_model(cloud, data.segments, data.space, p, damage=data.damage)
+    model = build_model(cloud, data.segments, data.space, p, damage=data.damage, kinds=data.kinds)
     timings["model"] = time.perf_counter() - t
     codes = data.segments.codes
     model.stats = {
@@ -185,7 +185,7 @@ def _start(stage: str, progress) -> float:
 
 
 def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: ExtractParams,
-                damage: DamageResult | None = None) -> SemanticModel:
+                damage: DamageResult | None = None, kinds: np.ndarray | None = None) -> SemanticModel:
     """The semantic model, in world coordinates, from the segments and space cells.
 
     Parameters
@@ -200,6 +200,8 @@ def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: Extr
         The parameters that ran, saved as ``params`` and as the pipeline record.
     damage : DamageResult, optional
         The damage stage's estimates, saved on the buildings that have one.
+    kinds : (m,) array of str, optional
+        The kinds stage's name of each object.
 
     Returns
     -------
@@ -217,7 +219,8 @@ def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: Extr
             id=i, area_class=CODE_TO_CLASS[int(seg.area_class[i])], bbox_min=w(seg.bbox_min[i]),
             bbox_max=w(seg.bbox_max[i]), points=int(seg.count[i]), centroid=w(seg.centroid[i]),
             obb_centre=w(seg.obb_centre[i]), obb_half=[round(float(x), 3) for x in seg.obb_half[i]],
-            obb_yaw_deg=round(float(np.degrees(seg.obb_yaw[i])), 2), damage=_damage(damage, i)))
+            obb_yaw_deg=round(float(np.degrees(seg.obb_yaw[i])), 2), damage=_damage(damage, i),
+            kind=None if kinds is None else str(kinds[i])))
     cells = []
     status = space.status
     for i, j, k in np.ndindex(status.shape):

@@ -4,12 +4,13 @@ Plain dataclasses with a JSON round trip, so that ``sss extract`` can write a
 model that a later ``sss kb`` step (or any other tool) reads back exactly.
 Coordinates are world coordinates in metres (the cloud's offset added back).
 
-The JSON's ``format`` is ``sss-semantic-model/3``: version 1 plus
+The JSON's ``format`` is ``sss-semantic-model/4``: version 1 plus
 ``pipeline``, the stages that ran with all their parameters
-(:func:`~extractors.pipeline.pipeline_record`), and (version 3) each
+(:func:`~extractors.pipeline.pipeline_record`), (version 3) each
 building's ``damage``: its state and the measures that gave it
-(:mod:`extractors.damage`). Earlier files still read, with ``pipeline`` and
-``damage`` None.
+(:mod:`extractors.damage`), and (version 4) each object's ``kind``
+(:mod:`extractors.kinds`). Earlier files still read, with ``pipeline``,
+``damage`` and ``kind`` None.
 """
 
 from __future__ import annotations
@@ -21,8 +22,8 @@ from pathlib import Path
 AREA_CLASSES = ("ground", "building", "vegetation", "other")
 SPACE_STATUSES = ("free", "dangerous", "attention_needed", "unknown")
 DAMAGE_STATES = ("intact", "damaged", "collapsed")   # what one scan's geometry tells (extractors.damage)
-FORMAT = "sss-semantic-model/3"
-READABLE_FORMATS = ("sss-semantic-model/1", "sss-semantic-model/2", FORMAT)
+FORMAT = "sss-semantic-model/4"
+READABLE_FORMATS = ("sss-semantic-model/1", "sss-semantic-model/2", "sss-semantic-model/3", FORMAT)
 
 
 @dataclass
@@ -40,6 +41,7 @@ class SemanticObject:
     obb_yaw_deg: float | None = None        # major axis, degrees from +x toward +y
     # a building's estimate: {"state": one of DAMAGE_STATES, "wall_share": ..., "roofline": ...}
     damage: dict | None = None
+    kind: str | None = None                 # one of extractors.kinds.KINDS: tree, bush, vehicle, ...
 
     def __post_init__(self):
         if self.area_class not in AREA_CLASSES:
@@ -97,7 +99,7 @@ class SemanticModel:
     >>> model = SemanticModel(source="scan.las", objects=[obj], pipeline=[{"stage": "segment", "distance": 0.2}])
     >>> text = model.to_json()
     >>> SemanticModel.from_json(text) == model, json.loads(text)["format"]
-    (True, 'sss-semantic-model/3')
+    (True, 'sss-semantic-model/4')
     >>> model.counts()["objects"]
     {'ground': 0, 'building': 1, 'vegetation': 0, 'other': 0}
     """

@@ -370,6 +370,57 @@ class DamageParams:
         return asdict(self)
 
 
+@dataclass(frozen=True)
+class KindParams:
+    """Parameters of :func:`~extractors.kinds.object_kinds`: the sizes that name an object more finely.
+
+    They are the sizes of the things themselves (a car to a van, a street-light pole, a power line),
+    not of one scene.
+
+    Attributes
+    ----------
+    tree_min_height : float
+        A vegetation object at least this tall (m) is a tree, a lower one a bush.
+    vehicle_min_length, vehicle_max_length, vehicle_min_width, vehicle_max_width, vehicle_min_height, \
+vehicle_max_height : float
+        An "other" object whose oriented box lies within these (m) is a vehicle (from a crushed car,
+        0.5 m high, to a van; no least width, since a car seen from one side is its side alone).
+    pole_max_width, pole_min_height : float
+        An "other" object no wider (m) than this and at least this tall is a pole.
+    cable_max_width, cable_min_length, cable_max_height : float
+        An "other" object this thin, this long and this flat (m) is a cable.
+    cable_min_clearance : float
+        A cable hangs at least this high (m) above the ground.
+    standing_clearance : float
+        A pole or a vehicle stands on the ground: its lowest point within this (m) of it.
+    """
+
+    tree_min_height: float = 3.0
+    vehicle_min_length: float = 2.5
+    vehicle_max_length: float = 7.0
+    vehicle_min_width: float = 0.0
+    vehicle_max_width: float = 2.8
+    vehicle_min_height: float = 0.5
+    vehicle_max_height: float = 3.0
+    pole_max_width: float = 1.0
+    pole_min_height: float = 2.5
+    cable_max_width: float = 0.5
+    cable_min_length: float = 3.0
+    cable_max_height: float = 1.0
+    cable_min_clearance: float = 2.0
+    standing_clearance: float = 1.0
+
+    def __post_init__(self):
+        for name in ("length", "width", "height"):
+            lo, hi = getattr(self, f"vehicle_min_{name}"), getattr(self, f"vehicle_max_{name}")
+            if not 0 <= lo <= hi:
+                raise ValueError(f"vehicle {name} must run from a low to a higher bound, got {lo} to {hi}")
+
+    def to_dict(self) -> dict:
+        """The parameters by name, as the model and the processing records save them."""
+        return asdict(self)
+
+
 # Parameter sets for the two kinds of scan. The defaults (the paper's values) suit a terrestrial
 # scanner: millimetre noise, a few cm between points. An airborne scan has from one to a few dozen
 # points per square metre, so the radii and cells grow (--profile auto sizes the cells from the
@@ -387,7 +438,7 @@ PROFILES = {
         "damage.enabled": False,
     },
 }
-STAGES = ("preprocess", "space", "area", "segment", "damage", "model")
+STAGES = ("preprocess", "space", "area", "segment", "damage", "kinds", "model")
 
 
 @dataclass(frozen=True)
@@ -414,9 +465,10 @@ class ExtractParams:
     area: AreaParams = field(default_factory=AreaParams)
     segment: SegmentParams = field(default_factory=SegmentParams)
     damage: DamageParams = field(default_factory=DamageParams)
+    kinds: KindParams = field(default_factory=KindParams)
 
     def to_dict(self) -> dict:
-        """``{"preprocess": {...}, ..., "damage": {...}}``, each group's ``to_dict()``."""
+        """``{"preprocess": {...}, ..., "kinds": {...}}``, each group's ``to_dict()``."""
         return {f.name: getattr(self, f.name).to_dict() for f in fields(self)}
 
     @classmethod

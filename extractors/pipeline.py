@@ -10,8 +10,8 @@ A pipeline document, in the manner of PDAL's::
     ]}
 
 Each stage of :data:`REGISTRY` appears once, in the registry's order, since
-each takes what the ones before it produced; an optional stage (damage) may
-be left out, and runs with its defaults. Its other keys are parameters of
+each takes what the ones before it produced; an optional stage (damage,
+kinds) may be left out, and runs with its defaults. Its other keys are parameters of
 its parameter class (:mod:`extractors.params`); a parameter left out keeps its
 default. :func:`~extractors.extract.extract` runs the stages in order, and
 every :class:`~extractors.model.SemanticModel` records the stages it ran with
@@ -35,7 +35,16 @@ import numpy as np
 from .area import AreaResult, classify_area
 from .damage import DamageResult, estimate_damage
 from .grid import gather_rows
-from .params import PROFILES, AreaParams, DamageParams, ExtractParams, PreprocessParams, SegmentParams, SpaceParams
+from .params import (
+    PROFILES,
+    AreaParams,
+    DamageParams,
+    ExtractParams,
+    KindParams,
+    PreprocessParams,
+    SegmentParams,
+    SpaceParams,
+)
 from .pointcloud import PointCloud
 from .preprocess import PreprocessResult, preprocess
 from .segment import Segments, segment
@@ -59,6 +68,7 @@ class StageData:
     area: AreaResult | None = None
     segments: Segments | None = None
     damage: DamageResult | None = None
+    kinds: np.ndarray | None = None      # (m,) each object's kind (extractors.kinds.KINDS)
 
 
 @dataclass(frozen=True)
@@ -118,15 +128,30 @@ def run_damage(data: StageData, p: DamageParams) -> None:
     data.damage = estimate_damage(data.xyz, data.prep.normals, seg.labels, seg.area_class, p)
 
 
+def run_kinds(data: StageData, p: KindParams) -> None:
+    """Each object's kind (tree, bush, vehicle, pole, cable, debris heap, ...) from its boxes and damage."""
+    from .damage import DAMAGE_STATES
+    from .kinds import ground_clearance, object_kinds
+    from .pointcloud import ASPRS_GROUND
+
+    seg = data.segments
+    collapsed = None
+    if data.damage is not None:
+        collapsed = data.damage.state == DAMAGE_STATES.index("collapsed")
+    clearance = ground_clearance(seg.bbox_min, seg.centroid, data.xyz[seg.codes == ASPRS_GROUND])
+    data.kinds = object_kinds(seg.area_class, seg.obb_half, seg.bbox_min, seg.bbox_max, collapsed, p, clearance)
+
+
 # The stages in the order they run: radius filter and normals; space cells (free, dangerous, attention
 # needed, unknown); area classes (ground, building, vegetation, other); objects by seed growth; each
-# building's damage state.
+# building's damage state; each object's kind.
 REGISTRY = {stage.name: stage for stage in (
     Stage("preprocess", PreprocessParams, run_preprocess),
     Stage("space", SpaceParams, run_space),
     Stage("area", AreaParams, run_area),
     Stage("segment", SegmentParams, run_segment),
     Stage("damage", DamageParams, run_damage, optional=True),
+    Stage("kinds", KindParams, run_kinds, optional=True),
 )}
 ORDER = ", ".join(REGISTRY)
 
@@ -152,7 +177,7 @@ def pipeline_record(params: ExtractParams) -> list[dict]:
     --------
     >>> record = pipeline_record(ExtractParams().with_overrides({"segment.distance": 0.25}))
     >>> [s["stage"] for s in record], record[3]["distance"], record[2]["major_fraction"]
-    (['preprocess', 'space', 'area', 'segment', 'damage'], 0.25, None)
+    (['preprocess', 'space', 'area', 'segment', 'damage', 'kinds'], 0.25, None)
     """
     return [{"stage": name, **asdict(getattr(params, name))} for name in REGISTRY]
 

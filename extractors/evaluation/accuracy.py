@@ -207,3 +207,66 @@ def damage_confusion(truth: list[tuple], objects, min_iou: float = 0.5) -> dict:
             counts[(level, estimate)] = counts.get((level, estimate), 0) + 1
             right += estimate == STATE_OF_LEVEL[level]
     return {"counts": counts, "matched": sum(counts.values()), "right": right, "truth": len(truth)}
+
+
+def kind_scores(truth_instance: np.ndarray, truth_kind: dict, labels: np.ndarray, kinds, min_points: int = 50) -> dict:
+    """Per object kind: precision and recall of the kinds named by :func:`~extractors.kinds.object_kinds`.
+
+    A true object is found as kind K when the segment holding most of its points is named K and
+    holds it by IoU at least 0.5. A segment named K is right when most of its points belong to a
+    true object of kind K.
+
+    Parameters
+    ----------
+    truth_instance : (n,) int array
+        The true instance of each point.
+    truth_kind : dict
+        Instance -> its true kind ("tree", "vehicle", ...).
+    labels : (n,) int array
+        The segment of each point; -1 for none.
+    kinds : (m,) sequence of str
+        Each segment's kind.
+    min_points : int
+        True objects with fewer points are too little seen to count.
+
+    Returns
+    -------
+    scores : dict
+        Kind -> ``{"precision", "recall", "objects", "named"}`` (true objects counted, segments named so).
+
+    Examples
+    --------
+    >>> inst = np.array([1, 1, 1, 2, 2, 2])
+    >>> s = kind_scores(inst, {1: "tree", 2: "bush"}, np.array([0, 0, 0, 1, 1, -1]), ["tree", "tree"], min_points=1)
+    >>> s["tree"], s["bush"]["recall"]
+    ({'precision': 0.5, 'recall': 1.0, 'objects': 1, 'named': 2}, 0.0)
+    """
+    truth_instance = np.asarray(truth_instance)
+    labels = np.asarray(labels)
+    kinds = np.asarray(kinds, dtype=object)
+    seg = labels >= 0
+    pairs, counts = np.unique(np.c_[truth_instance[seg], labels[seg]], axis=0, return_counts=True)
+    inst_size = dict(zip(*np.unique(truth_instance, return_counts=True), strict=True))
+    seg_size = np.bincount(labels[seg], minlength=len(kinds))
+    found = {}      # instance -> kind of its segment, when that segment holds it
+    best = {}
+    for (i, s), c in zip(pairs, counts, strict=True):
+        if c > best.get(i, (0, -1))[0]:
+            best[i] = (c, s)
+    for i, (c, s) in best.items():
+        if c / (inst_size[i] + seg_size[s] - c) >= 0.5:
+            found[i] = kinds[s]
+    # each segment's majority instance
+    owner = {}
+    for (i, s), c in zip(pairs, counts, strict=True):
+        if c > owner.get(s, (0, -1))[0]:
+            owner[s] = (c, i)
+    out = {}
+    for k in sorted(set(truth_kind.values()) | set(kinds.tolist())):
+        objects = [i for i, kk in truth_kind.items() if kk == k and inst_size.get(i, 0) >= min_points]
+        named = np.flatnonzero(kinds == k)
+        right = sum(truth_kind.get(owner[s][1]) == k for s in named if s in owner)
+        out[k] = {"precision": right / len(named) if len(named) else 0.0,
+                  "recall": sum(found.get(i) == k for i in objects) / len(objects) if objects else 0.0,
+                  "objects": len(objects), "named": int(len(named))}
+    return out

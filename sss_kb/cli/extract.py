@@ -98,6 +98,11 @@ def cmd_extract(args) -> int:
     print(f"kept {st['kept_points']} of {st['input_points']} points; classes "
           + ", ".join(f"{k} {v}" for k, v in st["points_per_class"].items()))
     print("objects: " + ", ".join(f"{k} {v}" for k, v in ex.model.counts()["objects"].items()))
+    kinds = [o.kind for o in ex.model.objects if o.kind]
+    if kinds:
+        from extractors.kinds import KINDS
+
+        print("kinds: " + ", ".join(f"{k} {kinds.count(k)}" for k in KINDS if k in kinds))
     if params.damage.enabled:
         states = [o.damage["state"] for o in ex.model.objects if o.damage]
         judged = sum(o.area_class == "building" for o in ex.model.objects)
