@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from extractors.damage import NO_ESTIMATE, estimate_damage, footprint_rectangle, roofline_breaks
 from extractors.model import SemanticModel, SemanticObject
-from extractors.params import DamageParams, ExtractParams
+from extractors.params import DamageParams, ExtractParams, KindParams
 from extractors.pipeline import PipelineError, load_pipeline, pipeline_document
 from sss_kb.ingest import ingest_model
 from sss_kb.rules import run_rules
@@ -108,9 +108,9 @@ def test_the_airborne_profile_turns_the_stage_off_and_old_pipelines_still_run():
     assert ExtractParams.profile("airborne").damage.enabled is False
     doc = pipeline_document(ExtractParams().with_overrides({"damage.damaged_roofline": 0.3}))
     assert load_pipeline(doc).damage.damaged_roofline == 0.3
-    # a pipeline saved before the damage stage existed runs with its defaults
-    older = {"pipeline": [s for s in doc["pipeline"] if s["stage"] != "damage"]}
-    assert load_pipeline(older).damage == DamageParams()
+    # a pipeline saved before the damage stage (and the kinds after it) existed runs with its defaults
+    older = {"pipeline": [s for s in doc["pipeline"] if s["stage"] not in ("damage", "kinds")]}
+    assert load_pipeline(older).damage == DamageParams() and load_pipeline(older).kinds == KindParams()
     early = {"pipeline": [doc["pipeline"][-1], *doc["pipeline"][:-1]]}
     with pytest.raises(PipelineError, match="out of order"):
         load_pipeline(early)
