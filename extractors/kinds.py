@@ -19,6 +19,9 @@ import numpy as np
 from .params import KindParams
 from .pointcloud import ASPRS_BUILDING, ASPRS_GROUND, ASPRS_OTHER, ASPRS_VEGETATION
 
+# a dense grid of lowest ground points up to this many columns (80 MB), a sort beyond
+DENSE_COLUMNS = 10_000_000
+GROUND_SAMPLE = 1_000_000   # ground points read for the clearance, at most (about)
 KINDS = ("ground", "building", "debris heap", "tree", "bush", "vehicle", "pole", "cable", "other")
 
 
@@ -38,11 +41,28 @@ def ground_clearance(bbox_min: np.ndarray, centroid: np.ndarray, ground_xyz: np.
         return np.full(len(bbox_min), np.nan)
     from scipy.spatial import cKDTree
 
-    cells = np.floor(ground_xyz[:, :2] / cell).astype(np.int64)
-    keys, inverse = np.unique(cells, axis=0, return_inverse=True)
-    lowest = np.full(len(keys), np.inf)
-    np.minimum.at(lowest, inverse.reshape(-1), ground_xyz[:, 2])
-    _, nearest = cKDTree((keys + 0.5) * cell).query(np.asarray(centroid, dtype=np.float64)[:, :2])
+    # every k-th of at most a million ground points: a column's lowest point moves by the noise, far
+    # under the clearances it is compared with, and a 10M-point scan's ground costs no more than 1M
+    ground_xyz = np.asarray(ground_xyz)[::max(1, len(ground_xyz) // GROUND_SAMPLE)]
+    ij = np.floor(ground_xyz[:, :2] * (1.0 / cell)).astype(np.int64)
+    base = ij.min(axis=0)
+    ij -= base
+    rows = int(ij[:, 1].max()) + 1
+    key = ij[:, 0] * rows + ij[:, 1]           # one integer per column
+    ncols = (int(ij[:, 0].max()) + 1) * rows
+    if ncols <= DENSE_COLUMNS:
+        lowest = np.full(ncols, np.inf)
+        np.minimum.at(lowest, key, ground_xyz[:, 2])
+        columns = np.flatnonzero(np.isfinite(lowest))
+        lowest = lowest[columns]
+    else:                                      # a wide, sparse extent: sort the columns instead
+        order = np.argsort(key)
+        key = key[order]
+        starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+        lowest = np.minimum.reduceat(ground_xyz[order, 2], starts)
+        columns = key[starts]
+    centres = (np.c_[columns // rows, columns % rows] + base + 0.5) * cell
+    _, nearest = cKDTree(centres).query(np.asarray(centroid, dtype=np.float64)[:, :2])
     return bbox_min[:, 2] - lowest[nearest]
 
 
