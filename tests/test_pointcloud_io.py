@@ -214,8 +214,6 @@ def test_a_header_with_zero_offsets_reads_small_local_coordinates_and_writes_bac
 
 @needs_data
 def test_ign_lidar_hd_tile_reads_near_its_offset_with_returns_and_near_infrared(tmp_path):
-    from conftest import run_sss
-
     c = read_cloud(SHARED_DATA / "ign_lidarhd_77055_627760.laz")
     assert len(c) == 60653 and c.offset[1] > 6.2e6 and np.abs(c.xyz).max() < 60
     assert c.nir is not None and c.rgb is not None
@@ -225,11 +223,7 @@ def test_ign_lidar_hd_tile_reads_near_its_offset_with_returns_and_near_infrared(
     back = read_cloud(write_las(c, tmp_path / "copy.laz"))
     assert (back.return_number == c.return_number).all() and (back.nir == c.nir).all()
     assert np.abs(back.world - c.world).max() < 1e-6
-    labels = tmp_path / "L.las"
-    run_sss("extract", SHARED_DATA / "ign_lidarhd_77055_627760.laz", "--profile", "airborne",
-            "--labels-out", labels, check=True)
-    lab = read_cloud(labels)
-    assert len(lab) > 60000 and np.allclose(lab.world.min(axis=0), c.world.min(axis=0), atol=0.5)
+    # `sss extract FILE --labels-out L.las` on this file: tests/test_scan_kind.py
 
 
 def test_the_las_frame_keeps_integers_in_range():

@@ -85,16 +85,25 @@ def test_measures_are_repeatable_and_name_the_spacing():
 @pytest.mark.e2e
 @needs_data
 def test_sss_extract_chooses_says_why_and_saves_the_choice(tmp_path):
-    out = tmp_path / "model.json"
-    r = run_sss("extract", SHARED_DATA / "ign_lidarhd_77055_627760.laz", "--out", out, "--quiet", check=True)
+    out, labels = tmp_path / "model.json", tmp_path / "L.las"
+    source = SHARED_DATA / "ign_lidarhd_77055_627760.laz"
+    r = run_sss("extract", source, "--out", out, "--labels-out", labels, "--quiet", check=True)
     assert "profile auto: airborne, since" in r.stdout and "later returns" in r.stdout
+    # the header's offsets are 0 with coordinates in the millions: the labels are written all the same
+    lab, src = read_cloud(labels), read_cloud(source)
+    assert len(lab) > 60000 and np.allclose(lab.world.min(axis=0), src.world.min(axis=0), atol=0.5)
     model = SemanticModel.from_json(out)
     assert model.stats["profile"]["profile"] == "airborne" and model.stats["profile"]["chosen"] == "auto"
     assert model.params["area"]["ground_method"] == "surface"
     assert model.params["area"]["cell"] == model.stats["profile"]["overrides"]["area.cell"]
-    # a flag still wins over what auto derived; an explicit profile is taken as asked
-    r = run_sss("extract", SHARED_DATA / "sample_c.las", "--out", out, "--quiet", "--area-cell", 5.0, check=True)
-    assert SemanticModel.from_json(out).params["area"]["cell"] == 5.0
+    # an explicit profile is taken as asked (and a flag wins over a profile, as over auto)
     r = run_sss("extract", SHARED_DATA / "sample_c.las", "--out", out, "--quiet", "--profile", "terrestrial")
     assert "profile terrestrial (as asked)" in r.stdout
     assert r.returncode == 1 and "too sparse for a 0.3 m radius filter" in r.stderr
+
+
+@needs_data
+def test_a_flag_wins_over_what_auto_derived():
+    cloud = read_cloud(SHARED_DATA / "sample_c.las")
+    params, choice = params_for(cloud, overrides={"area.cell": 5.0})
+    assert choice["overrides"]["area.cell"] == 3.5 and params.area.cell == 5.0
