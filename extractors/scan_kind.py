@@ -12,8 +12,9 @@
 
 An airborne scan's area cells then follow its density: a roof's column of
 cells holds twice ``min_cell_points`` points, and never less than 3 m across.
-A terrestrial scan keeps the paper's values. Every measure is taken on a
-sample of the points, so the choice costs a fraction of a second.
+A terrestrial scan keeps the paper's values. The neighbourhoods are measured
+on a sample of the points, in at most about a million of them, so the choice
+costs under a second whatever the size of the cloud.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from .pointcloud import PointCloud
 
 SAMPLE = 4000                # points whose neighbourhoods are measured
 NEIGHBOURS = 16              # the neighbourhood of a sampled point (itself included)
+TREE_POINTS = 1_000_000      # at most about this many points go into the kd-tree
 VERTICAL_NZ = 0.3            # |n_z| below this: a point on a vertical surface
 TERRESTRIAL_VERTICAL = 0.15  # a larger share of vertical points: seen from the ground
 LATER_RETURNS = 0.01         # a larger share of points with later returns: seen from the air
@@ -102,15 +104,19 @@ def measure_scan(cloud: PointCloud, *, sample: int = SAMPLE, seed: int = 0) -> d
     n = len(xyz)
     if n < NEIGHBOURS:
         raise ValueError(f"{n} points are too few to tell the kind of scan; give --profile terrestrial or airborne")
+    # a cloud of more than a million points is measured on every k-th of them: k times sparser, its
+    # spacing about sqrt(k) times wider over a surface, which is divided out; the kd-tree costs what 1M
+    # points do
+    step = max(1, n // TREE_POINTS)
+    thinned = xyz[::step]
     rng = np.random.default_rng(seed)
-    idx = rng.choice(n, min(sample, n), replace=False)
-    tree = cKDTree(xyz)
-    dist, nb = tree.query(xyz[idx], NEIGHBOURS)
-    nearest = dist[:, 1]
-    centred = xyz[nb] - xyz[nb].mean(axis=1, keepdims=True)
+    idx = rng.choice(len(thinned), min(sample, len(thinned)), replace=False)
+    dist, nb = cKDTree(thinned).query(thinned[idx], NEIGHBOURS)
+    nearest = dist[:, 1] / math.sqrt(step)
+    centred = thinned[nb] - thinned[nb].mean(axis=1, keepdims=True)
     _, vectors = np.linalg.eigh(np.einsum("nki,nkj->nij", centred, centred))
     nz = np.abs(vectors[:, 2, 0])     # the smallest eigenvalue's vector: the normal
-    columns = len(np.unique(np.floor(xyz[:, :2]).astype(np.int64), axis=0))
+    columns = _occupied_square_metres(xyz)
     later = cloud.later_returns()
     lo, hi = np.percentile(nearest, [10, 90])
     return {
@@ -125,6 +131,19 @@ def measure_scan(cloud: PointCloud, *, sample: int = SAMPLE, seed: int = 0) -> d
 
 def _half_metres(v: float) -> float:
     return math.ceil(v * 2) / 2     # so that the record reads plainly
+
+
+def _occupied_square_metres(xyz: np.ndarray) -> int:
+    """How many 1 m squares of the plan hold a point (one integer per square: a 1D count, not a
+    sort of rows)."""
+    ij = np.floor(xyz[:, :2]).astype(np.int64)
+    ij -= ij.min(axis=0)
+    rows = int(ij[:, 1].max()) + 1
+    key = ij[:, 0] * rows + ij[:, 1]
+    squares = (int(ij[:, 0].max()) + 1) * rows
+    if squares <= 50_000_000:
+        return int(np.count_nonzero(np.bincount(key, minlength=squares)))
+    return len(np.unique(key))
 
 
 def airborne_overrides(measures: dict, min_cell_points: int = 30) -> dict:

@@ -107,3 +107,15 @@ def test_a_flag_wins_over_what_auto_derived():
     cloud = read_cloud(SHARED_DATA / "sample_c.las")
     params, choice = params_for(cloud, overrides={"area.cell": 5.0})
     assert choice["overrides"]["area.cell"] == 3.5 and params.area.cell == 5.0
+
+
+def test_a_large_cloud_is_measured_on_a_thinned_tree_with_about_the_same_figures(small_scan, monkeypatch):
+    import extractors.scan_kind as kind
+
+    full = measure_scan(small_scan.cloud)
+    monkeypatch.setattr(kind, "TREE_POINTS", len(small_scan.cloud) // 4)     # every 4th point
+    thin = measure_scan(small_scan.cloud)
+    assert abs(thin["spacing_m"] / full["spacing_m"] - 1) < 0.3
+    assert abs(thin["vertical_share"] - full["vertical_share"]) < 0.05
+    assert thin["points_per_m2"] == full["points_per_m2"]
+    assert scan_kind(replace(small_scan.cloud, scanner_origins=None, scanner_index=None)).profile == "terrestrial"
