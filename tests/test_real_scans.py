@@ -42,8 +42,8 @@ def test_labelled_real_scan_accuracy(name):
 @pytest.mark.slow
 @needs_data
 def test_the_sparse_isprs_sample_keeps_its_points_and_its_ground():
-    # points 2 m apart: with the profile's fixed 3 m radius filter, 1,918 of its 8,608 points were
-    # dropped and the ground's total error was 12.5 %; the radii now follow the spacing
+    # points 2 m apart: the airborne profile's fixed 3 m radius filter drops 1,918 of its 8,608
+    # points; auto's radii follow the spacing
     scan = SCANS["isprs_samp54.txt"]
     cloud = read_scan(scan, SHARED_DATA)
     params, choice = params_for(cloud)
