@@ -80,19 +80,29 @@ def hermit_is_consistent(graph: Graph) -> bool:
     False
     """
     owlready2 = _owlready2()
+    from owlready2.reasoning import _HERMIT_CLASSPATH
+
     with tempfile.TemporaryDirectory(prefix="sss-hermit-") as tmp:
         path = _write_ntriples(graph, tmp)
         world = owlready2.World()
         try:
             world.get_ontology(path.as_uri()).load(format="ntriples")
-            owlready2.sync_reasoner_hermit(world, debug=0)
-        except owlready2.OwlReadyInconsistentOntologyError:
-            return False
-        except owlready2.OwlReadyJavaError as exc:
-            raise ReasonerError(f"HermiT failed: {exc}") from exc
+            loaded = Path(tmp) / "world.nt"
+            world.save(str(loaded), format="ntriples")
         finally:
             world.close()
-    return True
+        # -k asks only whether owl:Thing is satisfiable, which is the ontology's consistency;
+        # owlready2's sync_reasoner_hermit also classifies and realises every individual
+        # (-c -O -D -I), seven times as long on the demo's knowledge base and not needed here
+        command = [java_executable(), f"-Xmx{JAVA_MEMORY_MB}M", "-cp", _HERMIT_CLASSPATH,
+                   "org.semanticweb.HermiT.cli.CommandLine", "-k", loaded.as_uri()]
+        proc = subprocess.run(command, capture_output=True, text=True, errors="replace")
+    if proc.returncode == 0 and "is satisfiable" in proc.stdout:
+        return True
+    output = proc.stdout + proc.stderr
+    if "InconsistentOntologyException" in output or "is not satisfiable" in proc.stdout:
+        return False
+    raise ReasonerError(f"HermiT failed (exit {proc.returncode}): {output.strip()[-2000:]}")
 
 
 @dataclass
