@@ -1,4 +1,6 @@
+import fcntl
 import os
+import pickle
 import socket
 import subprocess
 import sys
@@ -139,14 +141,35 @@ def needs_data(test):
     return pytest.mark.data(_skip_without_data(test))
 
 
-@pytest.fixture(scope="session")
-def extracted_scan():
-    """The whole pipeline on a 5M-point synthetic scan from 3 scanners (about 20 s, shared)."""
-    from extractors.extract import extract
-    from extractors.synthetic import synthetic_scan
+def once_per_run(request, name, make):
+    """``make()``, computed by the first xdist worker that needs it; the others load its pickle.
 
-    scan = synthetic_scan(5_000_000, seed=0, scanners=3)
-    return scan, extract(scan.cloud)
+    A session fixture is otherwise made once per worker, and the large extractions would run twice.
+    """
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:
+        return make()
+    root = request.getfixturevalue("tmp_path_factory").getbasetemp().parent   # shared by the run's workers
+    path = root / f"{name}.pickle"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)     # a second worker waits here rather than computing it too
+        if path.exists():
+            return pickle.loads(path.read_bytes())
+        value = make()
+        path.write_bytes(pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL))
+        return value
+
+
+@pytest.fixture(scope="session")
+def extracted_scan(request):
+    """The whole pipeline on a 5M-point synthetic scan from 3 scanners (about 30 s, once per run)."""
+    def make():
+        from extractors.extract import extract
+        from extractors.synthetic import synthetic_scan
+
+        scan = synthetic_scan(5_000_000, seed=0, scanners=3)
+        return scan, extract(scan.cloud)
+
+    return once_per_run(request, "extracted_scan", make)
 
 
 @pytest.fixture(scope="session")
@@ -155,3 +178,14 @@ def small_scan():
     from extractors.synthetic import synthetic_scan
 
     return synthetic_scan(200_000, seed=0, scanners=2)
+
+
+@pytest.fixture(scope="session")
+def small_extraction(request, small_scan):
+    """The whole pipeline, with its defaults, on ``small_scan`` (once per run)."""
+    def make():
+        from extractors.extract import extract
+
+        return extract(small_scan.cloud)
+
+    return once_per_run(request, "small_extraction", make)

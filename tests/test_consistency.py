@@ -64,11 +64,10 @@ def test_model_relations_between_objects_cells_and_robots():
 
 
 @pytest.mark.slow
-def test_model_relations_are_consistent_in_the_knowledge_base(extracted_scan):
+def test_model_relations_are_consistent_in_the_knowledge_base(small_extraction):
     """On a real extraction: the whole network (DC where nothing is stored) is closed as computed,
     and the relations asserted both ways in a knowledge base pass the check."""
-    _, ex = extracted_scan
-    model = ex.model
+    model = small_extraction.model
     robots = [Robot(f"{D}scanner-{k}", tuple(o), tuple(x + 0.5 for x in o))
               for k, o in enumerate(model.scanner_origins)]
     regions = model_regions(model, robots=robots)

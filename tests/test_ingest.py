@@ -1,5 +1,6 @@
 """A scan into the knowledge base: its individuals, their geometry, one graph per scan, all or nothing."""
 
+import copy
 import dataclasses
 import signal
 import subprocess
@@ -19,10 +20,8 @@ TIME = "2026-05-04T09:30:00Z"
 
 
 @pytest.fixture(scope="module")
-def small_model(small_scan):
-    from extractors.extract import extract
-
-    return extract(small_scan.cloud).model
+def small_model(small_extraction):
+    return copy.deepcopy(small_extraction.model)
 
 
 def corner(model) -> SemanticModel:

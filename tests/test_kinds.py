@@ -69,10 +69,8 @@ def test_kind_scores_count_found_and_named():
 
 
 @pytest.mark.slow
-def test_the_synthetic_scene_names_its_kinds(small_scan, tmp_path):
-    from extractors.extract import extract
-
-    ex = extract(small_scan.cloud)
+def test_the_synthetic_scene_names_its_kinds(small_scan, small_extraction, tmp_path):
+    ex = small_extraction
     kinds = [o.kind for o in ex.model.objects]
     assert all(k in KINDS for k in kinds)
     truth = {o.instance: ("debris heap" if o.kind == "building" and o.damage == "collapsed" else o.kind)

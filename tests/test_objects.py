@@ -1,6 +1,8 @@
 """REST views for USAR tools: the ingested site's objects, one object's facts and provenance, GeoJSON
 for a GIS, RCC8 relations and the space at a point; against a real `sss serve` on an ingested scan."""
 
+import copy
+
 import httpx
 import pyproj
 import pytest
@@ -20,11 +22,9 @@ SCANNER = "https://w3id.org/sss/data/ugv-7-scanner"
 
 
 @pytest.fixture(scope="module")
-def site(small_scan, tmp_path_factory):
+def site(small_extraction, tmp_path_factory):
     """A knowledge base on disk holding one extracted scan and the rules' facts, served by sss serve."""
-    from extractors.extract import extract
-
-    model = extract(small_scan.cloud).model
+    model = copy.deepcopy(small_extraction.model)
     data = tmp_path_factory.mktemp("site")
     kb = KnowledgeBase(data)
     kb.ensure_ontology()
