@@ -1,7 +1,9 @@
 """PNG figures like the paper's figures 3 to 5: space cells, area classes (2D grid next to 3D grid), segments.
 
-Each figure is drawn as a top view and as a perspective view. Points are
-subsampled (deterministically) to keep the files small and quick to draw.
+Each figure is drawn as a top view and as a perspective view. The top view
+is an image of about one screen pixel per cell, each cell showing its highest
+point: what a scatter plot of every point shows, drawn in a fraction of the
+time. The perspective view scatters a seeded subsample of the points.
 """
 
 from __future__ import annotations
@@ -32,9 +34,12 @@ def _plt():
     return plt
 
 
+DPI = 110
+
+
 def _save(plt, fig, path) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=DPI)
     plt.close(fig)
     return Path(path)
 
@@ -60,12 +65,41 @@ def _axes(fig, view: str, pos):
     return ax
 
 
-def _scatter(ax, view, xyz, colours, size=0.3):
+def _top_raster(ax, xyz, rgba):
+    """The points seen from above as an image of about one screen pixel per cell, the highest on top.
+
+    A scatter of 200k markers takes seconds to draw; this image, of every point, a tenth of a second.
+    """
+    if not len(xyz):
+        return
+    w, h = ax.figure.get_size_inches() * DPI * np.asarray(ax.get_position().size)
+    lo = xyz[:, :2].min(axis=0)
+    span = np.maximum(xyz[:, :2].max(axis=0) - lo, 1e-6)
+    cell = max(span[0] / max(w, 1.0), span[1] / max(h, 1.0))
+    shape = np.floor(span / cell).astype(np.int64) + 1
+    ij = np.minimum(np.floor((xyz[:, :2] - lo) / cell).astype(np.int64), shape - 1)
+    pixel = ij[:, 1] * shape[0] + ij[:, 0]
+    highest_first = np.argsort(xyz[:, 2])[::-1]
+    _, first = np.unique(pixel[highest_first], return_index=True)
+    top = highest_first[first]
+    image = np.zeros((shape[1], shape[0], 4))
+    image[ij[top, 1], ij[top, 0]] = rgba[top]
+    ax.imshow(image, origin="lower", interpolation="nearest",
+              extent=(lo[0], lo[0] + shape[0] * cell, lo[1], lo[1] + shape[1] * cell))
+
+
+def _rgba(colours, n: int) -> np.ndarray:
+    c = np.broadcast_to(np.asarray(colours, dtype=float), (n, np.shape(colours)[-1]))
+    return c if c.shape[1] == 4 else np.c_[c, np.ones(n)]
+
+
+def _scatter(ax, view, xyz, colours, size=0.3, limit: int = 200_000):
     if view == "top":
-        order = np.argsort(xyz[:, 2])   # higher points drawn last, as seen from above
-        ax.scatter(xyz[order, 0], xyz[order, 1], c=np.asarray(colours)[order], s=size, linewidths=0)
+        _top_raster(ax, xyz, _rgba(colours, len(xyz)))
     else:
-        ax.scatter(xyz[:, 0], xyz[:, 1], xyz[:, 2], c=colours, s=size, linewidths=0, depthshade=False)
+        idx = _sample(len(xyz), limit)
+        ax.scatter(xyz[idx, 0], xyz[idx, 1], xyz[idx, 2], c=_rgba(colours, len(xyz))[idx], s=size,
+                   linewidths=0, depthshade=False, marker="s")
         _equal_3d(ax, xyz)
 
 
@@ -73,9 +107,8 @@ def _class_rgba(codes: np.ndarray) -> np.ndarray:
     """Each point's class colour as RGBA rows: matplotlib reads an array at once, hex strings one by one."""
     from matplotlib.colors import to_rgba
 
-    values, inverse = np.unique(np.asarray(codes, dtype=np.int64), return_inverse=True)
-    table = np.array([to_rgba(CLASS_COLOURS.get(int(v), ("", "#000000"))[1]) for v in values])
-    return table[inverse.reshape(-1)]
+    table = np.array([to_rgba(CLASS_COLOURS.get(v, ("", "#000000"))[1]) for v in range(256)])
+    return table[np.asarray(codes, dtype=np.uint8)]
 
 
 def _equal_3d(ax, xyz):
@@ -103,7 +136,7 @@ def class_figure(path, xyz, codes_2d, codes_3d, view: str = "top", limit: int = 
     view : str, optional
         "top" (from above, higher points drawn last) or "perspective".
     limit : int, optional
-        At most this many points are drawn (a seeded subsample).
+        At most this many points are drawn in the perspective view (a seeded subsample).
 
     Returns
     -------
@@ -120,11 +153,10 @@ def class_figure(path, xyz, codes_2d, codes_3d, view: str = "top", limit: int = 
     b'\\x89PNG'
     """
     plt = _plt()
-    idx = _sample(len(xyz), limit)
     fig = plt.figure(figsize=(13, 6))
     for k, (codes, title) in enumerate(((codes_2d, "2D grid"), (codes_3d, "3D grid"))):
         ax = _axes(fig, view, (1, 2, k + 1))
-        _scatter(ax, view, xyz[idx], _class_rgba(codes[idx]))
+        _scatter(ax, view, xyz, _class_rgba(codes), limit=limit)
         ax.set_title(f"area classes, {title}")
         _legend(ax, CLASS_COLOURS.values())
     return _save(plt, fig, path)
@@ -148,7 +180,7 @@ def space_figure(path, space, xyz, view: str = "top", limit: int = 100_000) -> P
     view : str, optional
         "top" or "perspective".
     limit : int, optional
-        At most this many points are drawn (a seeded subsample).
+        At most this many points are drawn in the perspective view (a seeded subsample).
 
     Returns
     -------
@@ -187,7 +219,7 @@ def space_figure(path, space, xyz, view: str = "top", limit: int = 100_000) -> P
         x0, y0 = space.origin[0], space.origin[1]
         ext = [x0, x0 + status.shape[0] * space.cell, y0, y0 + status.shape[1] * space.cell]
         ax.imshow(np.transpose(rgba, (1, 0, 2)), origin="lower", extent=ext, interpolation="nearest")
-        ax.scatter(xyz[idx, 0], xyz[idx, 1], c="k", s=0.05, linewidths=0)
+        _top_raster(ax, xyz, np.tile([0.0, 0.0, 0.0, 1.0], (len(xyz), 1)))
     else:
         ax.scatter(xyz[idx, 0], xyz[idx, 1], xyz[idx, 2], c="k", s=0.05, linewidths=0, depthshade=False)
         filled = (status == DANGEROUS) | (status == ATTENTION_NEEDED)
@@ -218,7 +250,7 @@ def segment_figure(path, xyz, labels, view: str = "top", limit: int = 200_000) -
     view : str, optional
         "top" or "perspective".
     limit : int, optional
-        At most this many points are drawn (a seeded subsample).
+        At most this many points are drawn in the perspective view (a seeded subsample).
 
     Returns
     -------
@@ -235,14 +267,12 @@ def segment_figure(path, xyz, labels, view: str = "top", limit: int = 200_000) -
     b'\\x89PNG'
     """
     plt = _plt()
-    idx = _sample(len(xyz), limit)
     m = int(labels.max()) + 1 if len(labels) and labels.max() >= 0 else 0
     palette = np.random.default_rng(1).uniform(0.15, 0.95, (max(m, 1), 3))
-    lab = labels[idx]
-    colours = np.where(lab[:, None] >= 0, palette[np.maximum(lab, 0)], 0.8)
+    colours = np.where(labels[:, None] >= 0, palette[np.maximum(labels, 0)], 0.8)
     fig = plt.figure(figsize=(8, 7))
     ax = _axes(fig, view, (1, 1, 1))
-    _scatter(ax, view, xyz[idx], colours)
+    _scatter(ax, view, xyz, colours, limit=limit)
     ax.set_title(f"segments ({m})")
     return _save(plt, fig, path)
 
