@@ -54,6 +54,9 @@ BAD = [
     ("GET", "/objects/building-2/../../../etc/passwd", {}, 404, ""),
     ("POST", "/graphs", {"content": b'<urn:s> <urn:p> "1" .\n<urn:t> <urn:p> .', "headers": {
         "content-type": "application/n-triples", **WRITE}}, 400, "request body:2"),
+    ("POST", "/graphs", {"params": {"scanner": "\x14scanner 1"}, "content": b"<urn:s> <urn:p> <urn:o> .",
+                         "headers": {"content-type": "application/n-triples", **WRITE}}, 400,
+     "the scanner must be an absolute IRI"),
     ("POST", "/ingest", {"params": {"format": "docx"}, "content": b"x", "headers": WRITE}, 400, "unknown format"),
 ]
 

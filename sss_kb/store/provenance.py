@@ -7,6 +7,7 @@ import datetime as _dt
 import pyoxigraph as ox
 
 from ..vocab import PROV, SSS
+from .errors import KnowledgeBaseError
 
 _XSD = "http://www.w3.org/2001/XMLSchema#"
 _RDF_TYPE = ox.NamedNode("http://www.w3.org/1999/02/22-rdf-syntax-ns#type")
@@ -52,9 +53,10 @@ def provenance_quads(graph: str, source: str, *, started: str, robot: str | None
     >>> sorted(q.predicate.value.split("#")[-1] for q in quads if q.subject.value == graph + "#ingest")
     ['endedAtTime', 'startedAtTime', 'type', 'used', 'wasAssociatedWith']
     """
-    g = gnode = ox.NamedNode(graph)
+    g = gnode = _iri(graph, "graph")
     activity = ox.NamedNode(graph + "#ingest")
-    src = ox.NamedNode(source)
+    src = _iri(source, "source")
+    agents = [_iri(agent, name) for agent, name in ((robot, "robot"), (scanner, "scanner")) if agent]
     ended = now()
     quads = [
         ox.Quad(gnode, _RDF_TYPE, ox.NamedNode(PROV.Entity), g),
@@ -70,9 +72,15 @@ def provenance_quads(graph: str, source: str, *, started: str, robot: str | None
     if triples is not None:
         quads.append(ox.Quad(gnode, ox.NamedNode(SSS.tripleCount),
                              ox.Literal(str(triples), datatype=ox.NamedNode(_XSD + "nonNegativeInteger")), g))
-    for agent in (robot, scanner):
-        if agent:
-            quads.append(ox.Quad(activity, ox.NamedNode(PROV.wasAssociatedWith), ox.NamedNode(agent), g))
+    for agent in agents:
+        quads.append(ox.Quad(activity, ox.NamedNode(PROV.wasAssociatedWith), agent, g))
     if robot:
-        quads.append(ox.Quad(src, ox.NamedNode(PROV.wasAttributedTo), ox.NamedNode(robot), g))
+        quads.append(ox.Quad(src, ox.NamedNode(PROV.wasAttributedTo), agents[0], g))
     return quads
+
+
+def _iri(value: str, what: str) -> ox.NamedNode:
+    try:
+        return ox.NamedNode(value)
+    except ValueError as exc:
+        raise KnowledgeBaseError(f"the {what} must be an absolute IRI, not {value!r}: {exc}") from None
