@@ -21,6 +21,9 @@ from pathlib import Path
 
 AREA_CLASSES = ("ground", "building", "vegetation", "other")
 SPACE_STATUSES = ("free", "dangerous", "attention_needed", "unknown")
+# the finer kinds an object of each area class may be (extractors.kinds): a debris heap is a collapsed building
+KINDS_OF_AREA = {"ground": ("ground",), "building": ("building", "debris heap"), "vegetation": ("tree", "bush"),
+                 "other": ("other", "vehicle", "pole", "cable")}
 DAMAGE_STATES = ("intact", "damaged", "collapsed")   # what one scan's geometry tells (extractors.damage)
 FORMAT = "sss-semantic-model/4"
 READABLE_FORMATS = ("sss-semantic-model/1", "sss-semantic-model/2", "sss-semantic-model/3", FORMAT)
@@ -49,6 +52,9 @@ class SemanticObject:
         if self.damage is not None and self.damage.get("state") not in DAMAGE_STATES:
             raise ValueError(f"object {self.id}: unknown damage state {self.damage.get('state')!r}; expected one "
                              f"of {DAMAGE_STATES}")
+        if self.kind is not None and self.kind not in KINDS_OF_AREA[self.area_class]:
+            raise ValueError(f"object {self.id}: a {self.area_class} object cannot be of kind {self.kind!r}; "
+                             f"expected one of {KINDS_OF_AREA[self.area_class]}")
 
 
 @dataclass

@@ -53,7 +53,7 @@ import pyoxigraph as ox
 from .qstrr.relations import CONVERSE_NAMES
 from .site import LEVEL_OF_STATE, SiteObject, object_identity
 from .spatial_relations import EPS, Region, Robot, model_regions, region_relations
-from .vocab import DATA, GEO, INGEST_GRAPH_BASE, SITE_GRAPH, SOSA, SSS
+from .vocab import CLASS_OF_KIND, DATA, GEO, INGEST_GRAPH_BASE, SITE_GRAPH, SOSA, SSS
 
 # Terms are N-Triples text: the mapping writes hundreds of thousands of triples, and text costs a
 # fraction of a pyoxigraph Quad per triple; the store parses it in one transaction.
@@ -384,6 +384,8 @@ def map_site(objects: list[SiteObject], *, eps: float = EPS) -> MappedSite:
     for o in objects:
         node = f"<{o.iri}>"
         w.individual(node, S[CLASS_OF_AREA[o.area_class]])
+        if o.kind in CLASS_OF_KIND:
+            w.add(node, RDF_TYPE, S[CLASS_OF_KIND[o.kind]])
         w.add(node, S.hasAreaClass, S[AREA_INDIVIDUAL[o.area_class]])
         _geometry(w, node, o.points, o.bbox_min, o.bbox_max, o.centroid, o.footprint)
         w.add(node, S.latestObservation, f"<{o.latest}>")

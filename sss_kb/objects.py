@@ -26,7 +26,7 @@ import math
 from .qstrr.relations import CONVERSE_NAMES, NAMES
 from .spatial_relations import EPS, Region, region_relations
 from .store import KnowledgeBase, KnowledgeBaseError
-from .vocab import DATA, INFERRED_PROVENANCE_GRAPH, SPARQL_PREFIXES, SSS, STAGING_GRAPH_BASE
+from .vocab import CLASS_OF_KIND, DATA, INFERRED_PROVENANCE_GRAPH, SPARQL_PREFIXES, SSS, STAGING_GRAPH_BASE
 
 AREA_CLASSES = {"ground": "Ground", "building": "Building", "vegetation": "Vegetation", "other": "OtherObject"}
 DAMAGE_LEVELS = ("NoDamage", "LightDamage", "MediumDamage", "HeavyDamage", "Collapsed")
@@ -38,7 +38,7 @@ WGS84 = "http://www.opengis.net/def/crs/OGC/1.3/CRS84"
 _SSS = str(SSS)
 
 _OBJECTS = """
-SELECT ?o ?kind ?label ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 ?cx ?cy ?cz ?wkt ?points ?damage ?estimated ?victim ?checked
+SELECT ?o ?kind ?sub ?label ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 ?cx ?cy ?cz ?wkt ?points ?damage ?estimated ?victim ?checked
 WHERE {
   { SELECT DISTINCT ?o ?kind WHERE {
       VALUES (?kind ?area) { %(areas)s }
@@ -46,6 +46,7 @@ WHERE {
   } }
   ?o sss:hasBoundingBox [ sss:minX ?x0 ; sss:minY ?y0 ; sss:minZ ?z0 ; sss:maxX ?x1 ; sss:maxY ?y1 ; sss:maxZ ?z1 ] .
   %(filters)s
+  OPTIONAL { ?o a ?sub . VALUES ?sub { %(subclasses)s } }
   OPTIONAL { ?o rdfs:label ?label }
   OPTIONAL { ?o sss:hasCentroid [ sss:x ?cx ; sss:y ?cy ; sss:z ?cz ] }
   OPTIONAL { ?o geo:hasGeometry/geo:asWKT ?wkt }
@@ -97,9 +98,11 @@ def list_objects(kb: KnowledgeBase, *, area: str | None = None, bbox: tuple[floa
     Returns
     -------
     objects : list of dict
-        Each with ``iri``, ``id``, ``kind``, ``label``, ``bbox_min``, ``bbox_max``, ``centroid``,
-        ``footprint`` (WKT, with its CRS IRI first), ``points``, ``damage``, ``estimated_damage``,
-        ``victim_probability``, ``checked``; unknown values are None.
+        Each with ``iri``, ``id``, ``kind`` (its area class), ``subclass`` (the class of its finer
+        kind: ``Tree``, ``Bush``, ``Vehicle``, ``Pole``, ``Cable`` or ``DebrisHeap``; None for the
+        others), ``label``, ``bbox_min``, ``bbox_max``, ``centroid``, ``footprint`` (WKT, with its CRS
+        IRI first), ``points``, ``damage``, ``estimated_damage``, ``victim_probability``, ``checked``;
+        unknown values are None.
 
     Raises
     ------
@@ -126,6 +129,7 @@ def list_objects(kb: KnowledgeBase, *, area: str | None = None, bbox: tuple[floa
         filters.append(f"?o sss:victimProbability sss:{victim} .")
     query = SPARQL_PREFIXES + _OBJECTS % {
         "areas": " ".join(f'("{k}" sss:{c})' for k, c in kinds.items()), "filters": "\n  ".join(filters),
+        "subclasses": " ".join(f"sss:{c}" for c in CLASS_OF_KIND.values()),
         "limit": limit}
     seen: dict[str, dict] = {}
     for row in kb.query(query):
@@ -133,9 +137,10 @@ def list_objects(kb: KnowledgeBase, *, area: str | None = None, bbox: tuple[floa
         if iri in seen:   # a second value of an optional fact (which SHACL reports) does not repeat the object
             continue
         v = {k: (row[k].value if row[k] is not None else None) for k in
-             ("label", "cx", "wkt", "points", "damage", "estimated", "victim", "checked")}
+             ("sub", "label", "cx", "wkt", "points", "damage", "estimated", "victim", "checked")}
         seen[iri] = {
-            "iri": iri, "id": object_id(iri), "kind": row["kind"].value, "label": v["label"],
+            "iri": iri, "id": object_id(iri), "kind": row["kind"].value, "subclass": _local(v["sub"]),
+            "label": v["label"],
             "bbox_min": [float(row[k].value) for k in ("x0", "y0", "z0")],
             "bbox_max": [float(row[k].value) for k in ("x1", "y1", "z1")],
             "centroid": [float(row[k].value) for k in ("cx", "cy", "cz")] if v["cx"] is not None else None,
@@ -298,8 +303,8 @@ def objects_geojson(kb: KnowledgeBase, **filters) -> dict:
             local = True
         else:
             shape = shapely.transform(shape, project, interleaved=False)
-        props = {k: obj[k] for k in ("iri", "id", "kind", "label", "damage", "estimated_damage", "victim_probability",
-                                     "checked", "points")}
+        props = {k: obj[k] for k in ("iri", "id", "kind", "subclass", "label", "damage", "estimated_damage",
+                                     "victim_probability", "checked", "points")}
         props["height"] = round(obj["bbox_max"][2] - obj["bbox_min"][2], 3)
         features.append({"type": "Feature", "id": obj["iri"], "geometry": json.loads(json.dumps(mapping(shape))),
                          "properties": props})

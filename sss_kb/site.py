@@ -41,7 +41,7 @@ from extractors.change import height_loss, height_loss_in_footprints
 from extractors.model import DAMAGE_STATES, SemanticModel, SemanticObject
 
 from .qstrr.geometry import footprints_meeting
-from .vocab import DATA, GEO, SITE_GRAPH, SSS
+from .vocab import CLASS_OF_KIND, DATA, GEO, SITE_GRAPH, SSS
 
 MIN_IOU = 0.5     # the least footprint overlap of the same object in two scans
 MIN_COVER = 0.6   # a footprint this much inside another's: the same object seen in part
@@ -63,6 +63,7 @@ class SiteObject:
     time: str                               # xsd:dateTime of the scan that made it
     height_loss: float | None = None
     damage: str | None = None               # the most severe state its observations' geometry showed
+    kind: str | None = None                 # its finer kind (extractors.kinds), from its latest observation
 
     @property
     def height(self) -> float:
@@ -337,7 +338,8 @@ def _observed(objs: list, observations: dict[int, str], time: str, footprints: d
     damage = main.damage["state"] if main.damage else None
     return SiteObject(iri=iri, area_class=main.area_class, bbox_min=tuple(map(float, lo)),
                       bbox_max=tuple(map(float, hi)), centroid=tuple(map(float, centroid)), points=int(points),
-                      footprint=footprint, latest=observations[main.id], time=time, damage=damage)
+                      footprint=footprint, latest=observations[main.id], time=time, damage=damage,
+                      kind=main.kind)
 
 
 def _box_wkt(lo, hi, crs: str | None) -> str:
@@ -356,10 +358,12 @@ def _as_model(objects: list[SiteObject]) -> SemanticModel:
                        points=o.points, centroid=list(o.centroid)) for k, o in enumerate(objects)])
 
 
+KIND_OF_CLASS = {c: k for k, c in CLASS_OF_KIND.items()}
+
 _SITE_QUERY = f"""
 PREFIX sss: <{SSS}>
 PREFIX geo: <{GEO}>
-SELECT ?o ?area ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 ?cx ?cy ?cz ?n ?wkt ?obs ?loss ?damage WHERE {{
+SELECT ?o ?area ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 ?cx ?cy ?cz ?n ?wkt ?obs ?loss ?damage ?kind WHERE {{
   GRAPH <{SITE_GRAPH}> {{
     ?o sss:hasAreaClass ?area ; sss:pointCount ?n ; sss:latestObservation ?obs ;
        sss:hasBoundingBox ?box ; sss:hasCentroid ?c ; geo:hasGeometry ?g .
@@ -368,6 +372,7 @@ SELECT ?o ?area ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 ?cx ?cy ?cz ?n ?wkt ?obs ?loss ?damage W
     ?g geo:asWKT ?wkt .
     OPTIONAL {{ ?o sss:heightLoss ?loss }}
     OPTIONAL {{ ?o sss:estimatedDamageLevel ?damage }}
+    OPTIONAL {{ ?o a ?kind . VALUES ?kind {{ {" ".join(f"sss:{c}" for c in CLASS_OF_KIND.values())} }} }}
   }}
 }}"""
 
@@ -393,13 +398,14 @@ def read_site(kb) -> list[SiteObject]:
     for row in kb.query(_SITE_QUERY, union=False):
         num = [float(row[k].value) for k in ("x0", "y0", "z0", "x1", "y1", "z1", "cx", "cy", "cz")]
         area = AREA_OF_INDIVIDUAL[row["area"].value.removeprefix(str(SSS))]
-        loss, damage = row["loss"], row["damage"]
+        loss, damage, kind = row["loss"], row["damage"], row["kind"]
         out.append(SiteObject(iri=row["o"].value, area_class=area, bbox_min=tuple(num[0:3]),
                               bbox_max=tuple(num[3:6]), centroid=tuple(num[6:9]), points=int(row["n"].value),
                               footprint=row["wkt"].value, latest=row["obs"].value, time=times[row["obs"].value],
                               height_loss=None if loss is None else float(loss.value),
                               damage=None if damage is None else STATE_OF_LEVEL.get(
-                                  damage.value.removeprefix(str(SSS)))))
+                                  damage.value.removeprefix(str(SSS))),
+                              kind=None if kind is None else KIND_OF_CLASS[kind.value.removeprefix(str(SSS))]))
     return sorted(out, key=lambda o: o.iri)
 
 

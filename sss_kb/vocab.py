@@ -44,6 +44,10 @@ INGEST_GRAPH_BASE = GRAPH_BASE + "ingest/"
 SITE_GRAPH = GRAPH_BASE + "site"
 # an ingest that replaces graphs commits their new content here first; hidden from readers (sss_kb.store)
 STAGING_GRAPH_BASE = GRAPH_BASE + "staging/"
+# the class of each finer kind of object (extractors.kinds.KINDS) that has one of its own; ground,
+# building and other are their area's class
+CLASS_OF_KIND = {"tree": "Tree", "bush": "Bush", "vehicle": "Vehicle", "pole": "Pole", "cable": "Cable",
+                 "debris heap": "DebrisHeap"}
 
 PREFIXES = {
     "sss": str(SSS),

@@ -8,7 +8,7 @@ from hypothesis.extra.numpy import arrays
 
 from extractors.evaluation.accuracy import kind_scores
 from extractors.kinds import KINDS, ground_clearance, object_kinds
-from extractors.model import SemanticModel
+from extractors.model import SemanticModel, SemanticObject
 from extractors.params import ExtractParams, KindParams
 
 ALLOWED = {2: {"ground"}, 6: {"building", "debris heap"}, 5: {"tree", "bush"},
@@ -82,3 +82,77 @@ def test_the_synthetic_scene_names_its_kinds(small_scan, small_extraction, tmp_p
     assert s["bush"]["recall"] >= 0.5 and s["debris heap"]["recall"] == 1.0
     path = ex.model.to_json(tmp_path / "model.json")
     assert [o.kind for o in SemanticModel.from_json(path).objects] == kinds
+
+
+def test_every_kind_belongs_to_one_area_class():
+    from extractors.model import KINDS_OF_AREA
+
+    owners = [area for kind in KINDS for area, kinds in KINDS_OF_AREA.items() if kind in kinds]
+    assert len(owners) == len(KINDS) and sorted(k for ks in KINDS_OF_AREA.values() for k in ks) == sorted(KINDS)
+    with pytest.raises(ValueError, match="a building object cannot be of kind 'tree'"):
+        SemanticObject(0, "building", [0, 0, 0], [1, 1, 1], 10, [0.5, 0.5, 0.5], kind="tree")
+
+
+def _kinds_site():
+    def obj(i, area, lo, hi, kind, **kw):
+        return SemanticObject(i, area, lo, hi, 500, [(a + b) / 2 for a, b in zip(lo, hi, strict=True)], kind=kind,
+                              **kw)
+
+    collapsed = {"state": "collapsed", "wall_share": 0.9, "roofline": 0.8}
+    return SemanticModel(source="kinds", objects=[
+        obj(0, "ground", [0, 0, -1], [60, 60, 0], "ground"),
+        obj(1, "vegetation", [2, 2, 0], [6, 6, 8], "tree"),
+        obj(2, "vegetation", [10, 2, 0], [11, 3, 1], "bush"),
+        obj(3, "other", [15, 2, 0], [19.5, 4, 1.5], "vehicle"),
+        obj(4, "other", [25, 2, 0], [25.3, 2.3, 6], "pole"),
+        obj(5, "other", [26, 2, 7], [36, 2.1, 7.2], "cable"),
+        obj(6, "building", [2, 20, 0], [12, 30, 3], "debris heap", damage=collapsed),
+        obj(7, "building", [20, 20, 0], [30, 30, 9], "building"),
+        obj(8, "other", [40, 40, 0], [40.5, 40.5, 0.4], "other")])
+
+
+def test_kinds_become_individuals_of_their_classes():
+    from sss_kb.ingest import ingest_model
+    from sss_kb.objects import list_objects
+    from sss_kb.site import read_site
+    from sss_kb.store import KnowledgeBase
+    from sss_kb.vocab import CLASS_OF_KIND, SITE_GRAPH, SPARQL_PREFIXES
+
+    kb = KnowledgeBase()
+    kb.ensure_ontology()
+    ingest_model(kb, _kinds_site(), time="2026-05-04T09:30:00Z")
+    site = {o.iri: o for o in read_site(kb)}
+    kind_of = {o.iri: o.kind for o in site.values()}
+    typed = {}
+    for row in kb.query(SPARQL_PREFIXES + f"SELECT ?o ?c WHERE {{ GRAPH <{SITE_GRAPH}> {{ ?o a ?c }} }}", union=False):
+        typed.setdefault(row["o"].value, set()).add(row["c"].value.split("#")[-1])
+    for iri, kind in kind_of.items():
+        area_class = {"ground": "Ground", "building": "Building", "vegetation": "Vegetation",
+                      "other": "OtherObject"}[site[iri].area_class]
+        assert area_class in typed[iri]
+        assert (typed[iri] & set(CLASS_OF_KIND.values())) == ({CLASS_OF_KIND[kind]} if kind else set())
+    # read back: the kinds with a class of their own; ground, building and other are their area's class
+    assert sorted(k for k in kind_of.values() if k) == sorted(CLASS_OF_KIND)
+    # through the subclass axioms: a tree is vegetation, a debris heap a building the victim rule sees
+    heap = next(i for i, k in kind_of.items() if k == "debris heap")
+    assert bool(kb.query(SPARQL_PREFIXES + f"ASK {{ <{heap}> a/rdfs:subClassOf* sss:Building }}"))
+    rows = {o["iri"]: o for o in list_objects(kb)}
+    assert {o["subclass"] for o in rows.values()} == set(CLASS_OF_KIND.values()) | {None}
+    assert rows[heap]["kind"] == "building" and rows[heap]["subclass"] == "DebrisHeap"
+
+
+@pytest.mark.slow
+def test_the_kinds_classes_are_consistent_with_the_ontology_in_hermit():
+    from sss_kb.ingest import ingest_model
+    from sss_kb.ontology import hermit_is_consistent, merged_graph
+    from sss_kb.store import KnowledgeBase
+
+    kb = KnowledgeBase()
+    ingest_model(kb, _kinds_site(), time="2026-05-04T09:30:00Z")
+    assert hermit_is_consistent(merged_graph() + kb.data_graph())
+    # the classes are disjoint where they must be: a pole cannot also be a vehicle
+    kb.update("INSERT DATA { GRAPH <urn:g:by-hand> { "
+              + " ".join(f"<{o}> a <https://w3id.org/sss/ontology#Vehicle> ." for o in
+                         [r["o"].value for r in kb.query(
+                             "SELECT ?o WHERE { ?o a <https://w3id.org/sss/ontology#Pole> }")]) + " } }")
+    assert not hermit_is_consistent(merged_graph() + kb.data_graph())

@@ -159,6 +159,8 @@ class SiteObject(BaseModel):
     iri: str
     id: str | None
     kind: str
+    subclass: str | None = Field(None, description="the class of its finer kind (Tree, Bush, Vehicle, Pole, Cable, "
+                                                   "DebrisHeap), when the extraction named one")
     label: str | None
     bbox_min: list[float]
     bbox_max: list[float]
