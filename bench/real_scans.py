@@ -4,9 +4,10 @@
    area classes (ground, building, vegetation; ground against object where
    the labels say no more), points the pipeline drops counted wrong
    (``extractors.evaluation.real_scans``).
-2. The cues a real scanner records, each left out in turn: the returns
-   (a pulse through foliage returns several times), on the scans that hold
-   them.
+2. The cues a real scanner records, with and without each, on the scans
+   that record it: the returns (a pulse through foliage returns several
+   times; on by default) and the intensity (the dimmest quarter of a scan's
+   points counted rough, as a crown splits a pulse's energy; off by default).
 3. The ground against SMRF (pysmrf, the ``bench`` extra) on ISPRS samples
    11, 12 and 54: type I, type II and total error, SMRF at its own defaults
    and at its best setting on sample 11 (a grid of 96 settings), SSS with
@@ -64,23 +65,35 @@ def accuracy(setup) -> list[list]:
     return rows
 
 
+INTENSITY_CUE = 0.25   # the dimmest quarter of a scan's points
+
+
 def cues(setup) -> list[list]:
     """Overall accuracy with each cue and without it, on the scans that record it."""
     rows = []
     for scan in LABELLED_SCANS:
         cloud = read_scan(scan, DATA)
-        if cloud.later_returns() is None or not cloud.later_returns().any():
-            continue
         params = setup(cloud)[0]
-        got = {}
-        for name, p in (("with returns", params), ("without", params.with_overrides({"area.rough_returns": False}))):
-            ex = extract(cloud, p)
-            got[name] = score_scan(scan, cloud, ex.keep, ex.codes)
-        w, wo = got["with returns"], got["without"]
-        rows.append([scan.file, f"{wo['overall_accuracy']:.3f}", f"{w['overall_accuracy']:.3f}",
-                     f"{w['overall_accuracy'] - wo['overall_accuracy']:+.3f}"]
-                    + [f"{wo[c]['recall']:.3f} -> {w[c]['recall']:.3f}" if c in w else ""
-                       for c in ("building", "vegetation")])
+        later = cloud.later_returns()
+        tried = []
+        if later is not None and later.any():
+            tried.append(("returns", params.with_overrides({"area.rough_returns": True}),
+                          params.with_overrides({"area.rough_returns": False})))
+        if cloud.intensity is not None and np.ptp(cloud.intensity) > 0:
+            tried.append(("intensity", params.with_overrides({"area.rough_intensity": INTENSITY_CUE}),
+                          params.with_overrides({"area.rough_intensity": None})))
+        for cue, with_it, without_it in tried:
+            got = {}
+            for name, p in (("with", with_it), ("without", without_it)):
+                ex = extract(cloud, p)
+                got[name] = score_scan(scan, cloud, ex.keep, ex.codes)
+            w, wo = got["with"], got["without"]
+            rows.append([scan.file, cue, f"{wo['overall_accuracy']:.3f}", f"{w['overall_accuracy']:.3f}",
+                         f"{w['overall_accuracy'] - wo['overall_accuracy']:+.3f}"]
+                        + [f"{wo[c]['recall']:.3f} -> {w[c]['recall']:.3f}" if c in w else ""
+                           for c in ("building", "vegetation")])
+            print(f"  {scan.file} {cue}: {w['overall_accuracy'] - wo['overall_accuracy']:+.3f}", file=sys.stderr,
+                  flush=True)
     return rows
 
 
@@ -148,8 +161,8 @@ def main(argv=None) -> None:
         print(markdown_table(["scan", "what", "profile", "points scored", "overall", "ground", "building",
                               "vegetation", "object (not ground)", "dropped"], accuracy(setup)))
     if "cues" not in args.skip:
-        print("\n## 2. The returns as a cue: overall accuracy without and with, and recall\n")
-        print(markdown_table(["scan", "without", "with", "gain", "building recall", "vegetation recall"],
+        print("\n## 2. The cues a scanner records: overall accuracy without and with each, and recall\n")
+        print(markdown_table(["scan", "cue", "without", "with", "gain", "building recall", "vegetation recall"],
                              cues(setup)))
     if "ground" not in args.skip:
         print("\n## 3. Ground on the ISPRS filter test: type I / type II / total error %\n")

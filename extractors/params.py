@@ -175,6 +175,12 @@ class AreaParams:
     rough_returns : bool
         A point whose pulse returned again after it (light that went on
         through foliage) is rough too, where the file records the returns.
+    rough_intensity : float or None
+        A point among the dimmest ``rough_intensity`` fraction of the scan's
+        intensities is rough too (a crown splits a pulse's energy among its
+        returns), where the file records intensities. None: off, the default,
+        since on the labelled airborne scans it lowers the overall accuracy
+        (``bench/real_scans.py``, the intensity cue).
     canopy_rough_fraction : float or None
         A cell with a dominating or major group is vegetation instead of
         building when at least this fraction of its points is rough: a crown
@@ -212,6 +218,7 @@ class AreaParams:
     vegetation_rough_fraction: float = 0.35
     rough_measure: str = "planarity"
     rough_returns: bool = True
+    rough_intensity: float | None = None
     canopy_rough_fraction: float | None = None
     seed: int = 0
 
@@ -227,6 +234,8 @@ class AreaParams:
             raise ValueError(f"major_fraction C must be in (0, 0.5], got {self.major_fraction}")
         if self.rough_measure not in ("planarity", "curvature"):
             raise ValueError(f"rough_measure must be 'planarity' or 'curvature', got {self.rough_measure!r}")
+        if self.rough_intensity is not None and not 0 < self.rough_intensity < 1:
+            raise ValueError(f"rough_intensity is a fraction in (0, 1), got {self.rough_intensity}")
         if self.canopy_rough_fraction is not None and not 0 < self.canopy_rough_fraction <= 1:
             raise ValueError(f"canopy_rough_fraction is a fraction in (0, 1], got {self.canopy_rough_fraction}")
 

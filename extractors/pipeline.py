@@ -32,7 +32,7 @@ from typing import Any, get_type_hints
 
 import numpy as np
 
-from .area import AreaResult, classify_area
+from .area import AreaResult, classify_area, dim_points
 from .damage import DamageResult, estimate_damage
 from .grid import gather_rows
 from .params import (
@@ -111,8 +111,9 @@ def run_area(data: StageData, p: AreaParams) -> None:
     later = data.cloud.later_returns()
     if later is not None:
         later = later[prep.keep]
+    intensity = None if data.cloud.intensity is None else np.asarray(data.cloud.intensity)[prep.keep]
     data.area = classify_area(data.xyz, prep.normals, p, curvature=prep.curvature, planarity=prep.planarity,
-                              later=later)
+                              later=later, dim=dim_points(intensity, p.rough_intensity))
 
 
 def run_segment(data: StageData, p: SegmentParams) -> None:

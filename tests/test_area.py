@@ -226,3 +226,27 @@ def test_bad_parameters_name_themselves():
         surface_ground(np.random.default_rng(0).uniform(0, 10, (100, 3)), phases=0)
     with pytest.raises(ValueError, match="normals shape"):
         classify_area(np.zeros((5, 3)), np.zeros((4, 3)))
+
+
+def test_the_dimmest_points_count_as_rough_only_where_asked():
+    from dataclasses import replace
+
+    from extractors.area import dim_points
+    from extractors.params import ExtractParams
+
+    rng = np.random.default_rng(0)
+    ground = np.c_[rng.uniform(0, 40, (16000, 2)), rng.normal(0, 0.02, 16000)]
+    roof = np.c_[rng.uniform(12, 24, (6000, 2)), 6 + rng.normal(0, 0.02, 6000)]
+    xyz = np.vstack([ground, roof])
+    normals = np.tile([0, 0, 1.0], (len(xyz), 1))
+    # a flat, smooth crown-like top that returned little light: dim, and nothing else says rough
+    intensity = np.r_[rng.integers(800, 1200, 16000), np.full(6000, 150)]
+    p = replace(ExtractParams.profile("airborne").area, rough_intensity=0.25)
+    dim = dim_points(intensity, p.rough_intensity)
+    assert dim[16000:].all() and not dim[:16000].any()
+    flat = np.zeros(len(xyz))
+    off = classify_area(xyz, normals, replace(p, rough_intensity=None), curvature=flat, dim=dim)
+    on = classify_area(xyz, normals, p, curvature=flat, dim=dim)
+    assert (off.codes[16000:] == 6).all() and (on.codes[16000:] == 5).all()
+    assert (on.codes[:16000] == 2).all()
+    assert dim_points(np.full(10, 7), 0.25) is None and dim_points(None, 0.25) is None

@@ -37,7 +37,7 @@ pointing down is flipped) and as given for the direction groups.
 from ..params import AreaParams
 from .cells import _cell_index as _cell_index  # the tests check the cell index on its own
 from .directions import Directions, bin_normals, bin_normals_both, direction_bins
-from .stage import AreaResult, classify_area
+from .stage import AreaResult, classify_area, dim_points
 
-__all__ = ["AreaParams", "AreaResult", "Directions", "bin_normals", "bin_normals_both", "classify_area",
+__all__ = ["AreaParams", "AreaResult", "Directions", "bin_normals", "bin_normals_both", "classify_area", "dim_points",
            "direction_bins"]

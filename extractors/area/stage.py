@@ -71,7 +71,7 @@ def _find_ground(xyz, up, up_bins, p):
     return seed, np.r_[pn, pd], ground
 
 
-def _rough(curvature, planarity, p, later=None):
+def _rough(curvature, planarity, p, later=None, dim=None):
     """Foliage-like neighbourhoods, or None. Planarity tells leaves from the faces and edges of
     rubble better than curvature does (rubble edges curve too, but stay planar on one side)."""
     r = None
@@ -81,7 +81,26 @@ def _rough(curvature, planarity, p, later=None):
         r = np.asarray(curvature) > p.rough_curvature
     if later is not None and p.rough_returns:
         r = later.copy() if r is None else (r | later)
+    if dim is not None and p.rough_intensity is not None:
+        r = dim.copy() if r is None else (r | dim)
     return r
+
+
+def dim_points(intensity: np.ndarray | None, fraction: float | None) -> np.ndarray | None:
+    """The points among the dimmest ``fraction`` of ``intensity`` (ties kept together); None without
+    intensities, without a fraction, or when every point has the same intensity.
+
+    Examples
+    --------
+    >>> dim_points(np.array([5, 1, 9, 1, 7]), 0.4).tolist()
+    [False, True, False, True, False]
+    """
+    if intensity is None or fraction is None:
+        return None
+    values = np.asarray(intensity, dtype=np.float64)
+    if not len(values) or values.min() == values.max():
+        return None
+    return values <= np.quantile(values, fraction, method="lower")
 
 
 def _stats(seed, ground, extended, checked, corrected, cell_grid):
@@ -99,7 +118,7 @@ def _stats(seed, ground, extended, checked, corrected, cell_grid):
 
 def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | None = None,
                   curvature: np.ndarray | None = None, planarity: np.ndarray | None = None,
-                  later: np.ndarray | None = None) -> AreaResult:
+                  later: np.ndarray | None = None, dim: np.ndarray | None = None) -> AreaResult:
     """Classify every point of a cloud with normals into ground, building, vegetation or other.
 
     Parameters
@@ -115,6 +134,9 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     planarity : (N,) float array, optional
         Planarity of each point's neighbourhood. With either, a cell of many direction groups
         is vegetation only when enough of its points are rough, and otherwise rubble (building).
+    later, dim : (N,) bool arrays, optional
+        Points whose pulse returned again after them, and the dimmest points (:func:`dim_points`):
+        rough too, by ``rough_returns`` and ``rough_intensity``.
 
     Returns
     -------
@@ -148,7 +170,7 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     flats, shapes = _cell_index(xyz, lo, p.cell, p.cell_height if p.grid == "3d" else None, hi, factors=(1, 2, 4))
     flat, shape = flats[0], tuple(shapes[0])
     rest = np.flatnonzero(~ground)
-    rough = _rough(curvature, planarity, p, later)
+    rough = _rough(curvature, planarity, p, later, dim)
     cls, checked, scattered = _classify_cells(p, xyz, normals, dirs, rough, rest, flat, int(np.prod(shape)))
     cell_grid = cls.reshape(shape)
     offsets = _neighbour_offsets(2 if p.grid == "2d" else 3)
