@@ -34,7 +34,9 @@ TERRESTRIAL_VERTICAL = 0.15  # a larger share of vertical points: seen from the 
 LATER_RETURNS = 0.01         # a larger share of points with later returns: seen from the air
 AIRBORNE_MIN_CELL = 3.0      # m: the smallest area cell an airborne scan gets
 AIRBORNE_RADIUS = 3.0        # m: the airborne profile's filter and normal radius, the smallest it gets
-RADIUS_SPACINGS = 3.0        # the filter and normal radii reach this many times the spacing
+RADIUS_SPACINGS = 3.0        # the filter radius reaches this many times the spacing
+NORMAL_POINTS = 170          # an airborne scan's normal disk holds about this many points
+MIN_NORMAL_RADIUS = 1.0      # m
 CELL_POINTS = 2              # an airborne roof column of cells holds this many times min_cell_points
 
 
@@ -150,23 +152,27 @@ def airborne_overrides(measures: dict, min_cell_points: int = 30) -> dict:
     """The cells and radii an airborne scan of this density needs.
 
     A roof's column of area cells holds ``CELL_POINTS * min_cell_points`` points, and is never under
-    3 m across. The radius filter and the normals reach ``RADIUS_SPACINGS`` times the spacing and
-    never less than the profile's 3 m: a scan with points 2 m apart would otherwise lose its
-    lone points, which are most of it.
+    3 m across. The radius filter reaches ``RADIUS_SPACINGS`` times the spacing and never less than
+    the profile's 3 m: a scan with points 2 m apart would otherwise lose its lone points, which are
+    most of it. The normals' disk holds about ``NORMAL_POINTS`` points (to the half metre, at least
+    1 m): on a dense scan a 3 m disk spans a small roof's ridge and edges, which then look as
+    curved as a crown.
 
     Examples
     --------
     >>> airborne_overrides({"points_per_m2": 24.0, "spacing_m": 0.14})
-    {'area.cell': 3.0, 'area.cell_height': 3.0}
+    {'area.cell': 3.0, 'area.cell_height': 3.0, 'preprocess.normal_radius': 1.5}
     >>> airborne_overrides({"points_per_m2": 1.0, "spacing_m": 2.04})
-    {'area.cell': 8.0, 'area.cell_height': 8.0, 'preprocess.filter_radius': 6.5, 'preprocess.normal_radius': 6.5}
+    {'area.cell': 8.0, 'area.cell_height': 8.0, 'preprocess.normal_radius': 7.5, 'preprocess.filter_radius': 6.5}
     """
     cell = _half_metres(max(AIRBORNE_MIN_CELL, math.sqrt(CELL_POINTS * min_cell_points
                                                          / max(measures["points_per_m2"], 1e-6))))
-    out = {"area.cell": cell, "area.cell_height": cell}
+    normal = math.sqrt(NORMAL_POINTS / (math.pi * max(measures["points_per_m2"], 1e-6)))
+    out = {"area.cell": cell, "area.cell_height": cell,
+           "preprocess.normal_radius": max(MIN_NORMAL_RADIUS, round(2 * normal) / 2)}
     radius = _half_metres(RADIUS_SPACINGS * measures["spacing_m"])
     if radius > AIRBORNE_RADIUS:
-        out.update({"preprocess.filter_radius": radius, "preprocess.normal_radius": radius})
+        out["preprocess.filter_radius"] = radius
     return out
 
 

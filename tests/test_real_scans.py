@@ -12,8 +12,8 @@ from extractors.evaluation.real_scans import SCANS, read_scan, score_scan
 from extractors.extract import extract, params_for
 
 # scan -> (overall, {class: recall}) floors; the pipeline reaches, in the same order:
-# sample_c 0.990 (ground 1.000, building 0.999), IGN LiDAR HD 0.916 (1.000, 0.914, vegetation 0.835),
-# Saint-Barthelemy 0.854 (0.994, 0.814, 0.809), AHN3 0.933 (0.982, 0.805)
+# sample_c 0.990 (ground 1.000, building 0.999), IGN LiDAR HD 0.920 (1.000, 0.924, vegetation 0.839),
+# Saint-Barthelemy 0.860 (0.994, 0.813, 0.827), AHN3 0.945 (0.999, 0.802)
 FLOORS = {
     "sample_c.las": (0.97, {"ground": 0.98, "building": 0.98}),
     "ign_lidarhd_77055_627760.laz": (0.89, {"ground": 0.98, "building": 0.88, "vegetation": 0.80}),
