@@ -189,3 +189,11 @@ def small_extraction(request, small_scan):
         return extract(small_scan.cloud)
 
     return once_per_run(request, "small_extraction", make)
+
+
+def pytest_collection_modifyitems(config, items):
+    """The modules that hold slow tests first, each module's tests together (so that its module-scoped
+    fixtures are made once): the workers share out the long tests early, and the run does not end with
+    one worker alone on a long test collected last (tests/test_readme.py's walk, say)."""
+    slow = {item.path for item in items if item.get_closest_marker("slow") is not None}
+    items.sort(key=lambda item: item.path not in slow)

@@ -5,16 +5,21 @@ import sys
 import zipfile
 
 import pytest
-from conftest import ROOT
+from conftest import ROOT, once_per_run
 
 
 @pytest.fixture(scope="module")
-def wheel(tmp_path_factory):
-    out = tmp_path_factory.mktemp("wheel")
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(out),
-                    str(ROOT)], check=True, capture_output=True)
-    (whl,) = out.glob("sss-*.whl")
-    return whl
+def wheel(request, tmp_path_factory):
+    """The wheel, built once per run: two builds at once in one source tree share setuptools' build/."""
+    def make():
+        out = tmp_path_factory.mktemp("wheel")
+        proc = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w",
+                               str(out), str(ROOT)], capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        (whl,) = out.glob("sss-*.whl")
+        return whl
+
+    return once_per_run(request, "wheel", make)
 
 
 @pytest.mark.e2e

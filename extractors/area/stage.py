@@ -87,8 +87,19 @@ def _rough(curvature, planarity, p, later=None, dim=None):
 
 
 def dim_points(intensity: np.ndarray | None, fraction: float | None) -> np.ndarray | None:
-    """The points among the dimmest ``fraction`` of ``intensity`` (ties kept together); None without
-    intensities, without a fraction, or when every point has the same intensity.
+    """The points among the dimmest ``fraction`` of ``intensity`` (ties kept together).
+
+    Parameters
+    ----------
+    intensity : (N,) array or None
+        Each point's recorded intensity.
+    fraction : float or None
+        The share of the points, dimmest first (``AreaParams.rough_intensity``).
+
+    Returns
+    -------
+    dim : (N,) bool array or None
+        None without intensities, without a fraction, or when every point has the same intensity.
 
     Examples
     --------
