@@ -123,12 +123,36 @@ def stop_server(proc: subprocess.Popen) -> None:
         proc.wait()
 
 
-def run_sss(*args, data=None, check=False, input=None, timeout=300) -> subprocess.CompletedProcess:
+def run_sss(*args, data=None, check=False, input=None, timeout=300, in_process=False) -> subprocess.CompletedProcess:
+    """``sss ARGS`` as a process; ``in_process`` calls the same ``main`` in this one, for a test's further
+    calls of a command whose output is text (each process spends about 3 s starting)."""
     cmd = [str(BIN / "sss")] + (["--data", str(data)] if data else []) + [str(a) for a in args]
-    proc = subprocess.run(cmd, capture_output=True, text=True, input=input, timeout=timeout)
+    if in_process:
+        proc = _main_in_process(cmd[1:], input)
+    else:
+        proc = subprocess.run(cmd, capture_output=True, text=True, input=input, timeout=timeout)
     if check and proc.returncode != 0:
         raise AssertionError(f"{cmd} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
     return proc
+
+
+def _main_in_process(argv: list[str], input: str | None) -> subprocess.CompletedProcess:
+    import contextlib
+    import io
+
+    from sss_kb.cli.main import main
+
+    out, err = io.StringIO(), io.StringIO()
+    stdin, sys.stdin = sys.stdin, io.StringIO(input or "")
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(argv)
+            except SystemExit as exc:   # argparse
+                code = exc.code if isinstance(exc.code, int) else int(exc.code is not None)
+    finally:
+        sys.stdin = stdin
+    return subprocess.CompletedProcess(argv, code or 0, out.getvalue(), err.getvalue())
 
 
 # On CI the real scans must be there: a missing folder fails there instead of skipping.

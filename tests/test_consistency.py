@@ -144,14 +144,14 @@ def test_owl_clash_goes_to_hermit_and_to_the_rcc8_check(demo_kb_fresh):
 def test_consistency_command(tmp_path):
     data = tmp_path / "kb"
     assert run_sss("demo", "--example", "--no-check", data=data).returncode == 0
-    p = run_sss("consistency", "--no-hermit", data=data)
+    p = run_sss("consistency", "--no-hermit", data=data, in_process=True)
     assert p.returncode == 0 and "consistent" in p.stdout and "result: OK" in p.stdout
-    assert run_sss("update", "--prefixes", CONFLICT[len(SPARQL_PREFIXES):], data=data).returncode == 0
+    assert run_sss("update", "--prefixes", CONFLICT[len(SPARQL_PREFIXES):], data=data, in_process=True).returncode == 0
     p = run_sss("consistency", data=data)
     assert p.returncode == 1
     assert "data:victim-1 TPP data:area-a" in p.stdout
     assert "HermiT (owlready2) on ontology + data: consistent" in p.stdout
-    doc = json.loads(run_sss("consistency", "--no-hermit", "--json", data=data).stdout)
+    doc = json.loads(run_sss("consistency", "--no-hermit", "--json", data=data, in_process=True).stdout)
     assert doc["ok"] is False and len(doc["rcc8"]["conflicts"]) == 1
 
 

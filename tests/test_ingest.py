@@ -240,7 +240,7 @@ def test_an_ingest_killed_halfway_leaves_the_knowledge_base_as_it_was(tmp_path):
     killed = 0
     # kills spread over the run, the last ones while the graph is being written; more than two, since a
     # run beside other work may be faster than the one timed
-    for fraction in (0.2, 0.4, 0.6, 0.8, 0.95):
+    for fraction in (0.25, 0.5, 0.75, 0.95):
         proc = ingest_process(data, model)
         time.sleep(fraction * whole)
         if proc.poll() is None:

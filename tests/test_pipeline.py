@@ -135,8 +135,8 @@ def test_bad_pipeline_files_name_the_file(tmp_path):
     assert "missing.las" not in r.stderr
 
 
-def _extract(scan, out, *args):
-    r = run_sss("extract", scan, "--out", out, "--quiet", *args, check=True)
+def _extract(scan, out, *args, in_process=False):
+    r = run_sss("extract", scan, "--out", out, "--quiet", *args, check=True, in_process=in_process)
     return r.stdout, json.loads(out.read_text())
 
 
@@ -151,14 +151,14 @@ def test_cli_pipeline_gives_the_model_of_the_same_flags(tmp_path):
     pipeline = tmp_path / "p.json"
     pipeline.write_text(json.dumps(_doc("preprocess", "space", {"stage": "area", "grid": "2d"},
                                         {"stage": "segment", "distance": 0.25})))
-    by_file, file_model = _extract(scan, tmp_path / "file.json", "--pipeline", pipeline)
+    by_file, file_model = _extract(scan, tmp_path / "file.json", "--pipeline", pipeline, in_process=True)
     assert _without_seconds(file_model) == _without_seconds(flags_model)
     params_line = [line for line in by_flags.splitlines() if line.startswith("parameters:")]
     assert params_line and params_line == [line for line in by_file.splitlines() if line.startswith("parameters:")]
     assert read_cloud(labels).processing["pipeline"] == flags_model["pipeline"]
     # the saved model is a pipeline too; the profile applies on top of it, and the flags on top of both
     _, model = _extract(scan, tmp_path / "again.json", "--pipeline", tmp_path / "flags.json", "--profile", "airborne",
-                        "--segment-distance", 0.3)
+                        "--segment-distance", 0.3, in_process=True)
     area = {s["stage"]: s for s in model["pipeline"]}["area"]
     assert area["grid"] == "2d" and area["ground_method"] == "surface"
     assert model["params"]["preprocess"]["filter_radius"] == PROFILES["airborne"]["preprocess.filter_radius"]

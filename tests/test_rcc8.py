@@ -227,13 +227,14 @@ def test_rcc8_check_command(tmp_path):
     f.write_text(ISSUE_EXAMPLE + "2 #chain\n0 1 ( NTPP )\n1 2 ( TPP NTPP )\n.\n")
     p = run_sss("rcc8", "check", str(f))
     assert p.returncode == 0 and p.stdout.splitlines() == ["#issue: 0", "#chain: 1"]
-    p = run_sss("rcc8", "check", str(f), "--scenario")
+    p = run_sss("rcc8", "check", str(f), "--scenario", in_process=True)
     (scen,) = parse_csp(p.stdout.split("\n", 2)[2])
     assert scen.matrix[0, 2] == cal.BASE[cal.NTPP] and (cal.SIZE[scen.matrix] == 1).all()
-    assert run_sss("rcc8", "check", str(f), "--closure-only").stdout.splitlines() == ["#issue: 0", "#chain: 1"]
+    assert run_sss("rcc8", "check", str(f), "--closure-only",
+                   in_process=True).stdout.splitlines() == ["#issue: 0", "#chain: 1"]
     bad = tmp_path / "bad.csp"
     bad.write_text("2 #x\n0 1 ( FOO )\n.\n")
-    p = run_sss("rcc8", "check", str(bad))
+    p = run_sss("rcc8", "check", str(bad), in_process=True)
     assert p.returncode == 1 and "bad.csp:2: unknown RCC8 base relation 'FOO'" in p.stderr
 
 

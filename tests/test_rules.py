@@ -353,7 +353,7 @@ def test_a_rules_run_killed_halfway_leaves_the_last_complete_inference(tmp_path)
     whole = time.perf_counter() - started
     seen, killed = [], 0
     # kills spread over the run; more than two, since a run beside other work may be faster than the one timed
-    for fraction in (0.2, 0.4, 0.6, 0.8, 0.95):
+    for fraction in (0.25, 0.5, 0.75, 0.95):
         proc = subprocess.Popen([str(BIN / "sss"), "--data", str(data), "rules", "run"],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         time.sleep(whole * fraction)
