@@ -68,7 +68,7 @@ def _axes(fig, view: str, pos):
 def _top_raster(ax, xyz, rgba):
     """The points seen from above as an image of about one screen pixel per cell, the highest on top.
 
-    A scatter of 200k markers takes seconds to draw; this image, of every point, a tenth of a second.
+    A scatter draws each marker on its own; the image is one array of every point, drawn at once.
     """
     if not len(xyz):
         return

@@ -93,7 +93,7 @@ def hermit_is_consistent(graph: Graph) -> bool:
             world.close()
         # -k asks only whether owl:Thing is satisfiable, which is the ontology's consistency;
         # owlready2's sync_reasoner_hermit also classifies and realises every individual
-        # (-c -O -D -I), seven times as long on the demo's knowledge base and not needed here
+        # (-c -O -D -I), most of the time on a scan's knowledge base and not needed here
         command = [java_executable(), f"-Xmx{JAVA_MEMORY_MB}M", "-cp", _HERMIT_CLASSPATH,
                    "org.semanticweb.HermiT.cli.CommandLine", "-k", loaded.as_uri()]
         proc = subprocess.run(command, capture_output=True, text=True, errors="replace")
