@@ -256,8 +256,32 @@ def _selection() -> str:
     return buildings + "\n".join(worksites) + "\n"
 
 
+@pytest.fixture
+def prepared_queries(monkeypatch):
+    """rdflib prepares each query text once, as its ``prepareQuery`` does for a query run again.
+
+    pySHACL hands rdflib a rule's text once per focus node, and rdflib parses it every time (0.4 s
+    each with pyparsing); the evaluation of a prepared query is the same.
+    """
+    from rdflib.plugins.sparql import processor
+
+    prepared = {}
+    query = processor.SPARQLProcessor.query
+
+    def query_once_prepared(self, text, initBindings=None, initNs=None, base=None, DEBUG=False):
+        if isinstance(text, str):
+            key = (text, base, tuple(sorted((initNs or {}).items())))
+            if key not in prepared:
+                prepared[key] = processor.translateQuery(processor.parseQuery(text), base, initNs)
+            text = prepared[key]
+        return query(self, text, initBindings, initNs, base, DEBUG)
+
+    monkeypatch.setattr(processor.SPARQLProcessor, "query", query_once_prepared)
+    return prepared
+
+
 @pytest.mark.slow
-def test_pyshacl_infers_the_same_facts_and_provenance():
+def test_pyshacl_infers_the_same_facts_and_provenance(prepared_queries):
     kb = KnowledgeBase()
     kb.ensure_ontology()
     kb.store.load(_selection().encode(), format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(SCENE_GRAPH))
@@ -266,6 +290,7 @@ def test_pyshacl_infers_the_same_facts_and_provenance():
     ours = _rdflib(kb, INFERRED_GRAPH) | _rdflib(kb, INFERRED_PROVENANCE_GRAPH)
     theirs = set(run_rules_pyshacl(kb.data_graph()))
     assert len(ours) > 150 and ours == theirs
+    assert len(prepared_queries) >= len(load_rules())   # pySHACL's queries went through rdflib
 
 
 @pytest.mark.slow
