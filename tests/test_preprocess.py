@@ -349,6 +349,21 @@ def test_sorted_runs_match_numpy(seed, n, spread, shift):
     assert np.array_equal(starts, np.r_[first, n]) and np.array_equal(cells, high[first])
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2 ** 31), st.integers(0, 3000), st.integers(1, 50), st.booleans())
+def test_the_highest_point_per_cell_is_the_first_of_a_stable_sort_by_height(seed, n, ncell, ties):
+    from extractors.grid import highest_per_cell
+
+    rng = np.random.default_rng(seed)
+    cell = rng.integers(0, ncell, n)
+    z = rng.integers(0, 4, n).astype(float) if ties else rng.normal(size=n)
+    highest = highest_per_cell(cell, z, ncell)
+    for c in range(ncell):
+        members = np.flatnonzero(cell == c)
+        expected = members[np.argsort(-z[members], kind="stable")[0]] if len(members) else -1
+        assert highest[c] == expected
+
+
 def test_a_pile_of_points_on_one_spot_is_searched_through_a_subsample():
     from extractors.preprocess.search import MAX_CANDIDATES
 

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..grid import highest_per_cell
 from ..pointcloud import ASPRS_BUILDING, ASPRS_GROUND, ASPRS_OTHER, ASPRS_VEGETATION
 from ..space import STATUS_NAMES
 
@@ -39,6 +40,8 @@ DPI = 110
 
 def _save(plt, fig, path) -> Path:
     fig.tight_layout()
+    # the engine tight_layout leaves behind would make savefig draw the figure twice
+    fig.set_layout_engine(None)
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
     return Path(path)
@@ -78,10 +81,8 @@ def _top_raster(ax, xyz, rgba):
     cell = max(span[0] / max(w, 1.0), span[1] / max(h, 1.0))
     shape = np.floor(span / cell).astype(np.int64) + 1
     ij = np.minimum(np.floor((xyz[:, :2] - lo) / cell).astype(np.int64), shape - 1)
-    pixel = ij[:, 1] * shape[0] + ij[:, 0]
-    highest_first = np.argsort(xyz[:, 2])[::-1]
-    _, first = np.unique(pixel[highest_first], return_index=True)
-    top = highest_first[first]
+    top = highest_per_cell(ij[:, 1] * shape[0] + ij[:, 0], np.ascontiguousarray(xyz[:, 2]), int(np.prod(shape)))
+    top = top[top >= 0]
     image = np.zeros((shape[1], shape[0], 4))
     image[ij[top, 1], ij[top, 0]] = rgba[top]
     ax.imshow(image, origin="lower", interpolation="nearest",
@@ -93,13 +94,14 @@ def _rgba(colours, n: int) -> np.ndarray:
     return c if c.shape[1] == 4 else np.c_[c, np.ones(n)]
 
 
-def _scatter(ax, view, xyz, colours, size=0.3, limit: int = 200_000):
+def _scatter(ax, view, xyz, colours, size=0.5, limit: int = 100_000):
     if view == "top":
         _top_raster(ax, xyz, _rgba(colours, len(xyz)))
     else:
         idx = _sample(len(xyz), limit)
-        ax.scatter(xyz[idx, 0], xyz[idx, 1], xyz[idx, 2], c=_rgba(colours, len(xyz))[idx], s=size,
-                   linewidths=0, depthshade=False, marker="s")
+        points = ax.scatter(xyz[idx, 0], xyz[idx, 1], xyz[idx, 2], c=_rgba(colours, len(xyz))[idx], s=size,
+                            linewidths=0, depthshade=False, marker="s")
+        points.set_in_layout(False)   # the layout would draw every point once more to measure them
         _equal_3d(ax, xyz)
 
 
@@ -122,7 +124,7 @@ def _legend(ax, items):
     ax.legend(handles=[Patch(color=c, label=name) for name, c in items], loc="upper right", fontsize=7)
 
 
-def class_figure(path, xyz, codes_2d, codes_3d, view: str = "top", limit: int = 200_000) -> Path:
+def class_figure(path, xyz, codes_2d, codes_3d, view: str = "top", limit: int = 100_000) -> Path:
     """Area classes on the 2D grid (left) and the 3D grid (right), like the paper's figure 4.
 
     Parameters
@@ -236,7 +238,7 @@ def space_figure(path, space, xyz, view: str = "top", limit: int = 100_000) -> P
     return _save(plt, fig, path)
 
 
-def segment_figure(path, xyz, labels, view: str = "top", limit: int = 200_000) -> Path:
+def segment_figure(path, xyz, labels, view: str = "top", limit: int = 100_000) -> Path:
     """Segments in random colours (points of no segment in grey), like the paper's figure 5.
 
     Parameters

@@ -1,4 +1,5 @@
-"""Reductions and gathers over (n, 3) arrays on every core, where numpy's run on one."""
+"""Reductions and gathers over (n, 3) arrays on every core, where numpy's run on one, and the
+highest point per cell."""
 
 from __future__ import annotations
 
@@ -87,3 +88,36 @@ def gather_rows(src, idx):
     out = np.empty((idx.shape[0], 3), dtype=np.float64)
     _take_rows(src, idx, np.zeros(3), out)
     return out
+
+
+@nb.njit(cache=True)
+def highest_per_cell(cell, z, ncell):
+    """The index of the highest point in each cell, in one pass (a sort by height takes n log n).
+
+    Parameters
+    ----------
+    cell : (n,) int array
+        Each point's cell, in 0 .. ncell - 1.
+    z : (n,) float array
+        Each point's height.
+    ncell : int
+        The number of cells.
+
+    Returns
+    -------
+    highest : (ncell,) int64 array
+        The first of the highest points of each cell; -1 for a cell with no point.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> highest_per_cell(np.array([0, 0, 2, 0]), np.array([1.0, 3.0, 0.5, 3.0]), 3).tolist()
+    [1, -1, 2]
+    """
+    highest = np.full(ncell, -1, dtype=np.int64)
+    for i in range(cell.shape[0]):
+        c = cell[i]
+        h = highest[c]
+        if h < 0 or z[i] > z[h]:
+            highest[c] = i
+    return highest
