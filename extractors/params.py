@@ -127,6 +127,10 @@ class AreaParams:
         E: normal difference (degrees) for ground seed, growth and extension.
     ground_extension : bool
         Run the paper's ground extension step (phase 4).
+    extension_height : float or None
+        A point the extension makes ground lies at most this high (m) above the highest ground
+        point in its column and the 8 around it; None: no limit, as in the paper. The flat top
+        of a crushed car or a slab faces up like the ground next to it.
     min_cell_points : int
         Only cells with at least this many points are checked.
     bin_deg : float
@@ -198,6 +202,7 @@ class AreaParams:
     vegetation_groups: int = 10
     extension_deg: float = 15.0
     ground_extension: bool = True
+    extension_height: float | None = 0.3
     min_cell_points: int = 100
     bin_deg: float = 15.0
     min_group_points: int = 2

@@ -19,9 +19,10 @@ When a later scan shows a building lower than its latest observation, the
 fraction of height lost is recorded as ``sss:heightLoss`` (the damage update
 rule reads it). Losses across several scans compound, ``1 - (1 - a)(1 - b)``:
 a building does not grow back. A collapsed building seldom comes out of the
-later scan as one object, so for a building not matched, the later points
-inside its footprint tell how high it still reaches
-(:func:`extractors.change.height_loss_in_footprints`), when the points are given.
+later scan as one object of its own: its rubble may be joined to a neighbour,
+or cut into pieces. So the later points inside its footprint tell how high it
+still reaches too (:func:`extractors.change.height_loss_in_footprints`), when
+the points are given, and the larger of the two losses counts.
 
 A building's damage state estimated from a scan's geometry (:mod:`extractors.damage`) is recorded as
 ``sss:estimatedDamageLevel``, the least level the state spans (intact: none; damaged: medium;
@@ -132,7 +133,7 @@ def fuse(site: list[SiteObject], model, *, observations: dict[int, str], new_iri
         The CRS IRI of the footprint of an object seen in several pieces (their union's box); the local
         frame's when None.
     xyz : (n, 3) array, optional
-        The scan's points in the model's coordinates, to measure the buildings it found in no object.
+        The scan's points in the model's coordinates, to measure each building inside its footprint.
     min_iou : float, optional
         The least footprint overlap of the same object in two scans (pairs one to one).
     min_cover : float, optional
@@ -185,6 +186,12 @@ def fuse(site: list[SiteObject], model, *, observations: dict[int, str], new_iri
                 iri = known.iri
                 views.setdefault(iri, []).extend(parts)
             identities.update({o.id: iri for o in parts})
+    # the later points inside each building's footprint: a building whose rubble the segmentation
+    # joined to a neighbour is matched to an object as high as the neighbour
+    later = [o for o in site if o.area_class == "building" and when >= _when(o.time)]
+    in_footprint = {}
+    if xyz is not None and len(xyz) and later:
+        in_footprint = {later[k].iri: loss for k, loss in height_loss_in_footprints(_as_model(later), xyz).items()}
     for iri, objs in views.items():
         known = by_iri[iri]
         damage = worst_damage([known.damage, *(o.damage and o.damage["state"] for o in objs)])
@@ -193,19 +200,16 @@ def fuse(site: list[SiteObject], model, *, observations: dict[int, str], new_iri
             continue
         observed = _observed(objs, observations, time, footprints, iri, crs)
         total = known.height_loss
-        loss = height_loss(known.height, observed.height)
+        loss = max(height_loss(known.height, observed.height), in_footprint.get(iri, 0.0))
         if known.area_class == "building" and loss >= min_loss:
             total = losses[iri] = _compound(known.height_loss, loss)
         by_iri[iri] = replace(observed, height_loss=total, damage=damage)
     unseen = [o for o in site if o.iri not in views]
-    if xyz is not None and len(xyz):
-        later = [o for o in unseen if o.area_class == "building" and when >= _when(o.time)]
-        measured = height_loss_in_footprints(_as_model(later), xyz)
-        for k, loss in measured.items():
-            o = later[k]
-            if loss >= min_loss:
-                losses[o.iri] = _compound(o.height_loss, loss)
-                by_iri[o.iri] = replace(o, height_loss=losses[o.iri])
+    for o in unseen:
+        loss = in_footprint.get(o.iri, 0.0)
+        if loss >= min_loss:
+            losses[o.iri] = _compound(o.height_loss, loss)
+            by_iri[o.iri] = replace(o, height_loss=losses[o.iri])
     objects = sorted(by_iri.values(), key=lambda o: o.iri)
     return Fusion(identities=identities, objects=objects, matched=len(model.objects) - new, new=new,
                   unseen=len(unseen), height_loss=losses)

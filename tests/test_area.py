@@ -45,6 +45,21 @@ def test_ground_and_wall_on_both_grids():
         assert (r.codes[:20000] == 2).mean() > 0.99 and (r.codes[20000:] == 6).mean() > 0.99
 
 
+def test_the_extension_leaves_the_flat_top_of_a_crushed_car_alone():
+    rng = np.random.default_rng(5)
+    ground = np.c_[rng.uniform(0, 30, (40000, 2)), rng.normal(0, 0.005, 40000)]
+    top = np.c_[rng.uniform(13, 17, (3000, 2)) * [1, 0.5] + [0, 7.5], np.full(3000, 0.6)]   # 4 x 2 m at 0.6 m
+    side = np.c_[np.full(1000, 13.0), rng.uniform(14, 16, 1000), rng.uniform(0, 0.6, 1000)]
+    ground = ground[~((np.abs(ground[:, 0] - 15) < 2) & (np.abs(ground[:, 1] - 15) < 1))]
+    xyz = np.vstack([ground, top, side])
+    n = np.r_[np.tile([0, 0, 1.0], (len(ground) + 3000, 1)), np.tile([1.0, 0, 0], (1000, 1))]
+    car = slice(len(ground), len(ground) + 3000)
+    paper = classify_area(xyz, n, AreaParams(extension_height=None))
+    assert (paper.codes[car] == 2).mean() > 0.9      # its normals agree with the ground around it
+    r = classify_area(xyz, n, AreaParams())
+    assert (r.codes[car] == 2).sum() == 0 and (r.codes[:len(ground)] == 2).mean() > 0.99
+
+
 def test_foliage_is_vegetation_and_a_heap_of_slabs_is_building():
     rng = np.random.default_rng(2)
     ground = np.c_[rng.uniform(0, 30, (30000, 2)), np.zeros(30000)]

@@ -23,11 +23,13 @@ def test_synthetic_scene_per_class_accuracy(extracted_scan):
     scan, ex = extracted_scan
     truth = scan.cloud.classification[ex.keep]
     s = class_scores(truth, ex.codes)
-    # on this scan the pipeline reaches OA 0.994, recall ground 0.999, building 0.988, vegetation 0.931
+    # on this scan the pipeline reaches OA 0.996, recall ground 0.999, building 0.990, vegetation 0.934,
+    # other 0.926 (0.776 when the ground extension also takes the flat tops of crushed cars)
     assert s["overall_accuracy"] >= 0.97
     assert s["ground"]["recall"] >= 0.97 and s["ground"]["precision"] >= 0.97
     assert s["building"]["recall"] >= 0.95 and s["building"]["precision"] >= 0.95
     assert s["vegetation"]["recall"] >= 0.9 and s["vegetation"]["precision"] >= 0.95
+    assert s["other"]["recall"] >= 0.85
 
 
 def test_synthetic_buildings_are_segmented(extracted_scan):
@@ -36,7 +38,7 @@ def test_synthetic_buildings_are_segmented(extracted_scan):
     buildings = [o.instance for o in scan.scene.objects if o.kind == "building"]
     iou = best_iou(inst, ex.segment_ids, buildings)
     # on this scan 11 of 13 buildings reach IoU >= 0.8; the misses are far buildings seen only as
-    # scattered wall pieces. The 90 % target holds over the six scenes of bench/extract.py (70 of 77);
+    # scattered wall pieces. The 90 % target holds over the six scenes of bench/extract.py (71 of 77);
     # this guards one of them.
     assert np.mean([v >= 0.8 for v in iou.values()]) >= 0.8
     # every large, well-seen building is one object

@@ -3,7 +3,10 @@
 The paper's phase 4. Ground that the seed and growth missed faces one way,
 up, so the cell rule calls its cell building. In a building cell with ground
 points in it or in a neighbouring cell, a point whose upward normal differs
-by less than E from the mean normal of that ground becomes ground.
+by less than E from the mean normal of that ground becomes ground, unless it
+lies more than ``extension_height`` above the highest ground point of its
+column and the columns around it: the flat top of a car or a slab faces up
+too.
 """
 
 from __future__ import annotations
@@ -27,15 +30,38 @@ def _sum_by_cell(flat, mask, vec, count, total):
             total[c, 2] += vec[i, 2]
 
 
+@nb.njit(cache=True)
+def _column_tops(flat, ground, z, nz, top):
+    for i in range(flat.shape[0]):
+        if ground[i]:
+            c = flat[i] // nz
+            if z[i] > top[c]:
+                top[c] = z[i]
+
+
 @nb.njit(cache=True, parallel=True)
-def _extend(rest, flat, ext_cells, near_unit, up, cos_e, out):
-    """Ground extension: points of the extended cells whose normal agrees with the ground near them."""
+def _extend(rest, flat, ext_cells, near_unit, up, cos_e, z, ceiling, nz, out):
+    """Ground extension: points of the extended cells whose normal agrees with the ground near them,
+    no higher than their column's ``ceiling``."""
     for t in nb.prange(rest.shape[0]):
         i = rest[t]
         c = flat[i]
-        if ext_cells[c] and (up[i, 0] * near_unit[c, 0] + up[i, 1] * near_unit[c, 1]
-                             + up[i, 2] * near_unit[c, 2]) >= cos_e:
+        if ext_cells[c] and z[i] <= ceiling[c // nz] and (up[i, 0] * near_unit[c, 0] + up[i, 1] * near_unit[c, 1]
+                                                         + up[i, 2] * near_unit[c, 2]) >= cos_e:
             out[i] = True
+
+
+def _ceiling(flat, ground, z, shape, height):
+    """Per column: the highest ground point in it and the 8 around it, plus ``height`` (inf for None)."""
+    ncol = shape[0] * shape[1]
+    if height is None:
+        return np.full(ncol, np.inf)
+    from scipy import ndimage
+
+    top = np.full(ncol, -np.inf)
+    _column_tops(flat, ground, z, shape[2], top)
+    around = ndimage.maximum_filter(top.reshape(shape[:2]), size=3, mode="constant", cval=-np.inf)
+    return around.reshape(-1) + height
 
 
 def _near_ground(gnorm, offsets):
@@ -53,7 +79,7 @@ def _near_ground(gnorm, offsets):
     return near_unit, has_ground
 
 
-def _extend_ground(cell_grid, flat, ground, up, rest, offsets, p):
+def _extend_ground(cell_grid, flat, ground, up, rest, offsets, p, z):
     """Points of building cells that become ground, and the ground points per cell.
 
     Parameters
@@ -71,7 +97,9 @@ def _extend_ground(cell_grid, flat, ground, up, rest, offsets, p):
     offsets : (K, 3) int64 array
         The neighbours of a cell (8 on the 2D grid, 26 on the 3D grid).
     p : AreaParams
-        ``extension_deg`` (E) and ``ground_extension`` (off: nothing is extended).
+        ``extension_deg`` (E), ``extension_height`` and ``ground_extension`` (off: nothing is extended).
+    z : (N,) float array
+        Each point's height.
 
     Returns
     -------
@@ -91,6 +119,7 @@ def _extend_ground(cell_grid, flat, ground, up, rest, offsets, p):
     near_unit, has_ground = _near_ground(gnorm.reshape(shape + (3,)), offsets)
     ext_cells = (cell_grid == C_BUILDING) & has_ground
     if ext_cells.any():
+        ceiling = _ceiling(flat, ground, z, shape, p.extension_height)
         _extend(rest, flat, ext_cells.reshape(-1), near_unit.reshape(-1, 3), up,
-                math.cos(math.radians(p.extension_deg)), extended)
+                math.cos(math.radians(p.extension_deg)), z, ceiling, shape[2], extended)
     return extended, gcount.reshape(shape)

@@ -185,7 +185,8 @@ def classify_area(xyz: np.ndarray, normals: np.ndarray, params: AreaParams | Non
     cls, checked, scattered = _classify_cells(p, xyz, normals, dirs, rough, rest, flat, int(np.prod(shape)))
     cell_grid = cls.reshape(shape)
     offsets = _neighbour_offsets(2 if p.grid == "2d" else 3)
-    extended, gcount = _extend_ground(cell_grid, flat, ground, up, rest, offsets, p)
+    extended, gcount = _extend_ground(cell_grid, flat, ground, up, rest, offsets, p,
+                                      np.ascontiguousarray(xyz[:, 2]))
     corrected, resolved = _correct(cell_grid, checked.reshape(shape), offsets, WEAK_MAJORITY)
     # cells too sparse to check, with no checked neighbour either (far from the scanner): the
     # same tests on cells twice and four times as large
