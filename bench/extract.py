@@ -16,8 +16,11 @@
    type II and total error), next to SMRF (pysmrf) and CSF
    (cloth-simulation-filter) on the same points (the `bench` extra), and SSS
    against SMRF over 9 grid starts.
+4. Sparse terrestrial scans (200k to 2M points, seeds 0 and 3): the paper's
+   0.3 m radii against ``--profile auto``'s, which reach as far as 99 % of
+   the points have 5 neighbours; dropped points count wrong.
 
-    python bench/extract.py [--points 10000000] [--skip speed open3d accuracy seeds real]
+    python bench/extract.py [--points 10000000] [--skip speed open3d accuracy seeds real sparse]
 """
 
 from __future__ import annotations
@@ -193,6 +196,31 @@ def other_scenes(points: int) -> None:
     table(rows, ["seed", "OA", "ground", "building", "vegetation", "other", "buildings matched"])
 
 
+def sparse_terrestrial(seeds=(0, 3), sizes=((200_000, 2), (300_000, 3), (1_000_000, 3), (2_000_000, 3))) -> None:
+    from extractors.extract import params_for
+
+    rows = []
+    for seed in seeds:
+        for points, scanners in sizes:
+            scan = synthetic_scan(points, seed=seed, scanners=scanners)
+            auto, choice = params_for(scan.cloud)
+            cells = [seed, f"{points:,} from {scanners}", f"{choice['measures']['filter_reach_m']:.2f}",
+                     f"{auto.preprocess.filter_radius:g}"]
+            for params in (ExtractParams(), auto):
+                ex = extract(scan.cloud, params)
+                pred = np.zeros(len(scan.cloud), np.uint8)
+                pred[ex.keep] = ex.codes
+                s = class_scores(scan.cloud.classification, pred)
+                b = [o.instance for o in scan.scene.objects if o.kind == "building"]
+                iou = best_iou(scan.cloud.instance[ex.keep], ex.segment_ids, b)
+                cells += [f"{s['overall_accuracy']:.3f}", f"{ex.keep.mean():.3f}",
+                          f"{sum(v >= 0.8 for v in iou.values())} of {len(b)}"]
+            rows.append(cells)
+    print("\n## 4. Sparse terrestrial scans: the paper's 0.3 m radii against --profile auto's")
+    table(rows, ["seed", "points", "5-neighbour reach of 99 % (m)", "auto radii (m)", "OA, 0.3 m", "kept, 0.3 m",
+                 "buildings matched, 0.3 m", "OA, auto", "kept, auto", "buildings matched, auto"])
+
+
 def real_scans() -> None:
     air = ExtractParams.profile("airborne")
     c = read_cloud(DATA / "sample_c.las")
@@ -339,7 +367,8 @@ def ground_baselines(xyz: np.ndarray, truth: np.ndarray):
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=10_000_000)
-    ap.add_argument("--skip", nargs="*", default=[], choices=["speed", "open3d", "accuracy", "seeds", "real"])
+    ap.add_argument("--skip", nargs="*", default=[],
+                    choices=["speed", "open3d", "accuracy", "seeds", "real", "sparse"])
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         if "speed" not in args.skip or "open3d" not in args.skip:
@@ -354,6 +383,8 @@ def main(argv=None) -> None:
         other_scenes(args.points // 2)
     if "real" not in args.skip:
         real_scans()
+    if "sparse" not in args.skip:
+        sparse_terrestrial()
 
 
 if __name__ == "__main__":

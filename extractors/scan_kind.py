@@ -12,7 +12,11 @@
 
 An airborne scan's area cells then follow its density: a roof's column of
 cells holds twice ``min_cell_points`` points, and never less than 3 m across.
-A terrestrial scan keeps the paper's values. The neighbourhoods are measured
+A terrestrial scan keeps the paper's 0.3 m radii unless its points are
+sparser: then the radius filter and the normals reach as far as 99 % of the
+points have their ``min_neighbours`` neighbours (``filter_reach_m``), so that
+the far parts of the scan are neither dropped nor left without normals, and
+the ground growth's voxels are half that reach. The neighbourhoods are measured
 on a sample of the points, in at most about a million of them, so the choice
 costs under a second whatever the size of the cloud.
 """
@@ -38,6 +42,8 @@ RADIUS_SPACINGS = 3.0        # the filter radius reaches this many times the spa
 NORMAL_POINTS = 170          # an airborne scan's normal disk holds about this many points
 MIN_NORMAL_RADIUS = 1.0      # m
 CELL_POINTS = 2              # an airborne roof column of cells holds this many times min_cell_points
+FILTER_NEIGHBOURS = 5        # the preprocess's min_neighbours: filter_reach_m is the distance to this many
+REACH_SHARE = 99.0           # % of the points that have FILTER_NEIGHBOURS within a terrestrial scan's radii
 
 
 @dataclass(frozen=True)
@@ -52,9 +58,10 @@ class ScanKind:
         Why, in words, first the deciding one.
     measures : dict
         ``spacing_m`` (median distance to the nearest point), ``spacing_spread`` (its 90th over its
-        10th percentile: a terrestrial scan thins out with range), ``points_per_m2`` (per occupied
-        square metre of the plan), ``vertical_share``, ``later_return_share`` (None without returns)
-        and ``scanner_origins``.
+        10th percentile: a terrestrial scan thins out with range), ``filter_reach_m`` (the distance
+        within which ``REACH_SHARE`` % of the points have ``FILTER_NEIGHBOURS`` others),
+        ``points_per_m2`` (per occupied square metre of the plan), ``vertical_share``,
+        ``later_return_share`` (None without returns) and ``scanner_origins``.
     overrides : dict
         The parameters derived from the measures, ``{"group.name": value}``, applied on top of the
         profile.
@@ -115,6 +122,7 @@ def measure_scan(cloud: PointCloud, *, sample: int = SAMPLE, seed: int = 0) -> d
     idx = rng.choice(len(thinned), min(sample, len(thinned)), replace=False)
     dist, nb = cKDTree(thinned).query(thinned[idx], NEIGHBOURS)
     nearest = dist[:, 1] / math.sqrt(step)
+    reach = np.percentile(dist[:, FILTER_NEIGHBOURS], REACH_SHARE) / math.sqrt(step)
     centred = thinned[nb] - thinned[nb].mean(axis=1, keepdims=True)
     _, vectors = np.linalg.eigh(np.einsum("nki,nkj->nij", centred, centred))
     nz = np.abs(vectors[:, 2, 0])     # the smallest eigenvalue's vector: the normal
@@ -124,6 +132,7 @@ def measure_scan(cloud: PointCloud, *, sample: int = SAMPLE, seed: int = 0) -> d
     return {
         "spacing_m": round(float(np.median(nearest)), 4),
         "spacing_spread": round(float(hi / max(lo, 1e-6)), 2),
+        "filter_reach_m": round(float(reach), 4),
         "points_per_m2": round(n / max(columns, 1), 2),
         "vertical_share": round(float((nz < VERTICAL_NZ).mean()), 3),
         "later_return_share": None if later is None else round(float(later.mean()), 3),
@@ -176,6 +185,30 @@ def airborne_overrides(measures: dict, min_cell_points: int = 30) -> dict:
     return out
 
 
+def terrestrial_overrides(measures: dict, radius: float = 0.3, voxel: float = 0.25, link: float = 0.6) -> dict:
+    """The radii a terrestrial scan this sparse needs: the paper's ``radius``, or the filter's reach.
+
+    With the paper's 0.3 m, the radius filter drops the points of a sparse scan's far parts, and their
+    normals find too few neighbours. The radii reach ``filter_reach_m``, rounded up to 5 cm, when that
+    is farther; the ground growth's voxels are then at least half of it, and its link at least all of
+    it, so that the voxels of a sparse ground still touch.
+
+    Examples
+    --------
+    >>> terrestrial_overrides({"filter_reach_m": 0.21})
+    {}
+    >>> terrestrial_overrides({"filter_reach_m": 0.93})  # doctest: +NORMALIZE_WHITESPACE
+    {'preprocess.filter_radius': 0.95, 'preprocess.normal_radius': 0.95, 'area.ground_voxel': 0.475,
+     'area.ground_link': 0.95}
+    """
+    reach = measures.get("filter_reach_m")
+    if reach is None or reach <= radius:
+        return {}
+    r = math.ceil(round(reach * 20, 6)) / 20
+    return {"preprocess.filter_radius": r, "preprocess.normal_radius": r,
+            "area.ground_voxel": max(voxel, r / 2), "area.ground_link": max(link, r)}
+
+
 def scan_kind(cloud: PointCloud, *, sample: int = SAMPLE, seed: int = 0) -> ScanKind:
     """Terrestrial or airborne, why, and the derived parameters (see the module's rules).
 
@@ -221,5 +254,8 @@ def scan_kind(cloud: PointCloud, *, sample: int = SAMPLE, seed: int = 0) -> Scan
                        f"ground seen from above; under {100 * TERRESTRIAL_VERTICAL:.0f} %)")
     reasons.append(f"points {m['spacing_m']:.3f} m apart (spread {m['spacing_spread']:.1f}), "
                    f"{m['points_per_m2']:.1f} per m2 of plan")
-    overrides = airborne_overrides(m) if profile == "airborne" else {}
+    overrides = airborne_overrides(m) if profile == "airborne" else terrestrial_overrides(m)
+    if profile == "terrestrial" and overrides:
+        reasons.append(f"{REACH_SHARE:.0f} % of the points have {FILTER_NEIGHBOURS} others within "
+                       f"{m['filter_reach_m']:.2f} m, farther than the paper's radii")
     return ScanKind(profile, reasons, m, overrides)

@@ -14,7 +14,7 @@ from extractors.io import read_cloud
 from extractors.model import SemanticModel
 from extractors.params import ExtractParams
 from extractors.pointcloud import PointCloud
-from extractors.scan_kind import AIRBORNE_MIN_CELL, airborne_overrides, measure_scan, scan_kind
+from extractors.scan_kind import AIRBORNE_MIN_CELL, airborne_overrides, measure_scan, scan_kind, terrestrial_overrides
 
 
 @needs_data
@@ -39,11 +39,53 @@ def test_the_sparsest_scan_gets_larger_cells_and_radii_than_the_densest():
 def test_a_synthetic_terrestrial_scan_is_terrestrial_with_or_without_its_scanner_positions(small_scan):
     cloud = small_scan.cloud
     kind = scan_kind(cloud)
-    assert kind.profile == "terrestrial" and "scanner position" in kind.reasons[0] and not kind.overrides
+    assert kind.profile == "terrestrial" and "scanner position" in kind.reasons[0]
     blind = scan_kind(replace(cloud, scanner_origins=None, scanner_index=None))
     assert blind.profile == "terrestrial" and "vertical" in blind.reasons[0]
     params, choice = params_for(cloud)
-    assert params == ExtractParams() and choice["profile"] == "terrestrial"
+    assert choice["profile"] == "terrestrial" and params.segment == ExtractParams().segment
+
+
+def test_a_sparse_terrestrial_scan_gets_radii_that_reach_its_far_points(small_scan, small_extraction):
+    from extractors.evaluation import class_scores
+    from extractors.extract import extract
+
+    kind = scan_kind(small_scan.cloud)    # 200k points over 150 m: the far parts are sparse
+    reach = kind.measures["filter_reach_m"]
+    assert reach > 0.3 and "farther than the paper's radii" in kind.reasons[-1]
+    assert kind.overrides == terrestrial_overrides(kind.measures)
+    assert reach <= kind.overrides["preprocess.filter_radius"] < reach + 0.05
+    truth = small_scan.cloud.classification
+
+    def scored(ex):   # dropped points count wrong
+        pred = np.zeros(len(truth), np.uint8)
+        pred[ex.keep] = ex.codes
+        return class_scores(truth, pred)["overall_accuracy"], ex.keep.mean()
+
+    paper_oa, paper_kept = scored(small_extraction)            # the paper's 0.3 m
+    auto_oa, auto_kept = scored(extract(small_scan.cloud, params_for(small_scan.cloud)[0]))
+    assert auto_kept > paper_kept + 0.05 and auto_oa > paper_oa + 0.05
+    # the radii alone, with the ground growth's voxels as they were, grow no ground from the seed here
+    radii = {k: v for k, v in kind.overrides.items() if k.startswith("preprocess.")}
+    alone_oa, _ = scored(extract(small_scan.cloud, ExtractParams().with_overrides(radii)))
+    assert alone_oa < auto_oa - 0.2
+
+
+def test_a_dense_terrestrial_scan_keeps_the_papers_radii():
+    assert terrestrial_overrides({"filter_reach_m": 0.27}) == {}
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(0.0, 3.0))
+def test_terrestrial_radii_are_the_papers_or_the_reach_rounded_up(reach):
+    out = terrestrial_overrides({"filter_reach_m": reach})
+    if reach <= 0.3:
+        assert out == {}
+    else:
+        r = out["preprocess.filter_radius"]
+        assert r == out["preprocess.normal_radius"] and reach <= r < reach + 0.05 + 1e-9
+        assert abs(r * 20 - round(r * 20)) < 1e-9
+        assert out["area.ground_voxel"] == max(0.25, r / 2) and out["area.ground_link"] == max(0.6, r)
 
 
 def test_later_returns_decide_airborne():
