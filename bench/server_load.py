@@ -13,6 +13,8 @@ the engine SSS embeds, with no Python in front of it.
 
 SSS alone and Oxigraph take turns (``--rounds``), and SSS's share is the median of the turns' shares;
 a query too slow for a turn to hold five rounds of the clients' requests gets one turn of ``--seconds``.
+Last, ``sss serve --store`` runs in front of that same Oxigraph server, so that every query runs in
+the oxigraph binary, and takes turns with it the same way.
 
     python bench/server_load.py [--buildings 20000] [--clients 16] [--seconds 20] [--rounds 4] [--rate 300]
 """
@@ -248,6 +250,24 @@ def main() -> None:
                 r = hammer(sss_base + "/sparql", query, args.clients, args.seconds, script)
                 rows.insert(2 + k, [label, name, f"{r['rate']:,.0f}", f"{r['p50']:.1f}", f"{r['p95']:.1f}",
                                     r["errors"], f"{r['rate'] / baselines[label]['rate']:.2f}"])
+            # SSS in front of the same Oxigraph server (--store): every query runs in the oxigraph binary
+            sss.terminate()
+            sss.wait(timeout=30)
+            remote_cmd = [str(BIN / "sss"), "--store", oxi_base, "serve", "--port", str(sss_port), "--log-level",
+                          "warning", "--query-timeout", "3600"]
+            sss = subprocess.Popen(remote_cmd, env=env, stdout=subprocess.DEVNULL)
+            wait(sss_base + "/health", sss)
+            for label, query in QUERIES.items():
+                wave_s = args.clients * over_http[label] / 1000 / (os.cpu_count() or 1)
+                rounds = args.rounds if args.seconds / args.rounds >= 5 * wave_s else 1
+                turns = [(hammer(oxi_base + "/query", query, args.clients, args.seconds / rounds, script),
+                          hammer(sss_base + "/sparql", query, args.clients, args.seconds / rounds, script))
+                         for _ in range(rounds)]
+                r = merged([t[1] for t in turns])
+                share = statistics.median(b["rate"] / a["rate"] for a, b in turns)
+                at = max(i for i, row in enumerate(rows) if row[0] == label) + 1
+                rows.insert(at, [label, "sss serve --store (that Oxigraph server)", f"{r['rate']:,.0f}",
+                                 f"{r['p50']:.1f}", f"{r['p95']:.1f}", r["errors"], f"{share:.2f}"])
         finally:
             for p in (sss, oxi):
                 p.terminate()

@@ -202,3 +202,22 @@ def test_a_store_without_oxigraphs_union_is_read_through_its_graphs(oxigraph_ser
     assert sorted(r[0].value for r in kb.query("SELECT ?s WHERE { ?s <urn:p> ?o }")) == ["urn:x", "urn:y"]
     assert [r[0].value for r in kb.query("SELECT ?g WHERE { GRAPH ?g { <urn:y> ?p ?o } }")] == ["urn:b"]
     kb.close()
+
+
+@pytest.mark.e2e
+def test_a_server_on_a_remote_store_keeps_more_queries_in_flight(oxigraph_server):
+    """Each query to a remote store waits on the network: as many threads as cores would hold the server to
+    that many requests at a time (bench/server_load.py measures the difference)."""
+    import os
+
+    from sss_kb.api import create_app
+    from sss_kb.api.app import REMOTE_QUERY_THREADS
+    from sss_kb.store import RemoteStore
+
+    remote = create_app(KnowledgeBase(store=RemoteStore(oxigraph_server)))
+    embedded = create_app()
+    assert remote.state.query_threads.threads == REMOTE_QUERY_THREADS > (os.cpu_count() or 2)
+    assert embedded.state.query_threads.threads == max(2, os.cpu_count() or 2)
+    assert create_app(query_threads=3).state.query_threads.threads == 3
+    for app in (remote, embedded):
+        app.state.query_threads.close()

@@ -20,11 +20,16 @@ from .quick_queries import QuickQueries
 from .routers import OPEN_ROUTERS, ROUTERS
 
 
+# a query to a remote store waits on the network, not on a core: as many threads as the clients a
+# command post keeps busy (bench/server_load.py runs 16)
+REMOTE_QUERY_THREADS = 16
+
+
 def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max_body_bytes: int = 64 * 1024 * 1024,
                max_query_chars: int = 1_000_000, max_upload_bytes: int = 4 * 1024**3,
                query_timeout_s: float = 10.0, max_result_rows: int = 1_000_000,
                token: str | None = None, read_token: str | None = None,
-               cors_origins: tuple[str, ...] = (), query_threads: int = 2,
+               cors_origins: tuple[str, ...] = (), query_threads: int | None = None,
                inline_query_ms: float = 2.0) -> FastAPI:
     """The FastAPI app over the knowledge base in ``data_dir``, with the current ontology loaded.
 
@@ -50,7 +55,9 @@ def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max
     cors_origins : tuple of str, optional
         Origins whose pages may call the API from a browser; none by default.
     query_threads : int, optional
-        Threads that run SPARQL queries (:mod:`sss_kb.api.query_threads`); about the number of cores.
+        Threads that run SPARQL queries (:mod:`sss_kb.api.query_threads`). By default the number of cores
+        for the embedded store, whose queries keep a core busy, and :data:`REMOTE_QUERY_THREADS` for a
+        remote one, whose queries wait on the network.
     inline_query_ms : float, optional
         A request seen to take at most this much CPU time on a query thread is answered on the event
         loop when it comes again on the same data (:mod:`sss_kb.api.quick_queries`); 0 turns that off.
@@ -80,6 +87,8 @@ def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max
                               max_upload_bytes=max_upload_bytes, query_timeout_s=query_timeout_s,
                               max_result_rows=max_result_rows)
     app.state.jobs = JobQueue(kb)
+    if query_threads is None:
+        query_threads = REMOTE_QUERY_THREADS if kb.remote else max(2, os.cpu_count() or 2)
     app.state.query_threads = QueryThreads(threads=query_threads)
     app.state.quick_queries = QuickQueries(inline_ms=inline_query_ms)
     app.state.tokens = Tokens(write=token or None, read=read_token or None)

@@ -38,8 +38,9 @@ def register(sub) -> None:
     s.add_argument("--query-timeout", type=float, default=10.0, metavar="S",
                    help="seconds a query may run while its answer is read; then it is stopped (503)")
     s.add_argument("--max-rows", type=int, default=1_000_000, help="most rows or triples a query may answer (413)")
-    s.add_argument("--query-threads", type=int, default=2, metavar="N",
-                   help="threads that run SPARQL queries; about the number of cores (default 2)")
+    s.add_argument("--query-threads", type=int, default=None, metavar="N",
+                   help="threads that run SPARQL queries (default: the number of cores, or 16 with --store, "
+                        "whose queries wait on the network)")
     s.add_argument("--inline-query-ms", type=float, default=2.0, metavar="MS",
                    help="a query seen to take at most this much CPU time on a thread runs on the event loop when it "
                         "comes again on the same data (default 2; 0 turns it off)")
