@@ -19,7 +19,6 @@ from .query_threads import QueryThreads
 from .quick_queries import QuickQueries
 from .routers import OPEN_ROUTERS, ROUTERS
 
-
 # a query to a remote store waits on the network, not on a core: as many threads as the clients a
 # command post keeps busy (bench/server_load.py runs 16)
 REMOTE_QUERY_THREADS = 16
