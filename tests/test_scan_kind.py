@@ -65,7 +65,7 @@ def test_a_sparse_terrestrial_scan_gets_radii_that_reach_its_far_points(small_sc
     paper_oa, paper_kept = scored(small_extraction)            # the paper's 0.3 m
     auto_oa, auto_kept = scored(extract(small_scan.cloud, params_for(small_scan.cloud)[0]))
     assert auto_kept > paper_kept + 0.05 and auto_oa > paper_oa + 0.05
-    # the radii alone, with the ground growth's voxels as they were, grow no ground from the seed here
+    # the radii alone, with the ground growth's voxels as they were, grow hardly any ground from the seed here
     radii = {k: v for k, v in kind.overrides.items() if k.startswith("preprocess.")}
     alone_oa, _ = scored(extract(small_scan.cloud, ExtractParams().with_overrides(radii)))
     assert alone_oa < auto_oa - 0.2
