@@ -149,6 +149,18 @@ async def ingest_stream(base: str, seconds: float) -> tuple[int, int, int]:
     return done, triples, errors
 
 
+def in_turns(oxigraph: str, sss: str, query: str, args, one_request_ms: float, script: Path) -> tuple[dict, dict]:
+    """Oxigraph and SSS take turns on ``query``: both servers' merged runs, SSS's with its median share
+    (``ratio``). A turn holds several rounds of the clients' requests, or there is one turn of --seconds."""
+    wave_s = args.clients * one_request_ms / 1000 / (os.cpu_count() or 1)
+    rounds = args.rounds if args.seconds / args.rounds >= 5 * wave_s else 1
+    turns = [(hammer(oxigraph, query, args.clients, args.seconds / rounds, script),
+              hammer(sss, query, args.clients, args.seconds / rounds, script)) for _ in range(rounds)]
+    base_line, ours = merged([t[0] for t in turns]), merged([t[1] for t in turns])
+    ours["ratio"] = statistics.median(b["rate"] / a["rate"] for a, b in turns)
+    return base_line, ours
+
+
 def merged(runs: list[dict]) -> dict:
     """Turns of one server as one measurement: the rate over all of them, the median p50 and p95, the errors."""
     return {"rate": statistics.mean(r["rate"] for r in runs), "p50": statistics.median(r["p50"] for r in runs),
@@ -206,14 +218,8 @@ def main() -> None:
             script = Path(tmp) / "report.lua"
             script.write_text(_REPORT)
             for label, query in QUERIES.items():
-                # a turn holds several rounds of the clients' requests, or there is one turn of --seconds
-                wave_s = args.clients * over_http[label] / 1000 / (os.cpu_count() or 1)
-                rounds = args.rounds if args.seconds / args.rounds >= 5 * wave_s else 1
-                turns = [(hammer(oxi_base + "/query", query, args.clients, args.seconds / rounds, script),
-                          hammer(sss_base + "/sparql", query, args.clients, args.seconds / rounds, script))
-                         for _ in range(rounds)]
-                base_line, alone = merged([t[0] for t in turns]), merged([t[1] for t in turns])
-                alone["ratio"] = statistics.median(b["rate"] / a["rate"] for a, b in turns)
+                base_line, alone = in_turns(oxi_base + "/query", sss_base + "/sparql", query, args,
+                                            over_http[label], script)
                 before = quads(sss_base)
                 with ThreadPoolExecutor(1) as pool:   # the ingests beside the queries
                     ingesting = pool.submit(asyncio.run, ingest_stream(sss_base, args.seconds))
@@ -258,16 +264,10 @@ def main() -> None:
             sss = subprocess.Popen(remote_cmd, env=env, stdout=subprocess.DEVNULL)
             wait(sss_base + "/health", sss)
             for label, query in QUERIES.items():
-                wave_s = args.clients * over_http[label] / 1000 / (os.cpu_count() or 1)
-                rounds = args.rounds if args.seconds / args.rounds >= 5 * wave_s else 1
-                turns = [(hammer(oxi_base + "/query", query, args.clients, args.seconds / rounds, script),
-                          hammer(sss_base + "/sparql", query, args.clients, args.seconds / rounds, script))
-                         for _ in range(rounds)]
-                r = merged([t[1] for t in turns])
-                share = statistics.median(b["rate"] / a["rate"] for a, b in turns)
+                _, r = in_turns(oxi_base + "/query", sss_base + "/sparql", query, args, over_http[label], script)
                 at = max(i for i, row in enumerate(rows) if row[0] == label) + 1
                 rows.insert(at, [label, "sss serve --store (that Oxigraph server)", f"{r['rate']:,.0f}",
-                                 f"{r['p50']:.1f}", f"{r['p95']:.1f}", r["errors"], f"{share:.2f}"])
+                                 f"{r['p50']:.1f}", f"{r['p95']:.1f}", r["errors"], f"{r['ratio']:.2f}"])
         finally:
             for p in (sss, oxi):
                 p.terminate()

@@ -28,6 +28,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .params import AreaParams, PreprocessParams
 from .pointcloud import PointCloud
 
 SAMPLE = 4000                # points whose neighbourhoods are measured
@@ -42,7 +43,7 @@ RADIUS_SPACINGS = 3.0        # the filter radius reaches this many times the spa
 NORMAL_POINTS = 170          # an airborne scan's normal disk holds about this many points
 MIN_NORMAL_RADIUS = 1.0      # m
 CELL_POINTS = 2              # an airborne roof column of cells holds this many times min_cell_points
-FILTER_NEIGHBOURS = 5        # the preprocess's min_neighbours: filter_reach_m is the distance to this many
+FILTER_NEIGHBOURS = PreprocessParams().min_neighbours   # filter_reach_m is the distance to this many
 REACH_SHARE = 99.0           # % of the points that have FILTER_NEIGHBOURS within a terrestrial scan's radii
 
 
@@ -185,8 +186,8 @@ def airborne_overrides(measures: dict, min_cell_points: int = 30) -> dict:
     return out
 
 
-def terrestrial_overrides(measures: dict, radius: float = 0.3, voxel: float = 0.25, link: float = 0.6) -> dict:
-    """The radii a terrestrial scan this sparse needs: the paper's ``radius``, or the filter's reach.
+def terrestrial_overrides(measures: dict) -> dict:
+    """The radii a terrestrial scan this sparse needs: the paper's (``PreprocessParams``), or the filter's reach.
 
     With the paper's 0.3 m, the radius filter drops the points of a sparse scan's far parts, and their
     normals find too few neighbours. The radii reach ``filter_reach_m``, rounded up to 5 cm, when that
@@ -202,11 +203,12 @@ def terrestrial_overrides(measures: dict, radius: float = 0.3, voxel: float = 0.
      'area.ground_link': 0.95}
     """
     reach = measures.get("filter_reach_m")
-    if reach is None or reach <= radius:
+    paper, area = PreprocessParams(), AreaParams()
+    if reach is None or reach <= max(paper.filter_radius, paper.normal_radius):
         return {}
     r = math.ceil(round(reach * 20, 6)) / 20
     return {"preprocess.filter_radius": r, "preprocess.normal_radius": r,
-            "area.ground_voxel": max(voxel, r / 2), "area.ground_link": max(link, r)}
+            "area.ground_voxel": max(area.ground_voxel, r / 2), "area.ground_link": max(area.ground_link, r)}
 
 
 def scan_kind(cloud: PointCloud, *, sample: int = SAMPLE, seed: int = 0) -> ScanKind:
