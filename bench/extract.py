@@ -179,6 +179,17 @@ def accuracy(points: int) -> None:
     print(f"\nbuildings matched to one segment with IoU >= 0.8: {sum(v >= 0.8 for v in iou.values())} of {len(iou)} "
           f"(target 90 %); per building (points, IoU): " +
           ", ".join(f"{seen[b]}:{iou[b]:.2f}" for b in sorted(iou, key=lambda b: -seen[b])))
+    # the paper's ground extension, with no height limit, beside the default
+    rows = []
+    for name, e in (("default (0.3 m)", ex),
+                    ("the paper's (none)", extract(scan.cloud, ExtractParams().with_overrides(
+                        {"area.extension_height": None})))):
+        v = class_scores(scan.cloud.classification[e.keep], e.codes)
+        m = best_iou(scan.cloud.instance[e.keep], e.segment_ids, buildings)
+        rows.append([name, f"{e.area.stats['extended_ground_points']:,}", f"{v['overall_accuracy']:.4f}",
+                     f"{v['other']['recall']:.3f}", f"{sum(x >= 0.8 for x in m.values())} of {len(m)}"])
+    print("\nthe ground extension's height limit:")
+    table(rows, ["extension height", "points it makes ground", "OA", "other recall", "buildings matched"])
 
 
 def other_scenes(points: int) -> None:
@@ -216,6 +227,10 @@ def sparse_terrestrial(seeds=(0, 3), sizes=((200_000, 2), (300_000, 3), (1_000_0
                 cells += [f"{s['overall_accuracy']:.3f}", f"{ex.keep.mean():.3f}",
                           f"{sum(v >= 0.8 for v in iou.values())} of {len(b)}"]
             rows.append(cells)
+    for points in (5_000_000, 10_000_000):   # the scans of the accuracy tables: measured only
+        _, choice = params_for(synthetic_scan(points, seed=0, scanners=3).cloud)
+        rows.append([0, f"{points:,} from 3", f"{choice['measures']['filter_reach_m']:.2f}",
+                     "the paper's" if not choice["overrides"] else str(choice["overrides"])] + [""] * 6)
     print("\n## 4. Sparse terrestrial scans: the paper's 0.3 m radii against --profile auto's")
     table(rows, ["seed", "points", "5-neighbour reach of 99 % (m)", "auto radii (m)", "OA, 0.3 m", "kept, 0.3 m",
                  "buildings matched, 0.3 m", "OA, auto", "kept, auto", "buildings matched, auto"])
