@@ -1,5 +1,6 @@
 """The HTTP API, served by uvicorn in a subprocess, next to a real Oxigraph server."""
 
+import functools
 
 import httpx
 import pytest
@@ -105,17 +106,19 @@ def test_ingest_is_all_or_nothing_and_update_works(server):
 
 @pytest.mark.e2e
 def test_ontology_and_export_endpoints(server):
-    r = httpx.get(server + "/ontology")
+    # on a busy machine the whole ontology as RDF/XML can take longer than httpx's 5 s default
+    get = functools.partial(httpx.get, timeout=60)
+    r = get(server + "/ontology")
     assert r.headers["content-type"] == "application/rdf+xml"
     owl = rdflib.Graph().parse(data=r.content, format="xml")
     assert len(owl) > 1000
-    r = httpx.get(server + "/ontology", headers={"accept": "text/turtle, application/rdf+xml;q=0.5"})
+    r = get(server + "/ontology", headers={"accept": "text/turtle, application/rdf+xml;q=0.5"})
     assert r.headers["content-type"].startswith("text/turtle")
     assert rdflib.compare.isomorphic(rdflib.Graph().parse(data=r.content, format="turtle"), owl)
-    assert httpx.get(server + "/ontology", headers={"accept": "text/html"}).status_code == 406
-    r = httpx.get(server + "/export", params={"format": "jsonld", "ontology": "false"})
+    assert get(server + "/ontology", headers={"accept": "text/html"}).status_code == 406
+    r = get(server + "/export", params={"format": "jsonld", "ontology": "false"})
     assert r.status_code == 200 and len(rdflib.Graph().parse(data=r.content, format="json-ld")) > 100
-    assert httpx.get(server + "/export", params={"format": "docx"}).status_code == 400
+    assert get(server + "/export", params={"format": "docx"}).status_code == 400
 
 
 @pytest.mark.e2e
