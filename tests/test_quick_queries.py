@@ -39,7 +39,8 @@ def app():
 
     kb = KnowledgeBase()
     load_demo_scene(kb)
-    app = create_app(kb, token=TOKEN, max_result_rows=20)
+    # no kept answers (tests/test_answers.py): a repeated request would be answered from them
+    app = create_app(kb, token=TOKEN, max_result_rows=20, answer_cache_bytes=0)
     app.state.query_threads = Counting(app.state.query_threads)
     return app
 
@@ -112,7 +113,7 @@ def test_refused_and_failed_queries_are_not_remembered(app):
 
 
 def test_off_with_zero_and_for_a_remote_store(oxigraph_server):
-    off = create_app(KnowledgeBase(), inline_query_ms=0)
+    off = create_app(KnowledgeBase(), inline_query_ms=0, answer_cache_bytes=0)
     off.state.query_threads = Counting(off.state.query_threads)
     for _ in range(3):
         TestClient(off).get("/sparql", params={"query": "ASK {}"})

@@ -11,6 +11,7 @@ from fastapi_offline import FastAPIOffline
 from .. import __version__
 from ..jobs import JobQueue
 from ..store import KnowledgeBase
+from .answers import KeptAnswers
 from .auth import Tokens, require_read
 from .deps import Limits
 from .errors import install_error_handlers, problems
@@ -29,7 +30,7 @@ def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max
                query_timeout_s: float = 10.0, max_result_rows: int = 1_000_000,
                token: str | None = None, read_token: str | None = None,
                cors_origins: tuple[str, ...] = (), query_threads: int | None = None,
-               inline_query_ms: float = 2.0) -> FastAPI:
+               inline_query_ms: float = 2.0, answer_cache_bytes: int = 64 * 1024 * 1024) -> FastAPI:
     """The FastAPI app over the knowledge base in ``data_dir``, with the current ontology loaded.
 
     Parameters
@@ -60,6 +61,10 @@ def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max
     inline_query_ms : float, optional
         A request seen to take at most this much CPU time on a query thread is answered on the event
         loop when it comes again on the same data (:mod:`sss_kb.api.quick_queries`); 0 turns that off.
+    answer_cache_bytes : int, optional
+        Most bytes of answers kept for the same request on the same data (:mod:`sss_kb.api.answers`);
+        0 keeps none, and every request runs its query, even beside the same one running. Never used
+        for a remote store.
 
     Returns
     -------
@@ -90,6 +95,8 @@ def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max
         query_threads = REMOTE_QUERY_THREADS if kb.remote else max(2, os.cpu_count() or 2)
     app.state.query_threads = QueryThreads(threads=query_threads)
     app.state.quick_queries = QuickQueries(inline_ms=inline_query_ms)
+    # off, none kept and none shared: every request is computed (bench/server_load.py measures both)
+    app.state.kept_answers = KeptAnswers(max_bytes=answer_cache_bytes) if answer_cache_bytes else None
     app.state.tokens = Tokens(write=token or None, read=read_token or None)
     install_error_handlers(app)
     # any route may find a remote store gone (sss serve --store)

@@ -52,7 +52,7 @@ class QueryFastPath:
         try:
             return await run_query(state.kb, text, request.headers.get("accept", ""), dataset,
                                    _endpoint(request, "/sparql"), state.limits, state.query_threads,
-                                   state.quick_queries)
+                                   state.quick_queries, state.kept_answers)
         except KnowledgeBaseError as exc:
             return kb_problem(exc)
 

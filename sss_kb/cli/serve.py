@@ -18,7 +18,8 @@ def cmd_serve(args) -> int:
                      token=args.token or os.environ.get("SSS_TOKEN"),
                      read_token=args.read_token or os.environ.get("SSS_READ_TOKEN"),
                      cors_origins=tuple(args.cors_origin or ()), query_threads=args.query_threads,
-                     inline_query_ms=args.inline_query_ms)
+                     inline_query_ms=args.inline_query_ms,
+                     answer_cache_bytes=int(args.answer_cache_mb * 1024 * 1024))
     if app.state.tokens.write is None:
         print("sss serve: no write token (--token or SSS_TOKEN): the knowledge base is read-only over HTTP",
               file=sys.stderr)
@@ -44,6 +45,9 @@ def register(sub) -> None:
     s.add_argument("--inline-query-ms", type=float, default=2.0, metavar="MS",
                    help="a query seen to take at most this much CPU time on a thread runs on the event loop when it "
                         "comes again on the same data (default 2; 0 turns it off)")
+    s.add_argument("--answer-cache-mb", type=float, default=64, metavar="MB",
+                   help="most MiB of answers kept for the same query on the same data, until the next write "
+                        "(default 64; 0 keeps none; never with --store)")
     s.add_argument("--log-level", default="info")
     s.add_argument("--token", help="bearer token that writes need (default $SSS_TOKEN; without one the server is "
                                    "read-only); prefer the variable, which other users cannot see in ps")

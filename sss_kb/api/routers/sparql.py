@@ -16,6 +16,7 @@ description.
 
 from __future__ import annotations
 
+import asyncio
 import functools
 import threading
 import time
@@ -42,6 +43,7 @@ from ...formats import (
 from ...results import is_graph, serialize_result, solutions_json
 from ...store import KnowledgeBase
 from ...store.sparql_text import fetching_keyword, solution_limit
+from ..answers import KeptAnswers, repeatable
 from ..auth import require_write
 from ..bodies import checked_request, content_type, read_body, request_body_doc
 from ..deps import Limits, get_kb, get_limits, get_query_threads
@@ -115,15 +117,45 @@ def _read_within(items, limits: Limits, what: str, stop: threading.Event | None)
 
 async def run_query(kb: KnowledgeBase, query: str, accept: str, dataset: Mapping[str, Sequence[str]],
                     base_iri: str, limits: Limits, threads: QueryThreads,
-                    quick: QuickQueries | None = None) -> Response:
+                    quick: QuickQueries | None = None, kept: KeptAnswers | None = None) -> Response:
     """:func:`answer` on one of the server's query threads, answered 503 at the server's time limit even
     while Oxigraph is still looking for a first row; the thread's reading then stops at the next row it
-    finds, and a new thread takes its place meanwhile. A request ``quick`` has seen finish in a moment on
-    the same data is answered on the event loop instead (:mod:`sss_kb.api.quick_queries`)."""
+    finds, and a new thread takes its place meanwhile. The same request on the same data is answered
+    from ``kept`` (:mod:`sss_kb.api.answers`), or waits for the same request already running; a request
+    ``quick`` has seen finish in a moment on the same data is answered on the event loop
+    (:mod:`sss_kb.api.quick_queries`)."""
     if kb.remote or len(query) > REMEMBERED_CHARS:
-        quick = None
+        quick = kept = None
     key = (query, accept, tuple(tuple(dataset.get(k, ())) for k in _DATASET), base_iri)
     generation = kb.generation   # before the query reads the store
+    if kept is not None:
+        hit = kept.get(key, generation)
+        if hit is None and (running := kept.running(key, generation)) is not None:
+            try:
+                hit = await asyncio.wait_for(asyncio.shield(running), limits.query_timeout_s)
+            except TimeoutError:
+                return problem(503, _timeout_message(limits))
+        if hit is not None:
+            return Response(hit[0], media_type=hit[1])
+        if not repeatable(query):
+            kept = None
+    if kept is None:
+        return await _run_query(kb, query, accept, dataset, base_iri, limits, threads, quick, key, generation)
+    landed = None
+    running = kept.start(key, generation)
+    try:
+        response = await _run_query(kb, query, accept, dataset, base_iri, limits, threads, quick, key, generation)
+        if response.status_code == 200:
+            landed = (bytes(response.body), response.media_type)
+            kept.put(key, generation, *landed)
+        return response
+    finally:
+        kept.finish(key, generation, running, landed)   # the requests waiting on it run it themselves on None
+
+
+async def _run_query(kb: KnowledgeBase, query: str, accept: str, dataset: Mapping[str, Sequence[str]],
+                     base_iri: str, limits: Limits, threads: QueryThreads, quick: QuickQueries | None,
+                     key: tuple, generation: int) -> Response:
     if quick is not None and quick.allows(key, generation, limits.max_result_rows):
         started = time.thread_time()
         response, _ = answer(kb, query, accept, dataset, base_iri, limits, whole=True)
@@ -260,7 +292,8 @@ async def query_get(request: Request, kb: KnowledgeBase = Depends(get_kb), limit
         return _service_description(request)
     text = _one(params, "query", limits)
     return await run_query(kb, text, request.headers.get("accept", ""), _lists(params, _DATASET),
-                           _endpoint(request, "/sparql"), limits, threads, request.app.state.quick_queries)
+                           _endpoint(request, "/sparql"), limits, threads, request.app.state.quick_queries,
+                           request.app.state.kept_answers)
 
 
 @router.post("/sparql", response_class=Response, responses={**_ANSWERS, **problems(400, 406, 413, 415, 503)},
@@ -272,7 +305,8 @@ async def query_post(request: Request, kb: KnowledgeBase = Depends(get_kb), limi
     params = await _posted(request, "query", SPARQL_QUERY_TYPE, limits)
     text = _one(params, "query", limits)
     return await run_query(kb, text, request.headers.get("accept", ""), _lists(params, _DATASET),
-                           _endpoint(request, "/sparql"), limits, threads, request.app.state.quick_queries)
+                           _endpoint(request, "/sparql"), limits, threads, request.app.state.quick_queries,
+                           request.app.state.kept_answers)
 
 
 @router.post("/update", status_code=204, response_class=Response, dependencies=[Depends(require_write)],
