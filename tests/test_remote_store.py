@@ -221,3 +221,40 @@ def test_a_server_on_a_remote_store_keeps_more_queries_in_flight(oxigraph_server
     assert create_app(query_threads=3).state.query_threads.threads == 3
     for app in (remote, embedded):
         app.state.query_threads.close()
+
+
+def test_a_remote_rescan_commits_in_one_request_and_a_query_is_one_request(store, monkeypatch):
+    """A remote store takes an ingest as one SPARQL Update request, one transaction in the store: no staging
+    graph is written there, so that a query is one request, and no other process's query meets one."""
+    from sss_kb.ingest import ingest_model
+    from sss_kb.store import RemoteStore
+
+    rooms = [SemanticObject(id=i, area_class="building", bbox_min=[10.0 * i, 0, 0], bbox_max=[10.0 * i + 8, 8, 6],
+                            points=500, centroid=[10.0 * i + 4, 4, 3]) for i in range(5)]
+    first = SemanticModel(source="five houses", objects=rooms)
+    lowered = SemanticModel(source="five houses, rescanned", objects=[
+        SemanticObject(id=o.id, area_class=o.area_class, bbox_min=o.bbox_min, bbox_max=[*o.bbox_max[:2], 4.0],
+                       points=o.points, centroid=o.centroid) for o in rooms])
+    kb = KnowledgeBase(store=store)
+    kb.ensure_ontology()
+    ingest_model(kb, first, time="2026-05-04T09:30:00Z")
+    sent = []
+    real_send = RemoteStore._send
+
+    def counted(self, method, url, **kwargs):
+        sent.append((url.rsplit("/", 1)[-1], kwargs.get("content", b"")))
+        return real_send(self, method, url, **kwargs)
+
+    monkeypatch.setattr(RemoteStore, "_send", counted)
+    again = ingest_model(kb, lowered, time="2026-05-04T11:30:00Z")
+    assert again.site["matched"] == 5
+    writes = [body for endpoint, body in sent if endpoint in ("update", "store")]
+    assert writes and all(b"/graph/staging/" not in body for body in writes), "a staging graph in the store"
+    assert not [g for g in graphs_in(store) if "/graph/staging/" in g]
+    heights = oxigraph_select(store, "SELECT DISTINCT ?z { GRAPH <https://w3id.org/sss/graph/site> "
+                                     "{ ?b <https://w3id.org/sss/ontology#maxZ> ?z } }")
+    assert [float(r["z"]) for r in heights] == [4.0], "the site graph is not the rescan's"
+    sent.clear()
+    assert len(list(kb.query("SELECT DISTINCT ?b WHERE { ?b a <https://w3id.org/sss/ontology#Building> }"))) >= 5
+    assert [endpoint for endpoint, _ in sent] == ["query"]
+    kb.close()

@@ -192,7 +192,7 @@ def test_a_knowledge_base_on_disk_gets_the_same_facts_written_as_a_difference(tm
     assert inferred_lines(disk) == inferred_lines(memory)
 
 
-def test_a_recursive_rule_runs_to_its_fixpoint(tmp_path, kb):
+def test_a_recursive_rule_runs_to_its_fixpoint(tmp_path, kb, monkeypatch):
     rule = tmp_path / "severity.ttl"
     rule.write_text("""@prefix sh: <http://www.w3.org/ns/shacl#> . @prefix sss: <https://w3id.org/sss/ontology#> .
 @prefix rules: <https://w3id.org/sss/rules#> .
@@ -209,7 +209,13 @@ WHERE { $this sss:moreSevereThan ?y . ?y sss:moreSevereThan ?z .
 
     prefixes = [p for p in rule_files() if p.name == "prefixes.ttl"]
     rules = load_rules(prefixes + [rule])
+    from sss_kb.rules import inference
+
+    ran_in, run = [], inference._run
+    monkeypatch.setattr(inference, "_run", lambda store, rules: ran_in.append(store) or run(store, rules))
     report = run_rules(kb, rules)
+    # its rounds of updates go to a copy: a reader of the store never sees a round's staging graphs
+    assert ran_in and all(store is not kb.store for store in ran_in)
     # none < light < medium < heavy < collapsed: 4 stated steps, 6 more pairs in two rounds; a third adds none
     assert report.facts == 6 and report.rounds == 3
     from sss_kb.ontology import merged_graph

@@ -109,10 +109,11 @@ def run_rules(kb, rules: list[Rule] | None = None) -> InferenceReport:
     """
     rules = load_rules() if rules is None else rules
     with _RUN, kb.writing():
-        if kb.path is None:
-            return _run(kb.store, rules)
-        # Oxigraph on disk writes a large transaction slowly (bench/rules.py): infer in a copy in memory,
-        # then write only what changed, in one transaction
+        if kb.path is None and not any(_recursive(shape) for shape in _shapes(rules)):
+            return _run(kb.store, rules)   # one SPARQL Update request: one transaction
+        # Oxigraph on disk writes a large transaction slowly (bench/rules.py), and rules that read what
+        # they infer take rounds of updates, whose staging graphs a reader of the store would see: infer
+        # in a copy in memory, then write only what changed, in one transaction
         started = time.perf_counter()
         scratch = ox.Store()
         for graph in kb.store.named_graphs():
@@ -152,6 +153,11 @@ def _write_changes(store: ox.Store, source: ox.Store, graphs: tuple[str, ...]) -
         store.update(" ;\n".join(ops))
 
 
+def _shapes(rules: list[Rule]) -> list[list[Rule]]:
+    """The rules by shape, in their order."""
+    return [[r for r in rules if r.shape == s] for s in dict.fromkeys(r.shape for r in rules)]
+
+
 def _recursive(rules: list[Rule]) -> bool:
     """Whether rules of one shape may read what they infer, so that one round need not reach the fixpoint."""
     read = set().union(*(r.reads for r in rules))
@@ -177,7 +183,7 @@ def _run(store: ox.Store, rules: list[Rule]) -> InferenceReport:
     for name in store.named_graphs():   # left by a run that was killed
         if name.value.startswith(STAGING_BASE):
             store.remove_graph(name)
-    shapes = [[r for r in rules if r.shape == s] for s in dict.fromkeys(r.shape for r in rules)]
+    shapes = _shapes(rules)
     asserted = [g.value for g in store.named_graphs() if g.value != INFERRED_GRAPH
                 and not g.value.startswith((INFERRED_GRAPH + "/", STAGING_GRAPH_BASE))]
     report = InferenceReport()

@@ -326,7 +326,22 @@ class KnowledgeBase:
         graph it replaces: that load is the commit. One update then moves each staged graph over the
         one it replaces, and so does the next open of the store when the process died in between.
         Queries leave the staging graphs out, except one that names its own dataset (FROM).
+
+        A remote store takes the commit as one SPARQL Update request instead, which the store runs as
+        one transaction (SPARQL 1.1 Update, section 2: each request is treated atomically): no staging
+        graph is ever written there, so that a query need not first ask the store for one, and so
+        that another process's query never meets one.
         """
+        if self.remote:
+            ops = [f"DROP SILENT GRAPH <{name}>" if name else "CLEAR SILENT DEFAULT" for name in drop]
+            quads = [f"GRAPH <{name}> {{\n" + " .\n".join(lines) + " .\n}" if name else " .\n".join(lines) + " ."
+                     for name, lines in by_graph.items() if lines]
+            if quads:
+                ops.append("INSERT DATA {\n" + "\n".join(quads) + "\n}")
+            if ops:
+                with self.writing():
+                    self.store.update(" ;\n".join(ops))
+            return
         staged = {name: f"{STAGING_GRAPH_BASE}{uuid.uuid4().hex}" for name in drop}
         blocks = [(staged.get(name, name), lines) for name, lines in by_graph.items() if lines]
         blocks += [(_STAGED.value, [f"<{stage}> {_REPLACES} <{name or _DEFAULT_TARGET}>"
@@ -498,12 +513,12 @@ class KnowledgeBase:
                                         named_graphs=_nodes(named_graphs, "named-graph-uri"), base_iri=base_iri)
             if not union or names_dataset(sparql):
                 return self.store.query(sparql, base_iri=base_iri)
-            if self.store.contains_named_graph(_STAGED):
-                # an ingest between its commit and its move: the union without the staging graphs
+            # an ingest between its commit and its move: the union without the staging graphs (a remote
+            # store never holds one past its opening: see _commit)
+            if not self.remote and self.store.contains_named_graph(_STAGED):
                 graphs = [ox.NamedNode(g) for g in self.graphs()]
-                # the protocol cannot name a remote store's default graph: it is left out for that moment
-                default = graphs if self.remote else [*graphs, ox.DefaultGraph()]
-                return self.store.query(sparql, default_graph=default, named_graphs=graphs, base_iri=base_iri)
+                return self.store.query(sparql, default_graph=[*graphs, ox.DefaultGraph()], named_graphs=graphs,
+                                        base_iri=base_iri)
             return self.store.query(sparql, use_default_graph_as_union=True, base_iri=base_iri)
         except KnowledgeBaseError:
             raise   # a remote store that does not answer, a graph name that is not an IRI
