@@ -20,7 +20,8 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PY) -m extractors.warmup
 	touch $(STAMP)
 
-# open3d needs libusb-1.0 at import time; the browser tests drive Debian's chromium.
+# open3d needs libusb-1.0 at import time; the browser tests drive Debian's chromium; sss serve
+# preloads jemalloc when it is there (sss_kb/allocator.py).
 .PHONY: system-deps
 system-deps:
 	@if ! command -v chromium >/dev/null 2>&1; then \
@@ -30,6 +31,16 @@ system-deps:
 	     (apt-get update -qq && apt-get install -y -qq chromium >/dev/null)) ; \
 	  else \
 	    echo "the browser tests need chromium; run: sudo apt-get install -y chromium (they are skipped without it)"; \
+	  fi; \
+	fi
+	@if ! ldconfig -p 2>/dev/null | grep -q 'libjemalloc.so.2'; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "installing libjemalloc2 (sss serve's queries allocate faster with it)"; \
+	    (apt-get install -y -qq libjemalloc2 >/dev/null 2>&1 || \
+	     (apt-get update -qq && apt-get install -y -qq libjemalloc2 >/dev/null) || \
+	     echo "libjemalloc2 could not be installed: sss serve runs on the C library's malloc") ; \
+	  else \
+	    echo "sss serve runs its queries faster with jemalloc; run: sudo apt-get install -y libjemalloc2"; \
 	  fi; \
 	fi
 	@if ! ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then \

@@ -2,7 +2,7 @@
 # Build from the repository root:
 #   docker build -f docker/Dockerfile -t sss .
 FROM python:3.11-slim-bookworm
-RUN apt-get update && apt-get install -y --no-install-recommends libusb-1.0-0 libgomp1 \
+RUN apt-get update && apt-get install -y --no-install-recommends libusb-1.0-0 libgomp1 libjemalloc2 \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /opt/sss
 COPY pyproject.toml constraints.txt README.md LICENSE ./

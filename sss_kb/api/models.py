@@ -6,14 +6,16 @@ from pydantic import BaseModel, Field
 
 
 class Health(BaseModel):
-    """The server is up: its version, where the knowledge base is kept, the stored ontology's version IRI
-    and, when asked, the store's size in quads."""
+    """The server is up: its version, where the knowledge base is kept, the stored ontology's version IRI,
+    its memory allocator and, when asked, the store's size in quads."""
 
     status: str
     version: str
     store: str = Field(description="'memory', the knowledge base's directory, or the URL of its remote store")
     ontology: str | None
     quads: int | None = Field(None, description="the number of quads, with ?quads=true")
+    allocator: str = Field(description="'jemalloc' or 'system': the memory allocator the server's queries run on "
+                                       "(sss_kb/allocator.py)")
 
 
 class Ingest(BaseModel):

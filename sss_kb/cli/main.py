@@ -35,6 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    args.command_line = argv is None   # this process is the command: it may start itself again (sss serve)
 
     from extractors.pointcloud import PointCloudError
 

@@ -7,6 +7,10 @@ import sys
 
 
 def cmd_serve(args) -> int:
+    from ..allocator import restart_with_jemalloc
+
+    if getattr(args, "command_line", False):
+        restart_with_jemalloc()   # before the store is opened; returns when there is nothing to do
     import uvicorn
 
     from ..api import create_app

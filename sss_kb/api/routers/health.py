@@ -5,6 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, Depends, Query
 
 from ... import __version__
+from ...allocator import allocator
 from ...store import KnowledgeBase
 from ..deps import get_kb
 from ..errors import problems
@@ -22,4 +23,4 @@ def health(kb: KnowledgeBase = Depends(get_kb),
     the store, so a remote store that does not answer gives 502); the number of quads when asked."""
     store = kb.store.url if kb.remote else str(kb.path) if kb.path else "memory"
     return Health(status="ok", version=__version__, store=store, ontology=kb.ontology_version(),
-                  quads=len(kb) if quads else None)
+                  quads=len(kb) if quads else None, allocator=allocator())
