@@ -6,15 +6,22 @@ which ``make bench`` installs) keeps C connections busy with it for D seconds; t
 requests per second, p50 and p95 latency and the non-2xx answers, and SSS's throughput as a share of
 Oxigraph's on the same query in the same run. wrk is a C program: a Python client on the same two
 cores would cap both servers at its own speed.
-SSS is measured alone, then while a stream of small ingests (``POST /graphs``, one document each) runs
-beside the queries; afterwards the knowledge base must hold every ingested triple (and each ingest's provenance
-record), and no request may have failed. The baseline is ``oxigraph serve --union-default-graph``:
-the engine SSS embeds, with no Python in front of it.
+Every comparison runs on the same data in both servers; last, SSS runs while a stream of small
+ingests (``POST /graphs``, one document each) goes on beside the queries, and afterwards the knowledge
+base must hold every ingested triple (and each ingest's provenance record), and no request may have
+failed. The baseline is ``oxigraph serve --union-default-graph``: the engine SSS embeds, with no
+Python in front of it.
 
 SSS alone and Oxigraph take turns (``--rounds``), and SSS's share is the median of the turns' shares;
 a query too slow for a turn to hold five rounds of the clients' requests gets one turn of ``--seconds``.
-Last, ``sss serve --store`` runs in front of that same Oxigraph server, so that every query runs in
-the oxigraph binary, and takes turns with it the same way.
+Every client sends the same request, as a command post's tablets do, so SSS answers most of them
+from the answer it keeps until the next write (``sss_kb/api/answers.py``); the ingests at the end
+make those answers old every few tens of milliseconds. Then SSS runs again with every answer
+computed (``--answer-cache-mb 0``), taking turns with Oxigraph the same way: that row is the engine
+and the server's own cost, and the one to set beside Oxigraph on the heavy queries. Last,
+``sss serve --store`` runs in front of that same Oxigraph server, so that every query runs in the
+oxigraph binary, and takes turns with it the same way. The rows with every answer computed run on
+the allocator ``sss serve`` chooses (jemalloc when the machine has it) and on the C library's.
 
     python bench/server_load.py [--buildings 20000] [--clients 16] [--seconds 20] [--rounds 4] [--rate 300]
 """
@@ -83,9 +90,12 @@ def build(n: int, folder: Path) -> tuple[Path, Path]:
     kb.store.load(nt.encode(), format=ox.RdfFormat.N_TRIPLES, to_graph=ox.NamedNode(GRAPH))
     run_rules(kb)
     dump = kb.store.dump(format=ox.RdfFormat.N_QUADS)
+    # both stores compacted before their servers open them, so that neither compacts during the run
+    kb.store.optimize()
     kb.close()
     store = ox.Store(str(oxi_dir))
     store.load(dump, format=ox.RdfFormat.N_QUADS)
+    store.optimize()
     store.flush()
     del store
     return sss_dir, oxi_dir
@@ -217,22 +227,27 @@ def main() -> None:
                     "query": SPARQL_PREFIXES + q}).raise_for_status()) for label, q in QUERIES.items()}
             script = Path(tmp) / "report.lua"
             script.write_text(_REPORT)
+
+            def restart(cmd: list[str], fast: str = "1", **extra: str) -> subprocess.Popen:
+                sss.terminate()
+                sss.wait(timeout=30)
+                started = subprocess.Popen(cmd, env={**env, "SSS_QUERY_FAST_PATH": fast, **extra},
+                                           stdout=subprocess.DEVNULL)
+                wait(sss_base + "/health", started)
+                return started
+
+            def add_row(label: str, name: str, r: dict) -> None:
+                share = "" if "ratio" not in r else f"{r['ratio']:.2f}"
+                row = [label, name, f"{r['rate']:,.0f}", f"{r['p50']:.1f}", f"{r['p95']:.1f}", r["errors"], share]
+                at = max((i for i, old in enumerate(rows) if old[0] == label), default=len(rows) - 1) + 1
+                rows.insert(at, row)
+
+            # Every comparison with Oxigraph runs before the ingests, on the same data in both servers.
             for label, query in QUERIES.items():
                 base_line, alone = in_turns(oxi_base + "/query", sss_base + "/sparql", query, args,
                                             over_http[label], script)
-                before = quads(sss_base)
-                with ThreadPoolExecutor(1) as pool:   # the ingests beside the queries
-                    ingesting = pool.submit(asyncio.run, ingest_stream(sss_base, args.seconds))
-                    ours = hammer(sss_base + "/sparql", query, args.clients, args.seconds, script)
-                    ingests, triples, ingest_errors = ingesting.result()
-                # each ingest adds its triples and its provenance record to the knowledge base, nothing else
-                grown = quads(sss_base) - before
-                checks.append((label, ingests, triples, ingest_errors, grown))
-                for name, r in (("oxigraph serve", base_line), ("sss serve", alone),
-                                ("sss serve, ingests beside", ours)):
-                    share = "" if r is base_line else f"{r.get('ratio', r['rate'] / base_line['rate']):.2f}"
-                    rows.append([label, name, f"{r['rate']:,.0f}", f"{r['p50']:.1f}", f"{r['p95']:.1f}",
-                                 r["errors"], share])
+                add_row(label, "oxigraph serve", base_line)
+                add_row(label, "sss serve", alone)
                 baselines[label] = base_line
             at_rate = []
             if args.rate:
@@ -242,32 +257,43 @@ def main() -> None:
                         r = hammer(url, query, args.clients, args.seconds, slow)
                         at_rate.append([label, name, f"{r['rate']:,.0f}", f"{r['p50']:.1f}", f"{r['p95']:.1f}",
                                         r["errors"]])
-            # the same server with every query on a thread (sss_kb/api/quick_queries.py off), then also
-            # with GET /sparql through FastAPI's routing (sss_kb/api/fast_query.py off)
+            # every answer computed, none kept (sss_kb/api/answers.py off): what the engine and the server
+            # cost, on the allocator sss serve chooses, then on the C library's (sss_kb/allocator.py)
+            computed = ["--answer-cache-mb", "0"]
+            for extra in ({}, {"SSS_ALLOCATOR": "system"}):
+                sss = restart(sss_cmd + computed, **extra)
+                malloc = httpx.get(sss_base + "/health", timeout=60).json()["allocator"]
+                for label, query in QUERIES.items():
+                    _, r = in_turns(oxi_base + "/query", sss_base + "/sparql", query, args, over_http[label], script)
+                    add_row(label, f"sss serve, every answer computed ({malloc} malloc)", r)
+            # the same with every query on a thread (sss_kb/api/quick_queries.py off), then also with
+            # GET /sparql through FastAPI's routing (sss_kb/api/fast_query.py off)
             label, query = next(iter(QUERIES.items()))
-            for k, (name, extra, fast) in enumerate((
-                    ("sss serve, every query on a thread", ["--inline-query-ms", "0"], "1"),
-                    ("sss serve, on a thread and through the routing", ["--inline-query-ms", "0"], "0"))):
-                sss.terminate()
-                sss.wait(timeout=30)
-                sss = subprocess.Popen(sss_cmd + extra, env={**env, "SSS_QUERY_FAST_PATH": fast},
-                                       stdout=subprocess.DEVNULL)
-                wait(sss_base + "/health", sss)
+            for name, extra, fast in (
+                    ("sss serve, every answer computed on a thread", ["--inline-query-ms", "0"], "1"),
+                    ("sss serve, on a thread and through the routing", ["--inline-query-ms", "0"], "0")):
+                sss = restart(sss_cmd + computed + extra, fast)
                 r = hammer(sss_base + "/sparql", query, args.clients, args.seconds, script)
-                rows.insert(2 + k, [label, name, f"{r['rate']:,.0f}", f"{r['p50']:.1f}", f"{r['p95']:.1f}",
-                                    r["errors"], f"{r['rate'] / baselines[label]['rate']:.2f}"])
+                add_row(label, name, {**r, "ratio": r["rate"] / baselines[label]["rate"]})
             # SSS in front of the same Oxigraph server (--store): every query runs in the oxigraph binary
-            sss.terminate()
-            sss.wait(timeout=30)
             remote_cmd = [str(BIN / "sss"), "--store", oxi_base, "serve", "--port", str(sss_port), "--log-level",
                           "warning", "--query-timeout", "3600"]
-            sss = subprocess.Popen(remote_cmd, env=env, stdout=subprocess.DEVNULL)
-            wait(sss_base + "/health", sss)
+            sss = restart(remote_cmd)
             for label, query in QUERIES.items():
                 _, r = in_turns(oxi_base + "/query", sss_base + "/sparql", query, args, over_http[label], script)
-                at = max(i for i, row in enumerate(rows) if row[0] == label) + 1
-                rows.insert(at, [label, "sss serve --store (that Oxigraph server)", f"{r['rate']:,.0f}",
-                                 f"{r['p50']:.1f}", f"{r['p95']:.1f}", r["errors"], f"{r['ratio']:.2f}"])
+                add_row(label, "sss serve --store (that Oxigraph server)", r)
+            # last, the ingests beside the queries, which make SSS's data differ from Oxigraph's
+            sss = restart(sss_cmd)
+            for label, query in QUERIES.items():
+                before = quads(sss_base)
+                with ThreadPoolExecutor(1) as pool:
+                    ingesting = pool.submit(asyncio.run, ingest_stream(sss_base, args.seconds))
+                    r = hammer(sss_base + "/sparql", query, args.clients, args.seconds, script)
+                    ingests, triples, ingest_errors = ingesting.result()
+                # each ingest adds its triples and its provenance record to the knowledge base, nothing else
+                grown = quads(sss_base) - before
+                checks.append((label, ingests, triples, ingest_errors, grown))
+                add_row(label, "sss serve, ingests beside", {**r, "ratio": r["rate"] / baselines[label]["rate"]})
         finally:
             for p in (sss, oxi):
                 p.terminate()
