@@ -1,5 +1,6 @@
 """The README's walk from a scan to a SPARQL answer runs as written and gives the answer it states."""
 
+import json
 import os
 import re
 import subprocess
@@ -28,9 +29,14 @@ def test_the_walk_runs_and_answers_as_the_readme_says(tmp_path):
     rows = dict(re.findall(r"^(data:\S+)\s+sss:(\w+)\s*$", answer, re.M))
     answer_at = section.index("```\n\n") + 5
     prose = section[answer_at:section.index("\n\n", answer_at)]   # the paragraph after the commands
-    stated = re.findall(r"`(data:[\w-]+)`", prose)
-    assert stated, "the README names no regions"
-    assert set(rows) == set(stated), answer
-    for region, relation in re.findall(r"`(data:[\w-]+)`, (\w+)\)", prose):
-        assert rows[region] == relation, (region, answer)
-    assert sum(r == "PO" and k.startswith("data:cell-") for k, r in rows.items()) == 4
+    stated = re.findall(r"`(data:cell-[\w-]+)`", prose)
+    assert stated, "the README names no space cells"
+    cells = {k: r for k, r in rows.items() if k.startswith("data:cell-")}
+    assert set(cells) == set(stated) and set(cells.values()) == {"PO"}, answer
+    # the objects by their class: their numbers follow the segmentation's order, which rounding can shift
+    objects = {k: r for k, r in rows.items() if not k.startswith("data:cell-")}
+    assert sorted(objects.values()) == ["NTPP", "PO"], answer
+    area_class = {f"data:object-{o['id']}": o["area_class"]
+                  for o in json.loads((tmp_path / "model.json").read_text())["objects"]}
+    assert {r: area_class[k] for k, r in objects.items()} == {"PO": "building", "NTPP": "ground"}, answer
+    assert "corner of a building (PO)" in prose and "ground's bounding box (NTPP)" in prose
