@@ -60,6 +60,17 @@ def demo_kb():
     return k
 
 
+class CountingThreads:
+    """An app's query threads (``app.state.query_threads``), counting the queries handed to them."""
+
+    def __init__(self, threads):
+        self.threads, self.handed = threads, 0
+
+    async def run(self, fn, timeout):
+        self.handed += 1
+        return await self.threads.run(fn, timeout)
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -4,7 +4,7 @@ import asyncio
 
 import httpx
 import pytest
-from conftest import TOKEN
+from conftest import TOKEN, CountingThreads
 from fastapi.testclient import TestClient
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -18,20 +18,10 @@ BUILDINGS = f"SELECT ?b WHERE {{ ?b a <{SSS}Building> }} ORDER BY ?b"
 WRITE = {"authorization": f"Bearer {TOKEN}"}
 
 
-class Counting:
-    """The app's query threads, counting the queries handed to them."""
-
-    def __init__(self, threads):
-        self.threads, self.handed = threads, 0
-
-    async def run(self, fn, timeout):
-        self.handed += 1
-        return await self.threads.run(fn, timeout)
-
-
-def counted(app):
-    app.state.query_threads = Counting(app.state.query_threads)
-    app.state.quick_queries.inline_s = 0   # every query that is run goes to a thread, where it is counted
+def counted(data=None, **options):
+    """The app, with every query it runs on a thread (none on the event loop), where it is counted."""
+    app = create_app(data, inline_query_ms=0, **options)
+    app.state.query_threads = CountingThreads(app.state.query_threads)
     return app
 
 
@@ -41,7 +31,7 @@ def app():
 
     kb = KnowledgeBase()
     load_demo_scene(kb)
-    return counted(create_app(kb, token=TOKEN))
+    return counted(kb, token=TOKEN)
 
 
 def insert(client, subject: str) -> None:
@@ -95,7 +85,7 @@ def test_refusals_and_queries_that_may_answer_otherwise_are_not_kept(app):
 
 def test_an_answer_over_the_row_limit_is_never_kept():
     kb = KnowledgeBase()
-    app = counted(create_app(kb, max_result_rows=5))
+    app = counted(kb, max_result_rows=5)
     client = TestClient(app)
     over = "SELECT ?n WHERE { VALUES ?n { 1 2 3 4 5 6 } }"
     assert [client.get("/sparql", params={"query": over}).status_code for _ in range(2)] == [413, 413]
@@ -103,8 +93,8 @@ def test_an_answer_over_the_row_limit_is_never_kept():
 
 
 def test_off_with_zero_and_for_a_remote_store(oxigraph_server):
-    off = counted(create_app(KnowledgeBase(), answer_cache_bytes=0))
-    remote = counted(create_app(KnowledgeBase(store=oxigraph_server)))
+    off = counted(KnowledgeBase(), answer_cache_bytes=0)
+    remote = counted(KnowledgeBase(store=oxigraph_server))
     for app in (off, remote):
         for _ in range(3):
             assert TestClient(app).get("/sparql", params={"query": "ASK {}"}).status_code == 200
@@ -140,7 +130,7 @@ def test_the_kept_answers_stay_within_their_budget_and_are_the_last_given(puts, 
         assert kept.get(key, generation + 1) is None
 
 
-class Slow(Counting):
+class Slow(CountingThreads):
     """Query threads that take a moment before each query, so that requests overlap."""
 
     async def run(self, fn, timeout):

@@ -4,7 +4,7 @@ import json
 
 import pyoxigraph as ox
 import pytest
-from conftest import TOKEN
+from conftest import TOKEN, CountingThreads
 from fastapi.testclient import TestClient
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -22,17 +22,6 @@ ACCEPTS = ["application/sparql-results+json", "application/sparql-results+xml", 
            "text/tab-separated-values", ""]
 
 
-class Counting:
-    """The app's query threads, counting the queries handed to them."""
-
-    def __init__(self, threads):
-        self.threads, self.handed = threads, 0
-
-    async def run(self, fn, timeout):
-        self.handed += 1
-        return await self.threads.run(fn, timeout)
-
-
 @pytest.fixture
 def app():
     from sss_kb.demo import load_demo_scene
@@ -41,7 +30,7 @@ def app():
     load_demo_scene(kb)
     # no kept answers (tests/test_answers.py): a repeated request would be answered from them
     app = create_app(kb, token=TOKEN, max_result_rows=20, answer_cache_bytes=0)
-    app.state.query_threads = Counting(app.state.query_threads)
+    app.state.query_threads = CountingThreads(app.state.query_threads)
     return app
 
 
@@ -114,12 +103,12 @@ def test_refused_and_failed_queries_are_not_remembered(app):
 
 def test_off_with_zero_and_for_a_remote_store(oxigraph_server):
     off = create_app(KnowledgeBase(), inline_query_ms=0, answer_cache_bytes=0)
-    off.state.query_threads = Counting(off.state.query_threads)
+    off.state.query_threads = CountingThreads(off.state.query_threads)
     for _ in range(3):
         TestClient(off).get("/sparql", params={"query": "ASK {}"})
     assert off.state.query_threads.handed == 3
     remote = create_app(KnowledgeBase(store=oxigraph_server))
-    remote.state.query_threads = Counting(remote.state.query_threads)
+    remote.state.query_threads = CountingThreads(remote.state.query_threads)
     for _ in range(3):
         TestClient(remote).get("/sparql", params={"query": "ASK {}"})
     assert remote.state.query_threads.handed == 3
