@@ -8,7 +8,7 @@ from collections import Counter
 
 import httpx
 import pytest
-from conftest import TOKEN, WRITE, serve_sss, stop_server
+from conftest import WRITE, serve_sss, stop_server
 
 from extractors.io import write_cloud
 from sss_kb.vocab import SPARQL_PREFIXES
