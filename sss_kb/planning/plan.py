@@ -9,7 +9,7 @@ import numpy as np
 
 from extractors.terrain import TERRAIN_CLASSES, TerrainGrid
 
-from .planners import NoPath, diffusion_path, shortest_path
+from .planners import NoPath, connected, diffusion_path, shortest_path
 from .traversability import RobotLimits, passable_by_label, traversable
 
 PLANNERS = {"diffusion": diffusion_path, "shortest": shortest_path}
@@ -135,15 +135,12 @@ def plan_path(terrain: TerrainGrid, start, goal, robot: RobotLimits | None = Non
             why = (f"its slope is {slope:.0f} degrees" if robot and slope > robot.max_slope_deg
                    else "it is within the robot's footprint of an obstacle or too steep a cell")
             raise NoPath(f"the {name} lies in a cell the robot cannot enter: {why}")
-    try:
-        cells = PLANNERS[method](free, s, g)
-    except NoPath as exc:
-        if robot is not None and "connect" in str(exc):
-            if by_label[s] and _connected(by_label, s, g):
-                raise NoPath(f"no slope under {robot.max_slope_deg:g} degrees connects the start and the goal"
-                             + (" (with the robot's footprint)" if robot.radius else "")) from None
-            raise NoPath("no ground cells connect the start and the goal") from None
-        raise
+    if not connected(free, s, g):
+        if robot is not None and connected(by_label, s, g):
+            raise NoPath(f"no slope under {robot.max_slope_deg:g} degrees connects the start and the goal"
+                         + (" (with the robot's footprint)" if robot.radius else ""))
+        raise NoPath("no ground cells connect the start and the goal")
+    cells = PLANNERS[method](free, s, g)
     xy = np.array([terrain.centre(i, j) for i, j in cells])
     xy[0], xy[-1] = start[:2], goal[:2]
     z = terrain.height[cells[:, 0], cells[:, 1]]
@@ -151,13 +148,6 @@ def plan_path(terrain: TerrainGrid, start, goal, robot: RobotLimits | None = Non
     return PlannedPath(method=method, cells=cells, xy=xy,
                        length_m=float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0,
                        climb_m=float(np.nansum(np.clip(rise, 0, None))))
-
-
-def _connected(free, a, b) -> bool:
-    from scipy import ndimage
-
-    labels, _ = ndimage.label(free)
-    return labels[a] == labels[b]
 
 
 __all__ = ["PLANNERS", "PlannedPath", "plan_path", "robot_limits"]

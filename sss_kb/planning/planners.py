@@ -7,9 +7,7 @@ move needs both cells beside it free), so both see the same connectivity.
   between the start (held at 1) and the goal (held at 0), with blocked cells and the map's edge as
   walls no flow crosses. It solves Laplace's equation by algebraic multigrid (pyamg), then descends the
   potential from the start. A harmonic function has no local minimum inside the free space, so the
-  descent always ends at the goal. This is the method the paper runs on a GPU. Walls held at a high
-  potential instead (Dirichlet) make the field flat to float64 precision far from the goal on large
-  maps, where the descent stalls; insulating walls (Neumann) keep it steep between the two ends.
+  descent always ends at the goal. This is the method the paper runs on a GPU.
 - :func:`shortest_path`: Dijkstra's algorithm (scipy's ``csgraph``) on the same moves, with costs of 1 and
   the square root of 2 cells: the shortest path on the grid, to measure the other against.
 
@@ -39,9 +37,15 @@ def check_ends(free: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) 
             raise NoPath(f"the {name} lies off the map")
         if not free[i, j]:
             raise NoPath(f"the {name} lies in a cell the robot cannot enter")
-    labels, _ = ndimage.label(free)   # 4-connected: what moves without corner cutting reach
-    if labels[start] != labels[goal]:
+    if not connected(free, start, goal):
         raise NoPath("no traversable cells connect the start and the goal")
+
+
+def connected(free: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool:
+    """Whether moves over ``free`` cells lead from ``a`` to ``b`` (4-connected components: what 8 moves
+    without corner cutting reach)."""
+    labels, _ = ndimage.label(free)
+    return bool(labels[a] == labels[b])
 
 
 def path_length(path: np.ndarray) -> float:
@@ -66,8 +70,8 @@ def path_length(path: np.ndarray) -> float:
     return float(np.hypot(steps[:, 0], steps[:, 1]).sum()) if len(steps) else 0.0
 
 
-def _edges(free: np.ndarray):
-    """The moves between free cells: (from, to, cost) as flat indices."""
+def _move_graph(free: np.ndarray) -> sparse.csr_matrix:
+    """The moves between free cells as a sparse graph over flat cell indices, weighted by their length."""
     ny, nx = free.shape
     idx = np.arange(ny * nx).reshape(ny, nx)
     pad = np.pad(free, 1)
@@ -84,7 +88,8 @@ def _edges(free: np.ndarray):
         rows.append(src)
         cols.append(src + di * nx + dj)
         costs.append(np.full(len(src), _SQRT2 if di and dj else 1.0))
-    return np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
+    n = ny * nx
+    return sparse.csr_matrix((np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
 
 
 def shortest_path(free: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> np.ndarray:
@@ -112,10 +117,8 @@ def shortest_path(free: np.ndarray, start: tuple[int, int], goal: tuple[int, int
     free = np.asarray(free, dtype=bool)
     check_ends(free, start, goal)
     ny, nx = free.shape
-    r, c, w = _edges(free)
-    graph = sparse.csr_matrix((w, (r, c)), shape=(ny * nx, ny * nx))
     s, g = start[0] * nx + start[1], goal[0] * nx + goal[1]
-    _, pred = csgraph.dijkstra(graph, indices=s, return_predecessors=True)
+    _, pred = csgraph.dijkstra(_move_graph(free), indices=s, return_predecessors=True)
     cells = [g]
     while cells[-1] != s:
         cells.append(pred[cells[-1]])
@@ -199,26 +202,20 @@ def diffusion_path(free: np.ndarray, start: tuple[int, int], goal: tuple[int, in
     free = np.asarray(free, dtype=bool)
     check_ends(free, start, goal)
     phi = harmonic_potential(free, goal, start) if potential is None else potential
-    ny, nx = free.shape
-    here = tuple(start)
+    moves = _move_graph(free)
+    values = phi.ravel()
+    nx = free.shape[1]
+    here, goal_flat = start[0] * nx + start[1], goal[0] * nx + goal[1]
     path = [here]
-    limit = ny * nx
-    while here != tuple(goal):
-        best, best_drop = None, 0.0
-        for di, dj in _MOVES:
-            i, j = here[0] + di, here[1] + dj
-            if not (0 <= i < ny and 0 <= j < nx) or not free[i, j]:
-                continue
-            if di and dj and not (free[here[0] + di, here[1]] and free[here[0], here[1] + dj]):
-                continue
-            # the lowest neighbour, not the steepest drop per metre: next to the start, whose potential is
-            # singular, the 5-point stencil favours the axes, and the path would leave along a wall
-            drop = phi[here] - phi[i, j]
-            if drop > best_drop:   # NaN (unreachable) never is
-                best, best_drop = (i, j), drop
-        if best is None or len(path) > limit:
+    while here != goal_flat:
+        nbrs = moves.indices[moves.indptr[here]:moves.indptr[here + 1]]
+        # the lowest neighbour, not the steepest drop per metre, which favours the axes beside the
+        # singular start and leaves along a wall
+        best = nbrs[np.argmin(values[nbrs])] if len(nbrs) else None   # free neighbours: all solved
+        if best is None or not values[best] < values[here] or len(path) > len(values):
             raise NoPath("the potential is flat to the solver's precision between the start and the goal: "
                          "the way is too long and narrow for the diffusion method; use the shortest-path planner")
         here = best
         path.append(here)
-    return np.array(path)
+    flat = np.array(path)
+    return np.c_[flat // nx, flat % nx]
