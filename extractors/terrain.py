@@ -168,10 +168,8 @@ def _plane_fit(g, gf, origin, cell, ny, nx, min_points):
     """Slope (degrees) of the plane through each 3 x 3 window's ground points, and the RMS distance of the
     cell's own points from it. Sums of moments, centred on each cell, so that one solve per cell suffices."""
     n_cells = ny * nx
-    slope = np.full((ny, nx), np.nan)
-    rough = np.full((ny, nx), np.nan)
     if not len(g):
-        return slope, rough
+        return np.full((ny, nx), np.nan), np.full((ny, nx), np.nan)
     # coordinates relative to the centre of each point's own cell, so that the window's sums shift exactly
     jj, ii = gf % nx, gf // nx
     u = g[:, 0] - (origin[0] + (jj + 0.5) * cell)
@@ -179,7 +177,7 @@ def _plane_fit(g, gf, origin, cell, ny, nx, min_points):
     w = g[:, 2]
     sums = {name: np.bincount(gf, weights=val, minlength=n_cells).reshape(ny, nx)
             for name, val in (("n", np.ones_like(u)), ("u", u), ("v", v), ("w", w), ("uu", u * u), ("vv", v * v),
-                              ("uv", u * v), ("uw", u * w), ("vw", v * w), ("ww", w * w))}
+                              ("uv", u * v), ("uw", u * w), ("vw", v * w))}
     # a neighbour's point at offset (du, dv) from its own centre lies at (du + a, dv + b) from ours
     win = {k: np.zeros((ny, nx)) for k in sums}
     padded = {k: np.pad(s, 1) for k, s in sums.items()}
@@ -206,17 +204,18 @@ def _plane_fit(g, gf, origin, cell, ny, nx, min_points):
     coef = np.full((len(m), 3), np.nan)
     if good.any():
         coef[good] = np.linalg.solve(m[good], r[good][..., None])[..., 0]
-    sl = np.full((ny, nx), np.nan)
-    sl[ok] = np.degrees(np.arctan(np.hypot(coef[:, 0], coef[:, 1])))
-    # the cell's own points against the window's plane z = p u + q v + c (u, v from the cell's centre)
-    p, q, c = (np.full((ny, nx), np.nan) for _ in range(3))
-    p[ok], q[ok], c[ok] = coef[:, 0], coef[:, 1], coef[:, 2]
+    slope = np.full((ny, nx), np.nan)
+    slope[ok] = np.degrees(np.arctan(np.hypot(coef[:, 0], coef[:, 1])))
+    # the cell's own points against the window's plane z = p u + q v + c (u, v from the cell's centre),
+    # point by point: the expanded sum of squares loses the residual to cancellation on steep cells
+    p, q, c = (np.full(n_cells, np.nan) for _ in range(3))
+    p[ok.ravel()], q[ok.ravel()], c[ok.ravel()] = coef[:, 0], coef[:, 1], coef[:, 2]
+    residual = w - (p[gf] * u + q[gf] * v + c[gf])
     n = sums["n"]
-    sq = (sums["ww"] - 2 * (p * sums["uw"] + q * sums["vw"] + c * sums["w"]) + p * p * sums["uu"]
-          + q * q * sums["vv"] + c * c * n + 2 * (p * q * sums["uv"] + p * c * sums["u"] + q * c * sums["v"]))
+    sq = np.bincount(gf, weights=residual * residual, minlength=n_cells).reshape(ny, nx)
     with np.errstate(invalid="ignore", divide="ignore"):
-        rough = np.where(n > 0, np.sqrt(np.maximum(sq, 0) / np.where(n > 0, n, 1)), np.nan)
-    return sl, rough
+        rough = np.where(n > 0, np.sqrt(sq / np.where(n > 0, n, 1)), np.nan)
+    return slope, rough
 
 
 def _steps(height: np.ndarray) -> np.ndarray:
