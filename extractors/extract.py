@@ -22,6 +22,7 @@ from .pointcloud import AREA_CODES, PointCloud
 from .preprocess import PreprocessResult
 from .segment import Segments
 from .space import STATUS_NAMES, SpaceGrid
+from .terrain import TerrainGrid
 
 CODE_TO_CLASS = {code: name for name, code in AREA_CODES.items()}
 __all__ = ["PROFILES", "PROFILE_CHOICES", "STAGES", "ExtractParams", "Extraction", "build_model", "extract",
@@ -134,7 +135,7 @@ def extract(cloud: PointCloud, params=None, progress=None, profile: dict | None 
     >>> ex.model.counts()["objects"], bool((ex.codes == AREA_CODES["ground"]).all())
     ({'ground': 1, 'building': 0, 'vegetation': 0, 'other': 0}, True)
     >>> [stage["stage"] for stage in ex.model.pipeline]
-    ['preprocess', 'space', 'area', 'segment', 'damage', 'kinds']
+    ['preprocess', 'space', 'area', 'segment', 'damage', 'kinds', 'terrain']
     """
     if params is None:
         p = ExtractParams()
@@ -150,7 +151,8 @@ def extract(cloud: PointCloud, params=None, progress=None, profile: dict | None 
         stage.run(data, getattr(p, stage.name))
         timings[stage.name] = time.perf_counter() - t
     t = _start("model", progress)
-    model = build_model(cloud, data.segments, data.space, p, damage=data.damage, kinds=data.kinds)
+    model = build_model(cloud, data.segments, data.space, p, damage=data.damage, kinds=data.kinds,
+                        terrain=data.terrain)
     timings["model"] = time.perf_counter() - t
     codes = data.segments.codes
     model.stats = {
@@ -161,6 +163,8 @@ def extract(cloud: PointCloud, params=None, progress=None, profile: dict | None 
         "area": data.area.stats,
         "space": data.space.tally(),
         "objects": len(model.objects),
+        "terrain": None if data.terrain is None else {"cell": data.terrain.cell, "shape": list(data.terrain.shape),
+                                                      **data.terrain.tally()},
         "seconds": {k: round(v, 3) for k, v in timings.items()},
     }
     if profile is not None:
@@ -185,7 +189,8 @@ def _start(stage: str, progress) -> float:
 
 
 def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: ExtractParams,
-                damage: DamageResult | None = None, kinds: np.ndarray | None = None) -> SemanticModel:
+                damage: DamageResult | None = None, kinds: np.ndarray | None = None,
+                terrain: TerrainGrid | None = None) -> SemanticModel:
     """The semantic model, in world coordinates, from the segments and space cells.
 
     Parameters
@@ -202,6 +207,8 @@ def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: Extr
         The damage stage's estimates, saved on the buildings that have one.
     kinds : (m,) array of str, optional
         The kinds stage's name of each object.
+    terrain : TerrainGrid, optional
+        The terrain stage's grid, saved as a CoverageJSON coverage in world coordinates.
 
     Returns
     -------
@@ -230,4 +237,5 @@ def build_model(cloud: PointCloud, seg: Segments, space: SpaceGrid, params: Extr
                                fill=round(float(space.fill[i, j, k]), 4)))
     origins = [] if cloud.scanner_origins is None else [w(o) for o in cloud.scanner_origins]
     return SemanticModel(source=cloud.source or "", objects=objects, space_cells=cells, params=params.to_dict(),
-                         crs_wkt=cloud.crs_wkt, scanner_origins=origins, pipeline=pipeline_record(params))
+                         crs_wkt=cloud.crs_wkt, scanner_origins=origins, pipeline=pipeline_record(params),
+                         terrain=None if terrain is None else terrain.coverage(offset=off))

@@ -4,13 +4,14 @@ Plain dataclasses with a JSON round trip, so that ``sss extract`` can write a
 model that a later ``sss kb`` step (or any other tool) reads back exactly.
 Coordinates are world coordinates in metres (the cloud's offset added back).
 
-The JSON's ``format`` is ``sss-semantic-model/4``: version 1 plus
+The JSON's ``format`` is ``sss-semantic-model/5``: version 1 plus
 ``pipeline``, the stages that ran with all their parameters
 (:func:`~extractors.pipeline.pipeline_record`), (version 3) each
 building's ``damage``: its state and the measures that gave it
-(:mod:`extractors.damage`), and (version 4) each object's ``kind``
-(:mod:`extractors.kinds`). Earlier files still read, with ``pipeline``,
-``damage`` and ``kind`` None.
+(:mod:`extractors.damage`), (version 4) each object's ``kind``
+(:mod:`extractors.kinds`) and (version 5) the ``terrain`` grid, a CoverageJSON
+coverage (:meth:`extractors.terrain.TerrainGrid.coverage`). Earlier files still
+read, with ``pipeline``, ``damage``, ``kind`` and ``terrain`` None.
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ SPACE_STATUSES = ("free", "dangerous", "attention_needed", "unknown")
 KINDS_OF_AREA = {"ground": ("ground",), "building": ("building", "debris heap"), "vegetation": ("tree", "bush"),
                  "other": ("other", "vehicle", "pole", "cable")}
 DAMAGE_STATES = ("intact", "damaged", "collapsed")   # what one scan's geometry tells (extractors.damage)
-FORMAT = "sss-semantic-model/4"
-READABLE_FORMATS = ("sss-semantic-model/1", "sss-semantic-model/2", "sss-semantic-model/3", FORMAT)
+FORMAT = "sss-semantic-model/5"
+READABLE_FORMATS = ("sss-semantic-model/1", "sss-semantic-model/2", "sss-semantic-model/3",
+                    "sss-semantic-model/4", FORMAT)
 
 
 @dataclass
@@ -97,6 +99,10 @@ class SemanticModel:
         The stages that ran, ``[{"stage": name, **parameters}, ...]``, as
         :func:`~extractors.pipeline.load_pipeline` reads it back; None for a
         model read from a version 1 file.
+    terrain : dict or None
+        The terrain grid in world coordinates as a CoverageJSON coverage
+        (:class:`~extractors.terrain.TerrainGrid`); None when the terrain stage
+        did not run.
 
     Examples
     --------
@@ -105,7 +111,7 @@ class SemanticModel:
     >>> model = SemanticModel(source="scan.las", objects=[obj], pipeline=[{"stage": "segment", "distance": 0.2}])
     >>> text = model.to_json()
     >>> SemanticModel.from_json(text) == model, json.loads(text)["format"]
-    (True, 'sss-semantic-model/4')
+    (True, 'sss-semantic-model/5')
     >>> model.counts()["objects"]
     {'ground': 0, 'building': 1, 'vegetation': 0, 'other': 0}
     """
@@ -118,6 +124,7 @@ class SemanticModel:
     crs_wkt: str | None = None
     scanner_origins: list[list[float]] = field(default_factory=list)
     pipeline: list[dict] | None = None
+    terrain: dict | None = None
 
     def to_dict(self) -> dict:
         """The model as JSON-ready dicts and lists, with its ``format``."""

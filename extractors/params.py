@@ -435,6 +435,33 @@ vehicle_max_height : float
         return asdict(self)
 
 
+@dataclass(frozen=True)
+class TerrainParams:
+    """Parameters of :func:`~extractors.terrain.terrain_grid`: the 2D grid ground robots plan on.
+
+    Attributes
+    ----------
+    cell : float
+        Edge of a terrain cell (m). The grid's lines fall on multiples of it in world coordinates, so
+        that the grids of several scans of one site line up.
+    min_points : int
+        Fewest ground points a cell needs for a height, and its 3 x 3 window for a slope.
+    """
+
+    cell: float = 1.0
+    min_points: int = 3
+
+    def __post_init__(self):
+        if not self.cell > 0:
+            raise ValueError(f"terrain cell must be positive, got {self.cell}")
+        if self.min_points < 1:
+            raise ValueError(f"terrain min_points must be at least 1, got {self.min_points}")
+
+    def to_dict(self) -> dict:
+        """The parameters by name, as the model and the processing records save them."""
+        return asdict(self)
+
+
 # Parameter sets for the two kinds of scan. The defaults (the paper's values) suit a terrestrial
 # scanner: millimetre noise, a few cm between points. An airborne scan has from one to a few dozen
 # points per square metre, so the radii and cells grow (--profile auto sizes the cells from the
@@ -449,10 +476,10 @@ PROFILES = {
         "area.ground_method": "surface", "area.ground_extension": False, "area.ground_link": 4.0,
         "area.rough_measure": "curvature", "area.rough_curvature": 0.03, "area.canopy_rough_fraction": 0.6,
         "segment.distance": 1.5, "segment.merge_gap": 1.0, "segment.heap_fraction": 1.0,
-        "damage.enabled": False,
+        "damage.enabled": False, "terrain.cell": 2.0,
     },
 }
-STAGES = ("preprocess", "space", "area", "segment", "damage", "kinds", "model")
+STAGES = ("preprocess", "space", "area", "segment", "damage", "kinds", "terrain", "model")
 
 
 @dataclass(frozen=True)
@@ -480,6 +507,7 @@ class ExtractParams:
     segment: SegmentParams = field(default_factory=SegmentParams)
     damage: DamageParams = field(default_factory=DamageParams)
     kinds: KindParams = field(default_factory=KindParams)
+    terrain: TerrainParams = field(default_factory=TerrainParams)
 
     def to_dict(self) -> dict:
         """``{"preprocess": {...}, ..., "kinds": {...}}``, each group's ``to_dict()``."""

@@ -44,11 +44,13 @@ from .params import (
     PreprocessParams,
     SegmentParams,
     SpaceParams,
+    TerrainParams,
 )
 from .pointcloud import PointCloud
 from .preprocess import PreprocessResult, preprocess
 from .segment import Segments, segment
 from .space import SpaceGrid, classify_space
+from .terrain import TerrainGrid, terrain_grid
 
 MODEL_FORMAT_PREFIX = "sss-semantic-model/"
 
@@ -69,6 +71,7 @@ class StageData:
     segments: Segments | None = None
     damage: DamageResult | None = None
     kinds: np.ndarray | None = None      # (m,) each object's kind (extractors.kinds.KINDS)
+    terrain: TerrainGrid | None = None
 
 
 @dataclass(frozen=True)
@@ -143,9 +146,16 @@ def run_kinds(data: StageData, p: KindParams) -> None:
     data.kinds = object_kinds(seg.area_class, seg.obb_half, seg.bbox_min, seg.bbox_max, collapsed, p, clearance)
 
 
+def run_terrain(data: StageData, p: TerrainParams) -> None:
+    """The ground's height, slope and roughness, and what stands there, on a 2D grid aligned in world
+    coordinates."""
+    anchor = -np.asarray(data.cloud.offset, dtype=float)[:2]
+    data.terrain = terrain_grid(data.xyz, data.segments.codes, cell=p.cell, min_points=p.min_points, anchor=anchor)
+
+
 # The stages in the order they run: radius filter and normals; space cells (free, dangerous, attention
 # needed, unknown); area classes (ground, building, vegetation, other); objects by seed growth; each
-# building's damage state; each object's kind.
+# building's damage state; each object's kind; the terrain grid ground robots plan on.
 REGISTRY = {stage.name: stage for stage in (
     Stage("preprocess", PreprocessParams, run_preprocess),
     Stage("space", SpaceParams, run_space),
@@ -153,6 +163,7 @@ REGISTRY = {stage.name: stage for stage in (
     Stage("segment", SegmentParams, run_segment),
     Stage("damage", DamageParams, run_damage, optional=True),
     Stage("kinds", KindParams, run_kinds, optional=True),
+    Stage("terrain", TerrainParams, run_terrain, optional=True),
 )}
 ORDER = ", ".join(REGISTRY)
 
@@ -178,7 +189,7 @@ def pipeline_record(params: ExtractParams) -> list[dict]:
     --------
     >>> record = pipeline_record(ExtractParams().with_overrides({"segment.distance": 0.25}))
     >>> [s["stage"] for s in record], record[3]["distance"], record[2]["major_fraction"]
-    (['preprocess', 'space', 'area', 'segment', 'damage', 'kinds'], 0.25, None)
+    (['preprocess', 'space', 'area', 'segment', 'damage', 'kinds', 'terrain'], 0.25, None)
     """
     return [{"stage": name, **asdict(getattr(params, name))} for name in REGISTRY]
 

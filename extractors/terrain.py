@@ -15,6 +15,9 @@ Per ``cell`` (m) of the horizontal grid:
   closes the road. A cell with no point at all is unknown.
 
 Arrays in, arrays out; :mod:`sss_kb.planning` turns them into a traversability map for a given robot.
+The semantic model and the knowledge base keep the grid as a CoverageJSON coverage (the OGC community
+standard for gridded data, media type ``application/prs.coverage+json``): :meth:`TerrainGrid.coverage`
+and :meth:`TerrainGrid.from_coverage`.
 """
 
 from __future__ import annotations
@@ -30,6 +33,15 @@ TERRAIN_CLASSES = ("ground", "building", "vegetation", "other", "unknown")
 _CLASS_OF_CODE = {ASPRS_GROUND: GROUND, ASPRS_BUILDING: BUILDING, ASPRS_VEGETATION: VEGETATION,
                   ASPRS_OTHER: OTHER}
 MAX_CELLS = 25_000_000   # a 5 km x 5 km site at 1 m
+COVERAGE_MEDIA_TYPE = "application/prs.coverage+json"
+_SSS = "https://w3id.org/sss/ontology#"
+# CoverageJSON parameters: (attribute, unit symbol, decimals, label)
+_QUANTITIES = (("height", "m", 3, "ground height: the median height of the cell's ground points"),
+               ("slope_deg", "deg", 2, "ground slope: the steepest slope of the plane through the 3 x 3 window"),
+               ("roughness", "m", 3, "roughness: RMS distance of the cell's ground points from that plane"),
+               ("step", "m", 3, "step: the largest height difference to a neighbouring cell"))
+# the area classes' individuals, and the space status unknown: a cell with no point may hide anything
+_CATEGORIES = ("GroundArea", "BuildingArea", "VegetationArea", "OtherArea", "Unknown")
 
 
 @dataclass
@@ -48,6 +60,8 @@ class TerrainGrid:
         :data:`TERRAIN_CLASSES` index of each cell.
     ground_points : (ny, nx) int array
         Ground points in each cell.
+    crs : str or None
+        IRI of the coordinate reference system, when the grid came from a coverage that names one.
     """
 
     origin: np.ndarray
@@ -58,10 +72,16 @@ class TerrainGrid:
     step: np.ndarray
     classes: np.ndarray
     ground_points: np.ndarray
+    crs: str | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
         return self.classes.shape
+
+    def tally(self) -> dict[str, int]:
+        """Cells of each class, by :data:`TERRAIN_CLASSES` name."""
+        counts = np.bincount(self.classes.ravel(), minlength=len(TERRAIN_CLASSES))
+        return {name: int(n) for name, n in zip(TERRAIN_CLASSES, counts, strict=True)}
 
     def cell_of(self, xy) -> tuple[int, int]:
         """The (row, column) of the cell holding the point ``xy``; ValueError when it is off the grid."""
@@ -78,8 +98,96 @@ class TerrainGrid:
         """The (x, y) of the centre of cell (``i``, ``j``)."""
         return self.origin + self.cell * (np.array([j, i], float) + 0.5)
 
+    def coverage(self, offset=(0.0, 0.0, 0.0), crs: str | None = None) -> dict:
+        """The grid as a CoverageJSON ``Coverage`` (a ``Grid`` domain of cell centres), shifted by ``offset``.
 
-def terrain_grid(xyz: np.ndarray, codes: np.ndarray, *, cell: float = 1.0, min_points: int = 3) -> TerrainGrid:
+        Parameters
+        ----------
+        offset : (3,) floats, optional
+            Added to the grid's x, y and heights: a cloud's offset, for world coordinates.
+        crs : str, optional
+            IRI of the coordinate reference system, the ``id`` of the domain's referencing system (by
+            default the grid's own).
+
+        Returns
+        -------
+        coverage : dict
+            JSON-ready; NaN is ``null``. Parameters ``height``, ``slope``, ``roughness``, ``step`` (floats),
+            ``groundPoints`` (integers) and ``class`` (categories: the area classes and unknown).
+
+        Examples
+        --------
+        >>> xy = np.mgrid[0:4:0.25, 0:3:0.25].reshape(2, -1).T
+        >>> t = terrain_grid(np.c_[xy, 0.1 * xy[:, 0]], np.full(len(xy), 2))
+        >>> cov = t.coverage(offset=(1000, 2000, 50))
+        >>> cov["domain"]["axes"]["x"], cov["ranges"]["height"]["shape"]
+        ({'start': 1000.5, 'stop': 1003.5, 'num': 4}, [3, 4])
+        >>> back = TerrainGrid.from_coverage(cov)
+        >>> back.origin.tolist(), bool(np.allclose(back.height, t.height + 50, atol=1e-3))
+        ([1000.0, 2000.0], True)
+        """
+        off = np.asarray(offset, dtype=float)
+        crs = crs or self.crs
+        ny, nx = self.shape
+        x0, y0 = self.origin + off[:2] + 0.5 * self.cell
+        system = {"type": "ProjectedCRS"} if crs is None else {"type": "ProjectedCRS", "id": crs}
+        axes = {"x": {"start": _r(x0), "stop": _r(x0 + (nx - 1) * self.cell), "num": int(nx)},
+                "y": {"start": _r(y0), "stop": _r(y0 + (ny - 1) * self.cell), "num": int(ny)}}
+        params, ranges = {}, {}
+
+        def grid(values, dtype):
+            return {"type": "NdArray", "dataType": dtype, "axisNames": ["y", "x"], "shape": [int(ny), int(nx)],
+                    "values": values}
+
+        for attr, unit, decimals, label in _QUANTITIES:
+            name = attr.removesuffix("_deg")
+            values = getattr(self, attr) + (off[2] if attr == "height" else 0.0)
+            params[name] = {"type": "Parameter", "unit": {"symbol": unit},
+                            "observedProperty": {"label": {"en": label}}}
+            rounded = np.round(values, decimals).ravel()
+            ranges[name] = grid([None if np.isnan(v) else float(v) for v in rounded.tolist()], "float")
+        params["groundPoints"] = {"type": "Parameter", "unit": {"symbol": "1"},
+                                  "observedProperty": {"label": {"en": "ground points in the cell"}}}
+        ranges["groundPoints"] = grid(self.ground_points.ravel().astype(int).tolist(), "integer")
+        categories = [{"id": f"{_SSS}{c}", "label": {"en": n}} for c, n in zip(_CATEGORIES, TERRAIN_CLASSES,
+                                                                                  strict=True)]
+        params["class"] = {"type": "Parameter",
+                           "observedProperty": {"label": {"en": "what stands on the cell"}, "categories": categories},
+                           "categoryEncoding": {c["id"]: k for k, c in enumerate(categories)}}
+        ranges["class"] = grid(self.classes.ravel().astype(int).tolist(), "integer")
+        return {"@context": ["https://covjson.org/context.jsonld", {"sss": _SSS}], "type": "Coverage",
+                "domain": {"type": "Domain", "domainType": "Grid", "axes": axes,
+                           "referencing": [{"coordinates": ["x", "y"], "system": system}]},
+                "parameters": params, "ranges": ranges, "sss:cellSize": self.cell}
+
+    @classmethod
+    def from_coverage(cls, coverage: dict) -> TerrainGrid:
+        """The grid of a :meth:`coverage` document; ValueError naming what is missing or inconsistent."""
+        try:
+            axes = coverage["domain"]["axes"]
+            nx, ny = int(axes["x"]["num"]), int(axes["y"]["num"])
+            cell = float(coverage["sss:cellSize"])
+            origin = np.array([axes["x"]["start"], axes["y"]["start"]], dtype=float) - 0.5 * cell
+            ranges = coverage["ranges"]
+
+            def grid(name, dtype):
+                r = ranges[name]
+                if list(r["shape"]) != [ny, nx] or len(r["values"]) != nx * ny:
+                    raise ValueError(f"its {name} range has shape {r['shape']} and {len(r['values'])} values, "
+                                     f"not the domain's {ny} x {nx}")
+                return np.array([np.nan if v is None else v for v in r["values"]], dtype=dtype).reshape(ny, nx)
+
+            quantities = {attr: grid(attr.removesuffix("_deg"), float) for attr, *_ in _QUANTITIES}
+            systems = coverage["domain"].get("referencing") or [{}]
+            return cls(origin=origin, cell=cell, classes=grid("class", np.int8),
+                       ground_points=grid("groundPoints", np.int64), crs=systems[0].get("system", {}).get("id"),
+                       **quantities)
+        except (KeyError, TypeError, IndexError) as exc:
+            raise ValueError(f"not a terrain coverage: {exc!r} is missing or malformed") from None
+
+
+def terrain_grid(xyz: np.ndarray, codes: np.ndarray, *, cell: float = 1.0, min_points: int = 3,
+                 anchor=(0.0, 0.0)) -> TerrainGrid:
     """The terrain grid of labelled points.
 
     Parameters
@@ -92,6 +200,9 @@ def terrain_grid(xyz: np.ndarray, codes: np.ndarray, *, cell: float = 1.0, min_p
         Edge of a grid cell, m.
     min_points : int, optional
         Fewest ground points a cell needs for a height, and its 3 x 3 window for a slope.
+    anchor : (2,) floats, optional
+        The grid's lines fall on ``anchor + k * cell``: minus a cloud's offset puts them on multiples of
+        ``cell`` in world coordinates.
 
     Returns
     -------
@@ -113,7 +224,8 @@ def terrain_grid(xyz: np.ndarray, codes: np.ndarray, *, cell: float = 1.0, min_p
         raise ValueError(f"terrain cell must be positive, got {cell}")
     if not len(xyz):
         raise ValueError("terrain needs points: the cloud is empty")
-    origin = np.floor(xyz[:, :2].min(axis=0) / cell) * cell
+    anchor = np.asarray(anchor, dtype=float)
+    origin = anchor + np.floor((xyz[:, :2].min(axis=0) - anchor) / cell) * cell
     ij = np.floor((xyz[:, :2] - origin) / cell).astype(np.int64)
     nx, ny = ij.max(axis=0) + 1
     if nx * ny > MAX_CELLS:
@@ -144,6 +256,61 @@ def terrain_grid(xyz: np.ndarray, codes: np.ndarray, *, cell: float = 1.0, min_p
     step = _steps(height)
     return TerrainGrid(origin=origin, cell=float(cell), height=height, slope_deg=slope, roughness=rough, step=step,
                        classes=classes.astype(np.int8), ground_points=count)
+
+
+def mosaic(grids: list[TerrainGrid]) -> TerrainGrid:
+    """One grid over several scans' grids of a site: each later grid's cells with points replace the earlier.
+
+    Parameters
+    ----------
+    grids : list of TerrainGrid
+        Oldest first, with one cell size and lines that line up (as the terrain stage aligns them).
+
+    Returns
+    -------
+    TerrainGrid
+        Spanning them all; a cell none of them saw is unknown.
+
+    Examples
+    --------
+    >>> a = terrain_grid(np.array([[0.5, 0.5, 0.0], [1.5, 0.5, 0.0]] * 3), np.full(6, 2), min_points=1)
+    >>> b = terrain_grid(np.array([[1.5, 0.5, 9.0], [3.5, 1.5, 9.0]]), np.array([6, 2]), min_points=1)
+    >>> m = mosaic([a, b])
+    >>> m.shape, m.classes.tolist()
+    ((2, 4), [[0, 1, 4, 4], [4, 4, 4, 0]])
+    """
+    if not grids:
+        raise ValueError("a mosaic needs at least one terrain grid")
+    cell = grids[0].cell
+    if any(abs(g.cell - cell) > 1e-9 for g in grids):
+        raise ValueError(f"terrain grids of cells {sorted({g.cell for g in grids})} m cannot be joined; "
+                         f"extract the scans with one terrain cell")
+    lo = np.min([g.origin for g in grids], axis=0)
+    hi = np.max([g.origin + cell * np.array(g.shape[::-1]) for g in grids], axis=0)
+    nx, ny = np.round((hi - lo) / cell).astype(int)
+    if nx * ny > MAX_CELLS:
+        raise ValueError(f"the scans' terrain spans {nx} x {ny} cells of {cell:g} m, more than {MAX_CELLS:,}")
+    out = TerrainGrid(origin=lo, cell=cell, height=np.full((ny, nx), np.nan), slope_deg=np.full((ny, nx), np.nan),
+                      roughness=np.full((ny, nx), np.nan), step=np.full((ny, nx), np.nan),
+                      classes=np.full((ny, nx), UNKNOWN, np.int8), ground_points=np.zeros((ny, nx), np.int64),
+                      crs=grids[-1].crs)
+    for g in grids:
+        shift = (g.origin - lo) / cell
+        if np.abs(shift - np.round(shift)).max() > 1e-6:
+            raise ValueError(f"a terrain grid at ({g.origin[0]:g}, {g.origin[1]:g}) does not line up with the "
+                             f"others' {cell:g} m cells")
+        j0, i0 = np.round(shift).astype(int)
+        h, w = g.shape
+        seen = g.classes != UNKNOWN
+        for name in ("classes", "ground_points"):
+            getattr(out, name)[i0:i0 + h, j0:j0 + w][seen] = getattr(g, name)[seen]
+        for name in ("height", "slope_deg", "roughness"):
+            values, window = getattr(g, name), getattr(out, name)[i0:i0 + h, j0:j0 + w]
+            # what the later scan saw replaces; a slope it has only from a window's neighbours fills a gap
+            take = seen | (np.isfinite(values) & np.isnan(window))
+            window[take] = values[take]
+    out.step = _steps(out.height)   # across the seams too
+    return out
 
 
 def _cell_classes(flat, codes, is_ground, n_cells):
@@ -230,3 +397,7 @@ def _steps(height: np.ndarray) -> np.ndarray:
             d = np.abs(p[1 + di:1 + di + ny, 1 + dj:1 + dj + nx] - height)
             step = np.fmax(step, d)
     return step
+
+
+def _r(v: float) -> float:
+    return round(float(v), 6)

@@ -13,6 +13,9 @@ What one scan adds, all in the scan's own named graph:
   oriented box's outline, the CRS IRI inside the literal (GeoSPARQL 1.1);
   the object ``sss:extractedFrom`` the scan;
 - each space cell, an ``sss:SpaceCell`` with its status and box;
+- the terrain grid, an ``sss:TerrainGrid`` with its cell size, box and cells as
+  one CoverageJSON literal (``sss:terrainCoverage``), its referencing system
+  the scan's CRS IRI;
 - the RCC8 relations between the observations, cells and robots
   (:func:`~sss_kb.spatial_relations.region_relations`), both ways, DC implied.
 
@@ -345,6 +348,8 @@ def map_model(model, *, time: str, robot: str | None = None, scanner: str | None
         w.add(node, S.pointCount, _count(cell.points))
         w.add(node, S.extractedFrom, scan)
         _box(w, node, cell.bbox_min, cell.bbox_max)
+    if model.terrain is not None:
+        _terrain(w, f"<{base}terrain>", model.terrain, scan, crs)
     relations = region_relations(regions, eps=eps)
     _relations(w, relations)
     counts = model.counts()
@@ -507,6 +512,23 @@ def _geometry(w: _Writer, node, points: int, lo, hi, centroid, footprint: str) -
                                     literal(footprint, G.wktLiteral)).split("\n"))
     w.classes[stem[1:] + "-bbox"] = _BOX_CLASS
     w.classes[stem[1:] + "-centroid"] = _CENTROID_CLASS
+
+
+def _terrain(w: _Writer, node, coverage: dict, scan, crs: str) -> None:
+    """The terrain grid: its box (z the range of its ground heights) and its cells as CoverageJSON text."""
+    axes = coverage["domain"]["axes"]
+    cell = float(coverage["sss:cellSize"])
+    heights = [v for v in coverage["ranges"]["height"]["values"] if v is not None] or [0.0]
+    lo = [axes["x"]["start"] - cell / 2, axes["y"]["start"] - cell / 2, min(heights)]
+    hi = [axes["x"]["stop"] + cell / 2, axes["y"]["stop"] + cell / 2, max(heights)]
+    domain = dict(coverage["domain"], referencing=[{"coordinates": ["x", "y"],
+                                                    "system": {"type": "ProjectedCRS", "id": crs}}])
+    text = json.dumps(dict(coverage, domain=domain), separators=(",", ":"))
+    w.individual(node, S.TerrainGrid)
+    w.add(node, S.extractedFrom, scan)
+    w.add(node, S.cellSize, _double(cell))
+    w.add(node, S.terrainCoverage, literal(text))
+    _box(w, node, lo, hi)
 
 
 def _scan(w: _Writer, scan, base: str, model, *, time: str, robot: str | None, scanner: str | None) -> None:

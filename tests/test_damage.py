@@ -108,8 +108,8 @@ def test_the_airborne_profile_turns_the_stage_off_and_old_pipelines_still_run():
     assert ExtractParams.profile("airborne").damage.enabled is False
     doc = pipeline_document(ExtractParams().with_overrides({"damage.damaged_roofline": 0.3}))
     assert load_pipeline(doc).damage.damaged_roofline == 0.3
-    # a pipeline saved before the damage stage (and the kinds after it) existed runs with its defaults
-    older = {"pipeline": [s for s in doc["pipeline"] if s["stage"] not in ("damage", "kinds")]}
+    # a pipeline saved before the damage stage (and the kinds and terrain after it) existed runs with its defaults
+    older = {"pipeline": [s for s in doc["pipeline"] if s["stage"] not in ("damage", "kinds", "terrain")]}
     assert load_pipeline(older).damage == DamageParams() and load_pipeline(older).kinds == KindParams()
     early = {"pipeline": [doc["pipeline"][-1], *doc["pipeline"][:-1]]}
     with pytest.raises(PipelineError, match="out of order"):

@@ -74,7 +74,7 @@ def test_a_model_saves_its_pipeline_and_reruns_the_same_extraction(small_scan, t
     assert first.pipeline[2] == {"stage": "area", **first.params["area"], "major_fraction": None}
     path = tmp_path / "model.json"
     first.to_json(path)
-    assert json.loads(path.read_text())["format"] == "sss-semantic-model/4"
+    assert json.loads(path.read_text())["format"] == "sss-semantic-model/5"
     assert load_pipeline(path) == params
     again = extract(small_scan.cloud, path).model     # extract() takes a pipeline source too
     assert _without_seconds(again.to_dict()) == _without_seconds(first.to_dict())
@@ -91,7 +91,7 @@ def test_a_version_1_model_still_reads(tmp_path):
     assert back.pipeline is None and back.params == model.params and back.source == "scan.las"
     # a version 1 model saved every stage's parameters, C resolved on its grid: they run the same way
     assert load_pipeline(path).to_dict() == params.to_dict()
-    with pytest.raises(ValueError, match="sss-semantic-model/4"):
+    with pytest.raises(ValueError, match="sss-semantic-model/5"):
         SemanticModel.from_dict({**old, "format": "sss-semantic-model/9"})
 
 

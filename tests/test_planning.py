@@ -233,3 +233,60 @@ def test_a_robots_limits_come_from_the_knowledge_base():
             robot_limits(kb, UAV)
         with pytest.raises(ValueError, match="knows no robot"):
             robot_limits(kb, "https://w3id.org/sss/data/nobody")
+
+
+@pytest.mark.slow
+def test_the_terrain_stage_goes_into_the_model_and_the_knowledge_base(small_scan, small_extraction):
+    from extractors.model import SemanticModel
+    from extractors.terrain import TerrainGrid
+    from sss_kb.ingest import ingest_model
+    from sss_kb.mapping import crs_iri
+    from sss_kb.planning import site_terrain
+    from sss_kb.store import KnowledgeBase
+
+    model = small_extraction.model
+    grid = TerrainGrid.from_coverage(model.terrain)
+    off = small_scan.cloud.offset
+    assert np.allclose(grid.origin % 1.0, 0) and grid.cell == 1.0   # lines on whole metres of the world
+    world = terrain_grid(small_extraction.xyz + off, small_extraction.codes, cell=1.0)
+    assert np.array_equal(grid.classes, world.classes) and np.array_equal(grid.ground_points, world.ground_points)
+    assert np.allclose(grid.height, world.height, atol=6e-4, equal_nan=True)
+    assert np.allclose(grid.slope_deg, world.slope_deg, atol=6e-3, equal_nan=True)
+    assert SemanticModel.from_json(model.to_json()).terrain == model.terrain
+    with KnowledgeBase() as kb:
+        ingest_model(kb, model, time="2026-01-01T10:00:00Z")
+        stored = site_terrain(kb)
+        assert stored.crs == crs_iri(model.crs_wkt)
+        for name in ("height", "slope_deg", "roughness", "classes", "ground_points"):
+            assert np.array_equal(getattr(stored, name), getattr(grid, name), equal_nan=name != "classes" and
+                                  name != "ground_points")
+        box = [float(r[0].value) for r in kb.query(
+            "PREFIX sss: <https://w3id.org/sss/ontology#> SELECT ?v WHERE { ?t a sss:TerrainGrid ; "
+            "sss:hasBoundingBox [ sss:minX ?v ] }")]
+        assert box == [grid.origin[0]]
+
+
+def test_a_mosaic_puts_the_later_scan_on_top_and_refuses_grids_that_do_not_line_up():
+    from extractors.terrain import TerrainGrid, mosaic
+
+    flat = plane(0, 0, size=6, step=0.25)
+    early = terrain_grid(flat, np.full(len(flat), ASPRS_GROUND))
+    later_pts = plane(0, 0, size=6, step=0.25) + [3, 0, 0]
+    codes = np.full(len(later_pts), ASPRS_GROUND)
+    codes[later_pts[:, 0] < 4] = ASPRS_BUILDING   # debris fell where the first scan saw ground
+    later = terrain_grid(later_pts, codes)
+    m = mosaic([early, later])
+    assert m.shape == (6, 9) and m.origin.tolist() == [0.0, 0.0]
+    assert (m.classes[:, :3] == GROUND).all() and (m.classes[:, 3] == BUILDING).all()
+    assert (m.classes[:, 4:] == GROUND).all()
+    assert (mosaic([later, early]).classes[:, 3] == GROUND).all()
+    with pytest.raises(ValueError, match="do not line up|does not line up"):
+        mosaic([early, terrain_grid(flat, np.full(len(flat), ASPRS_GROUND), anchor=(0.5, 0))])
+    with pytest.raises(ValueError, match="cannot be joined"):
+        mosaic([early, terrain_grid(flat, np.full(len(flat), ASPRS_GROUND), cell=2.0)])
+    with pytest.raises(ValueError, match="not a terrain coverage"):
+        TerrainGrid.from_coverage({"type": "Coverage"})
+    cov = early.coverage()
+    cov["ranges"]["height"]["values"] = cov["ranges"]["height"]["values"][:-1]
+    with pytest.raises(ValueError, match="height range"):
+        TerrainGrid.from_coverage(cov)

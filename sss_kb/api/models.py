@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, Field
+import math
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 
 class Health(BaseModel):
@@ -257,3 +260,35 @@ class JobRecord(BaseModel):
     finished: str | None
     result: dict | None
     error: str | None
+
+
+class PlanRequest(BaseModel):
+    """A path to plan: its two ends in site metres, and the robot by its IRI or by its limits."""
+
+    model_config = ConfigDict(populate_by_name=True, extra="forbid")
+
+    start: list[float] = Field(alias="from", min_length=2, max_length=2, description="start x, y, site metres",
+                               examples=[[500054.5, 5400037.5]])
+    goal: list[float] = Field(alias="to", min_length=2, max_length=2, description="goal x, y, site metres",
+                              examples=[[500059.5, 5400068.5]])
+    robot: str | None = Field(None, description="IRI of a robot in the knowledge base: its sss:maxSlope and "
+                                                "footprint")
+    max_slope: float | None = Field(None, gt=0, le=90, description="maximum slope, degrees (over the robot's; "
+                                                                   "with neither, traversability is by label)")
+    footprint: list[float] | None = Field(None, min_length=2, max_length=2,
+                                          description="length, width in metres (over the robot's)")
+    max_step: float | None = Field(None, ge=0, description="highest step between neighbouring cells, m")
+    max_roughness: float | None = Field(None, ge=0, description="roughest ground, RMS from the plane, m")
+    method: Literal["diffusion", "shortest"] = Field("diffusion", description="the paper's harmonic potential "
+                                                                              "field, or Dijkstra")
+    scan: str | None = Field(None, description="plan on this scan's terrain alone")
+    unknown_passable: bool = Field(False, description="let the robot into cells no point fell in")
+
+    @field_validator("start", "goal", "footprint")
+    @classmethod
+    def _finite(cls, v, info):
+        if v is not None and not all(math.isfinite(x) for x in v):
+            raise ValueError("must be finite numbers")
+        if v is not None and info.field_name == "footprint" and min(v) < 0:
+            raise ValueError("a footprint's length and width must not be negative")
+        return v

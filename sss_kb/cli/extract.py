@@ -83,6 +83,7 @@ def cmd_extract(args) -> int:
     from extractors.extract import extract
     from extractors.io import write_cloud
     from extractors.model import DAMAGE_STATES
+    from extractors.terrain import TERRAIN_CLASSES
 
     setup = pipeline_setup(args)
     cloud = _read(args)
@@ -109,6 +110,10 @@ def cmd_extract(args) -> int:
         print(f"building damage (of {judged}): " + ", ".join(
             f"{s} {states.count(s)}" for s in DAMAGE_STATES) + f", not judged {judged - len(states)}")
     print(f"space cells ({params.space.cell:g} m): " + ", ".join(f"{k} {v}" for k, v in st["space"].items()))
+    if st.get("terrain"):
+        t = st["terrain"]
+        print(f"terrain ({t['cell']:g} m, {t['shape'][1]} x {t['shape'][0]} cells): "
+              + ", ".join(f"{k} {t[k]}" for k in TERRAIN_CLASSES))
     print("seconds: " + ", ".join(f"{k} {v}" for k, v in st["seconds"].items()))
     if args.out:
         ex.model.to_json(args.out)

@@ -3,13 +3,14 @@ knowledge base), one of the two planners, and the answer in site coordinates, or
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import numpy as np
 
-from extractors.terrain import TERRAIN_CLASSES, TerrainGrid
+from extractors.terrain import TERRAIN_CLASSES, TerrainGrid, mosaic
 
-from .planners import NoPath, connected, diffusion_path, shortest_path
+from .planners import NoPath, connected, diffusion_path, path_length, shortest_path
 from .traversability import RobotLimits, passable_by_label, traversable
 
 PLANNERS = {"diffusion": diffusion_path, "shortest": shortest_path}
@@ -30,6 +31,9 @@ class PlannedPath:
         Their centres, site metres; the first and last are the start and goal given.
     length_m : float
         Length of the polyline through ``xy``.
+    cost_m : float
+        What the planners minimise: the length of the moves from cell centre to cell centre (a cell's
+        edge straight, its diagonal across).
     climb_m : float
         Sum of the height gained along it (from the terrain's cell heights).
     """
@@ -38,13 +42,165 @@ class PlannedPath:
     cells: np.ndarray
     xy: np.ndarray
     length_m: float
+    cost_m: float
     climb_m: float
+    robot: RobotLimits | None = None
 
     def geojson(self) -> dict:
-        """A GeoJSON Feature: the path as a LineString in site coordinates, with its length and climb."""
+        """A GeoJSON Feature: the path as a LineString in site coordinates, with its length, cost and climb."""
         return {"type": "Feature", "geometry": {"type": "LineString", "coordinates": self.xy.round(3).tolist()},
                 "properties": {"method": self.method, "length_m": round(self.length_m, 3),
-                               "climb_m": round(self.climb_m, 3), "cells": len(self.cells)}}
+                               "cost_m": round(self.cost_m, 3), "climb_m": round(self.climb_m, 3),
+                               "cells": len(self.cells), "found": True, **robot_properties(self.robot)}}
+
+
+def robot_properties(robot: RobotLimits | None) -> dict:
+    """The limits a path was planned for, as its GeoJSON properties give them (none: by label alone)."""
+    if robot is None:
+        return {"robot": None}
+    return {"robot": {"iri": robot.iri, "max_slope_deg": robot.max_slope_deg, "length_m": robot.length,
+                      "width_m": robot.width, "max_step_m": robot.max_step, "max_roughness_m": robot.max_roughness}}
+
+
+def no_path_feature(reason: str, robot: RobotLimits | None = None) -> dict:
+    """The GeoJSON answer when there is no path: a Feature without geometry that gives the reason.
+
+    Parameters
+    ----------
+    reason : str
+        Why there is none (a :class:`NoPath` message).
+    robot : RobotLimits, optional
+        The limits the path was asked for.
+
+    Returns
+    -------
+    feature : dict
+        ``geometry`` None; ``properties`` with ``found`` False, ``reason`` and ``robot``.
+
+    Examples
+    --------
+    >>> no_path_feature("the goal lies in a building cell")["properties"]["reason"]
+    'the goal lies in a building cell'
+    """
+    return {"type": "Feature", "geometry": None,
+            "properties": {"found": False, "reason": reason, **robot_properties(robot)}}
+
+
+def plan_on_site(kb, start, goal, *, robot: str | None = None, max_slope_deg: float | None = None,
+                 footprint: tuple[float, float] | None = None, max_step: float | None = None,
+                 max_roughness: float | None = None, method: str = "diffusion", scan: str | None = None,
+                 unknown_passable: bool = False) -> PlannedPath:
+    """A path across the site's terrain as the knowledge base holds it, for a robot it knows or one described.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+    start, goal : (2,) floats
+        Site x, y, m.
+    robot : str, optional
+        IRI of a robot in the knowledge base: its ``sss:maxSlope`` and footprint.
+    max_slope_deg : float, optional
+        The maximum slope instead (or over the robot's); with neither, traversability is by label alone.
+    footprint : (length, width), optional
+        Over the robot's, m.
+    max_step, max_roughness : float, optional
+        Step height and roughness limits, m.
+    method, unknown_passable
+        As :func:`plan_path`.
+    scan : str, optional
+        Plan on this scan's terrain alone (:func:`site_terrain`).
+
+    Returns
+    -------
+    PlannedPath
+
+    Raises
+    ------
+    NoPath
+        With the reason.
+    KnowledgeBaseError
+        No terrain, an unknown robot, or a robot without a maximum slope.
+
+    Examples
+    --------
+    >>> from extractors.model import SemanticModel
+    >>> from extractors.terrain import terrain_grid
+    >>> from sss_kb.ingest import ingest_model
+    >>> from sss_kb.store import KnowledgeBase
+    >>> xy = np.mgrid[0:20:0.25, 0:10:0.25].reshape(2, -1).T
+    >>> model = SemanticModel(source="flat.las", terrain=terrain_grid(np.c_[xy, 0 * xy[:, 0]],
+    ...                                                             np.full(len(xy), 2)).coverage())
+    >>> with KnowledgeBase() as kb:
+    ...     _ = ingest_model(kb, model, time="2026-01-01T10:00:00Z")
+    ...     path = plan_on_site(kb, (0.5, 0.5), (19.5, 0.5), max_slope_deg=18, method="shortest")
+    >>> path.length_m, path.robot.max_slope_deg
+    (19.0, 18)
+    """
+    limits = robot_limits(kb, robot) if robot else None
+    if limits is None and (max_slope_deg is not None or footprint or max_step is not None
+                           or max_roughness is not None):
+        limits = RobotLimits(max_slope_deg if max_slope_deg is not None else 90.0)
+    if limits is not None:
+        length, width = footprint if footprint else (limits.length, limits.width)
+        limits = RobotLimits(max_slope_deg if max_slope_deg is not None else limits.max_slope_deg, length=length,
+                             width=width, max_step=max_step if max_step is not None else limits.max_step,
+                             max_roughness=max_roughness if max_roughness is not None else limits.max_roughness,
+                             iri=limits.iri)
+    terrain = site_terrain(kb, scan=scan)
+    try:
+        found = plan_path(terrain, start, goal, limits, method=method, unknown_passable=unknown_passable)
+    except NoPath as exc:
+        exc.robot = limits
+        raise
+    found.robot = limits
+    return found
+
+
+def site_terrain(kb, *, scan: str | None = None) -> TerrainGrid:
+    """The site's terrain as the knowledge base holds it: every scan's terrain grid, the latest on top.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+    scan : str, optional
+        The IRI of one scan, whose grid alone is taken.
+
+    Returns
+    -------
+    TerrainGrid
+        The :func:`~extractors.terrain.mosaic` of the grids with the latest scan's cell size (a scan
+        extracted with another cell is left out).
+
+    Raises
+    ------
+    KnowledgeBaseError
+        When no scan (or not ``scan``) has a terrain grid.
+
+    Examples
+    --------
+    >>> from sss_kb.store import KnowledgeBase
+    >>> try:
+    ...     site_terrain(KnowledgeBase())
+    ... except ValueError as exc:
+    ...     print(exc)
+    the knowledge base holds no terrain grid: ingest a scan extracted with the terrain stage
+    """
+    from ..mapping import iri
+    from ..store import KnowledgeBaseError
+    from ..vocab import SPARQL_PREFIXES
+
+    try:
+        only = f"VALUES ?scan {{ {iri(scan)} }}" if scan else ""
+    except ValueError as exc:
+        raise KnowledgeBaseError(str(exc)) from None
+    rows = kb.query(SPARQL_PREFIXES + f"""SELECT ?coverage WHERE {{ {only}
+        ?grid a sss:TerrainGrid ; sss:extractedFrom ?scan ; sss:terrainCoverage ?coverage .
+        OPTIONAL {{ ?scan sss:scanTime ?time }} }} ORDER BY ?time ?scan""")
+    grids = [TerrainGrid.from_coverage(json.loads(r[0].value)) for r in rows]
+    if not grids:
+        raise KnowledgeBaseError(f"<{scan}> has no terrain grid" if scan else
+                         "the knowledge base holds no terrain grid: ingest a scan extracted with the terrain stage")
+    return mosaic([g for g in grids if abs(g.cell - grids[-1].cell) < 1e-9])
 
 
 def robot_limits(kb, iri: str) -> RobotLimits:
@@ -70,16 +226,23 @@ def robot_limits(kb, iri: str) -> RobotLimits:
     ...     robot_limits(kb, "urn:ugv").max_slope_deg
     18.0
     """
+    from ..mapping import iri as checked_iri
+    from ..store import KnowledgeBaseError
+
+    try:
+        node = checked_iri(iri)
+    except ValueError as exc:
+        raise KnowledgeBaseError(str(exc)) from None
     rows = list(kb.query(f"""PREFIX sss: <{SSS}>
         SELECT ?slope ?length ?width WHERE {{
-          <{iri}> a ?type . OPTIONAL {{ <{iri}> sss:maxSlope ?slope }}
-          OPTIONAL {{ <{iri}> sss:hasFootprint ?f . ?f sss:footprintLength ?length ; sss:footprintWidth ?width }}
+          {node} a ?type . OPTIONAL {{ {node} sss:maxSlope ?slope }}
+          OPTIONAL {{ {node} sss:hasFootprint ?f . ?f sss:footprintLength ?length ; sss:footprintWidth ?width }}
         }} LIMIT 1"""))
     if not rows:
-        raise ValueError(f"the knowledge base knows no robot <{iri}>")
+        raise KnowledgeBaseError(f"the knowledge base knows no robot <{iri}>")
     slope, length, width = (None if v is None else float(v.value) for v in rows[0])
     if slope is None:
-        raise ValueError(f"<{iri}> has no sss:maxSlope: give the robot's maximum slope")
+        raise KnowledgeBaseError(f"<{iri}> has no sss:maxSlope: give the robot's maximum slope")
     return RobotLimits(max_slope_deg=slope, length=length or 0.0, width=width or 0.0, iri=iri)
 
 
@@ -147,7 +310,8 @@ def plan_path(terrain: TerrainGrid, start, goal, robot: RobotLimits | None = Non
     rise = np.diff(z)
     return PlannedPath(method=method, cells=cells, xy=xy,
                        length_m=float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0,
-                       climb_m=float(np.nansum(np.clip(rise, 0, None))))
+                       cost_m=path_length(cells) * terrain.cell, climb_m=float(np.nansum(np.clip(rise, 0, None))))
 
 
-__all__ = ["PLANNERS", "PlannedPath", "plan_path", "robot_limits"]
+__all__ = ["PLANNERS", "PlannedPath", "no_path_feature", "plan_on_site", "plan_path", "robot_limits",
+           "site_terrain"]

@@ -127,11 +127,12 @@ def shortest_path(free: np.ndarray, start: tuple[int, int], goal: tuple[int, int
 
 
 def harmonic_potential(free: np.ndarray, goal: tuple[int, int], start: tuple[int, int], *,
-                       tol: float = 1e-12) -> np.ndarray:
+                       tol: float = 1e-12, amg: str = "ruge_stuben") -> np.ndarray:
     """The harmonic potential of the free cells between ``start`` (held at 1) and ``goal`` (held at 0):
     in every other free cell the mean of its free 4-neighbours (Laplace's equation; blocked cells and the
-    map's edge are walls no flow crosses), solved by smoothed-aggregation algebraic multigrid. Cells the
-    start cannot reach and blocked cells get NaN."""
+    map's edge are walls no flow crosses), solved by algebraic multigrid (``amg``: pyamg's classical
+    "ruge_stuben" or "smoothed_aggregation") with conjugate gradients to the relative residual ``tol``.
+    Cells the start cannot reach and blocked cells get NaN."""
     import pyamg
 
     free = np.asarray(free, dtype=bool)
@@ -168,7 +169,14 @@ def harmonic_potential(free: np.ndarray, goal: tuple[int, int], start: tuple[int
     a = sparse.csr_matrix((np.concatenate([degree, *vals]),
                            (np.concatenate([np.arange(n), *rows]), np.concatenate([np.arange(n), *cols]))),
                           shape=(n, n))
-    solver = pyamg.smoothed_aggregation_solver(a, symmetry="symmetric", max_coarse=500)
+    # classical AMG by default: on this M-matrix it sets up and converges in about half the time of
+    # smoothed aggregation (bench/planning.py)
+    if amg == "ruge_stuben":
+        solver = pyamg.ruge_stuben_solver(a, max_coarse=500)
+    elif amg == "smoothed_aggregation":
+        solver = pyamg.smoothed_aggregation_solver(a, symmetry="symmetric", max_coarse=500)
+    else:
+        raise ValueError(f"unknown multigrid {amg!r}; expected ruge_stuben or smoothed_aggregation")
     phi[unknown] = solver.solve(b, tol=tol, accel="cg", maxiter=1000)
     return phi
 

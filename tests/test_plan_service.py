@@ -1,0 +1,130 @@
+"""`sss plan`, ``POST /plan`` and ``GET /terrain`` on the demo's knowledge base: the terrain the demo's scan
+stored, paths planned on it by a real `sss serve`, and the reasons when there is none."""
+
+import json
+
+import httpx
+import numpy as np
+import pytest
+from conftest import run_sss, serve_sss, stop_server
+from scipy import ndimage
+
+from extractors.terrain import GROUND, TerrainGrid
+from sss_kb.planning import RobotLimits, path_length, shortest_path, traversable
+from sss_kb.site_demo import UAV, UGV
+
+
+@pytest.fixture(scope="module")
+def demo_kb(tmp_path_factory):
+    data = tmp_path_factory.mktemp("kb")
+    run_sss("demo", "--no-check", data=data, check=True)
+    return data
+
+
+@pytest.fixture(scope="module")
+def server(demo_kb):
+    base, proc = serve_sss(demo_kb)
+    yield base
+    stop_server(proc)
+
+
+def far_ends(terrain: TerrainGrid, robot: RobotLimits | None = None):
+    """Two cells of the largest 4-connected traversable region, far apart, and their centres."""
+    free = traversable(terrain, robot)
+    labels, n = ndimage.label(free)
+    assert n > 0, "the demo's terrain has no traversable cell"
+    biggest = np.argmax(np.bincount(labels.ravel())[1:]) + 1
+    cells = np.argwhere(labels == biggest)
+    a = cells[0]
+    b = cells[np.argmax(np.hypot(*(cells - a).T))]
+    return tuple(a), tuple(b), terrain.centre(*a), terrain.centre(*b)
+
+
+def test_the_terrain_is_served_as_coverage_json_and_paths_are_planned_on_it(server):
+    r = httpx.get(server + "/terrain")
+    assert r.status_code == 200 and r.headers["content-type"] == "application/prs.coverage+json"
+    coverage = r.json()
+    assert coverage["type"] == "Coverage" and coverage["domain"]["domainType"] == "Grid"
+    terrain = TerrainGrid.from_coverage(coverage)
+    assert (terrain.classes == GROUND).sum() > 100 and terrain.crs
+    a, b, start, goal = far_ends(terrain)
+    best = path_length(shortest_path(traversable(terrain), a, b)) * terrain.cell
+    lengths = {}
+    for method in ("shortest", "diffusion"):
+        r = httpx.post(server + "/plan", json={"from": start.tolist(), "to": goal.tolist(), "method": method})
+        assert r.status_code == 200 and r.headers["content-type"] == "application/geo+json"
+        feature = r.json()
+        props = feature["properties"]
+        assert props["found"] and props["method"] == method and props["robot"] is None
+        line = np.array(feature["geometry"]["coordinates"])
+        assert np.allclose(line[0], start) and np.allclose(line[-1], goal)
+        cells = np.floor((line - terrain.origin) / terrain.cell).astype(int)[:, ::-1]
+        assert (terrain.classes[cells[:, 0], cells[:, 1]] == GROUND).all()   # by label: ground only
+        lengths[method] = props["cost_m"]
+    assert lengths["shortest"] == pytest.approx(best, abs=1e-3)
+    assert best <= lengths["diffusion"] <= 1.5 * best
+
+
+def test_a_robot_of_the_knowledge_base_and_the_reasons_for_no_path(server):
+    terrain = TerrainGrid.from_coverage(httpx.get(server + "/terrain").json())
+    ugv = RobotLimits(18, length=0.8, width=0.6)   # as the demo's command post states it
+    a, b, start, goal = far_ends(terrain, ugv)
+    r = httpx.post(server + "/plan", json={"from": start.tolist(), "to": goal.tolist(), "robot": UGV})
+    props = r.json()["properties"]
+    assert props["found"] and props["robot"]["iri"] == UGV and props["robot"]["max_slope_deg"] == 18.0
+    assert props["robot"]["length_m"] == 0.8 and props["robot"]["width_m"] == 0.6
+    building = terrain.centre(*np.argwhere(terrain.classes == 1)[0])
+    r = httpx.post(server + "/plan", json={"from": start.tolist(), "to": building.tolist()})
+    assert r.status_code == 200
+    feature = r.json()
+    assert feature["geometry"] is None and not feature["properties"]["found"]
+    assert feature["properties"]["reason"] == "the goal lies in a building cell"
+    r = httpx.post(server + "/plan", json={"from": [0, 0], "to": goal.tolist()})
+    assert "off the terrain grid" in r.json()["properties"]["reason"]
+    for body, status, words in (({"from": start.tolist(), "to": goal.tolist(), "robot": UAV}, 400, "no sss:maxSlope"),
+                                ({"from": start.tolist(), "to": goal.tolist(), "robot": "urn:x:nobody"}, 400,
+                                 "knows no robot"),
+                                ({"from": start.tolist(), "to": goal.tolist(), "robot": "not an iri"}, 400,
+                                 "not an absolute IRI"),
+                                ({"from": [1.0], "to": goal.tolist()}, 422, "from"),
+                                ({"from": start.tolist(), "to": goal.tolist(), "max_slope": 95}, 422, "max_slope"),
+                                ({"from": start.tolist(), "to": goal.tolist(), "footprint": [1, -1]}, 422,
+                                 "negative"),
+                                ({"from": start.tolist(), "to": goal.tolist(), "method": "astar"}, 422, "method"),
+                                ({"from": start.tolist(), "to": goal.tolist(), "speed": 3}, 422, "speed")):
+        r = httpx.post(server + "/plan", json=body)
+        assert r.status_code == status and words in r.json()["error"], (body, r.text)
+    r = httpx.post(server + "/plan", content=b'{"from": [NaN, 1], "to": [1, 2]}',
+                   headers={"content-type": "application/json"})
+    assert r.status_code == 422
+    assert httpx.get(server + "/terrain", params={"scan": "urn:x:none"}).status_code == 400
+
+
+def test_sss_plan_prints_the_path_or_the_reason(demo_kb, tmp_path):
+    import shutil
+
+    data = tmp_path / "kb"
+    shutil.copytree(demo_kb, data)   # the server holds the module's knowledge base open
+    from sss_kb.planning import site_terrain
+    from sss_kb.store import open_knowledge_base
+
+    with open_knowledge_base(data, None) as kb:
+        terrain = site_terrain(kb)
+    a, b, start, goal = far_ends(terrain)
+    ends = ["--from", f"{start[0]},{start[1]}", "--to", f"{goal[0]},{goal[1]}"]
+    out = run_sss("plan", *ends, "--method", "shortest", data=data, in_process=True)
+    assert out.returncode == 0, out.stderr
+    head, *rows = out.stdout.splitlines()
+    assert head.startswith("shortest path:") and "by label alone" in head
+    xy = np.array([[float(v) for v in row.split("\t")] for row in rows])
+    assert np.allclose(xy[0], start) and np.allclose(xy[-1], goal)
+    *_, ugv_start, ugv_goal = far_ends(terrain, RobotLimits(18, length=0.8, width=0.6))
+    feature = json.loads(run_sss("plan", "--from", f"{ugv_start[0]},{ugv_start[1]}", "--to",
+                                 f"{ugv_goal[0]},{ugv_goal[1]}", "--geojson", "--robot", UGV, data=data,
+                                 in_process=True).stdout)
+    assert feature["properties"]["found"] and feature["properties"]["robot"]["iri"] == UGV
+    building = terrain.centre(*np.argwhere(terrain.classes == 1)[0])
+    out = run_sss("plan", *ends[:2], "--to", f"{building[0]},{building[1]}", data=data, in_process=True)
+    assert out.returncode == 1 and "no path: the goal lies in a building cell" in out.stderr
+    out = run_sss("plan", "--from", "1,nan", "--to", "1,2", data=data, in_process=True)
+    assert out.returncode == 2 and "--from must be 2 numbers" in out.stderr
