@@ -216,16 +216,96 @@ def _checked_iri(iri: str) -> str:
         raise KnowledgeBaseError(f"{iri!r} is not an absolute IRI: {exc}") from None
 
 
+def robot_box(kb: KnowledgeBase, iri: str, at=None) -> dict:
+    """The box a robot of the knowledge base takes up: its footprint and ``sss:robotHeight``, standing on
+    ``at`` or, without it, under its scanner's pose in the latest scan it made (the last station of a scan
+    from several), the scanner on its top.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+    iri : str
+        The robot.
+    at : (3,) floats, optional
+        Where it stands (x, y, z of the box's bottom centre).
+
+    Returns
+    -------
+    box : dict
+        ``robot``, ``size`` (length, width, height), ``at`` and ``pose_from`` (the scan whose pose placed
+        it, or None when ``at`` was given).
+
+    Examples
+    --------
+    >>> from sss_kb.site_demo import COMMAND_POST, UAV
+    >>> kb = KnowledgeBase()
+    >>> _ = kb.load_data(COMMAND_POST.encode(), "ttl", graph="https://w3id.org/sss/graph/ingest/cp", name="facts")
+    >>> robot_box(kb, UAV, at=(10, 20, 30))["size"]
+    [1.0, 1.0, 1.0]
+    """
+    node = f"<{_checked_iri(iri)}>"
+    rows = list(kb.query(SPARQL_PREFIXES + f"""SELECT ?type ?length ?width ?height WHERE {{
+        {node} a ?type .
+        OPTIONAL {{ {node} sss:hasFootprint ?f . ?f sss:footprintLength ?length ; sss:footprintWidth ?width }}
+        OPTIONAL {{ {node} sss:robotHeight ?height }} }} LIMIT 1"""))
+    if not rows:
+        raise KnowledgeBaseError(f"the knowledge base knows no robot <{iri}>")
+    row = rows[0]
+    if row["length"] is None or row["height"] is None:
+        raise KnowledgeBaseError(f"<{iri}> has no footprint (sss:hasFootprint) or no sss:robotHeight: give its "
+                                 f"size")
+    size = [float(row[k].value) for k in ("length", "width", "height")]
+    source = None
+    if at is None:
+        # a scan from several stations: the last station is where the robot stopped
+        poses = list(kb.query(SPARQL_PREFIXES + f"""SELECT ?scan ?x ?y ?z WHERE {{
+            {node} sss:carriesScanner ?scanner . ?scan sss:scannedBy ?scanner ; sss:scanTime ?time .
+            {{ ?scan sss:scannerPose ?p }} UNION {{ ?scan sss:stationPose ?p }}
+            ?p sss:x ?x ; sss:y ?y ; sss:z ?z .
+            BIND (COALESCE(xsd:integer(STRAFTER(STR(?p), "/station-")), 0) AS ?station)
+        }} ORDER BY DESC(?time) DESC(?station) LIMIT 1"""))
+        if not poses:
+            raise KnowledgeBaseError(f"no scan says where <{iri}> is: give its position")
+        at = [float(poses[0][k].value) for k in ("x", "y", "z")]
+        at[2] -= size[2]   # the scanner rides on top of the robot
+        source = poses[0]["scan"].value
+    return {"robot": iri, "size": size, "at": [float(v) for v in at], "pose_from": source}
+
+
 def space_at(kb: KnowledgeBase, x: float, y: float, z: float, *, size: tuple[float, float, float] | None = None,
              eps: float = EPS) -> dict:
-    """The space cells that hold the point (one per scan that saw it, latest first), and the RCC8 relations
-    of a robot box of ``size`` (length, width, height) standing on the point, to the objects and cells.
+    """The space cells that hold the point (one per scan that saw it, latest first), and around a robot box
+    of ``size`` (length, width, height) standing on the point: its RCC8 relations to the objects and cells,
+    and the nearest dangerous and attention-needed cells.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+    x, y, z : float
+        The point, site metres.
+    size : (3,) floats, optional
+        A robot box standing on the point; without one, the point itself is measured from.
+    eps : float, optional
+        Bounds this close are equal in the RCC8 relations.
 
     Returns
     -------
     space : dict
-        ``point``, ``cells`` (each ``cell``, ``status``, ``scan``, ``time``, ``bbox_min``, ``bbox_max``) and,
-        with ``size``, ``robot_box`` and ``relations`` (each ``relation`` from the box to ``object``).
+        ``point``, ``cells`` (each ``cell``, ``status``, ``scan``, ``time``, ``bbox_min``, ``bbox_max``),
+        ``nearest`` (for ``dangerous`` and ``attention_needed``: the ``cell``, its ``distance_m`` from the
+        box or point, 0 when they touch, and ``scan``; None when the scan has none) and, with ``size``,
+        ``robot_box`` and ``relations`` (each ``relation`` from the box to ``object``).
+
+    Examples
+    --------
+    >>> from sss_kb.demo import load_demo_scene
+    >>> kb = KnowledgeBase()
+    >>> _ = load_demo_scene(kb)
+    >>> found = space_at(kb, 30, 15, 9.5, size=(1, 1, 1))   # the paper's UAV, on the verge of four cells
+    >>> sorted((r["relation"], r["object"].rsplit("/", 1)[1]) for r in found["relations"])
+    [('PO', 'cell-2-1-0'), ('PO', 'cell-2-1-1'), ('PO', 'cell-3-1-0'), ('PO', 'cell-3-1-1')]
+    >>> found["nearest"]["dangerous"]["distance_m"], found["nearest"]["attention_needed"]["cell"][-10:]
+    (0.0, 'cell-3-1-0')
     """
     point = [float(v) for v in (x, y, z)]
     if not all(math.isfinite(v) for v in point):
@@ -263,7 +343,8 @@ def space_at(kb: KnowledgeBase, x: float, y: float, z: float, *, size: tuple[flo
                           "scan": row["scan"].value if row["scan"] is not None else None,
                           "time": row["time"].value if row["time"] is not None else None,
                           "bbox_min": box_lo, "bbox_max": box_hi})
-    out = {"point": point, "cells": cells}
+    out = {"point": point, "cells": cells,
+           "nearest": _nearest_cells(kb, lo, hi, cells[0]["scan"] if cells and cells[0]["scan"] else None)}
     if size is not None:
         robot = Region("urn:sss:robot-box", "robot", tuple(lo), tuple(hi))
         found = region_relations([robot, *regions.values()], eps=eps,
@@ -272,6 +353,79 @@ def space_at(kb: KnowledgeBase, x: float, y: float, z: float, *, size: tuple[flo
         out["relations"] = sorted(({"relation": r, "object": b} if a == robot.iri else
                                    {"relation": CONVERSE_NAMES[r], "object": a} for a, r, b in found),
                                   key=lambda d: (d["relation"], d["object"]))
+    return out
+
+
+def space_around(kb: KnowledgeBase, *, at=None, size=None, robot: str | None = None, eps: float = EPS) -> dict:
+    """:func:`space_at` for a robot of the knowledge base (its box from :func:`robot_box`, at ``at`` or where
+    its latest scan put it), or for a box of ``size`` at ``at``.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+    at : (3,) floats, optional
+        Where the box stands; needed without ``robot``.
+    size : (3,) floats, optional
+        Length, width and height, over the robot's.
+    robot : str, optional
+        IRI of a robot with a footprint and an ``sss:robotHeight``.
+    eps : float, optional
+        As :func:`space_at`.
+
+    Returns
+    -------
+    space : dict
+        :func:`space_at`'s answer, with ``robot`` (:func:`robot_box`'s) when one was named.
+
+    Examples
+    --------
+    >>> from sss_kb.demo import load_demo_scene
+    >>> from sss_kb.site_demo import COMMAND_POST, UAV
+    >>> kb = KnowledgeBase()
+    >>> _ = load_demo_scene(kb)
+    >>> _ = kb.load_data(COMMAND_POST.encode(), "ttl", graph="https://w3id.org/sss/graph/ingest/cp", name="facts")
+    >>> found = space_around(kb, at=(30, 15, 9.5), robot=UAV)
+    >>> found["robot_box"], found["robot"]["size"]
+    ({'bbox_min': [29.5, 14.5, 9.5], 'bbox_max': [30.5, 15.5, 10.5]}, [1.0, 1.0, 1.0])
+    """
+    box = None
+    if robot is not None:
+        box = robot_box(kb, robot, at)
+        at, size = box["at"], size or box["size"]
+    if at is None:
+        raise KnowledgeBaseError("give a position, or a robot whose latest scan says where it is")
+    if len(at) != 3:
+        raise KnowledgeBaseError(f"a position is three numbers x, y, z, not {list(at)}")
+    out = space_at(kb, *at, size=size, eps=eps)
+    if box is not None:
+        out["robot"] = box
+    return out
+
+
+def _nearest_cells(kb: KnowledgeBase, lo, hi, scan: str | None) -> dict:
+    """The nearest dangerous and attention-needed cell to the box ``lo``-``hi``: of ``scan`` (the latest
+    that holds the point) or, off every scan's grid, of all of them."""
+    import numpy as np
+
+    only = f"VALUES ?scan {{ <{scan}> }}" if scan else ""
+    where = f"?c sss:extractedFrom ?scan . {only}" if scan else "OPTIONAL { ?c sss:extractedFrom ?scan }"
+    rows = list(kb.query(SPARQL_PREFIXES + f"""SELECT ?status ?c ?scan ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 WHERE {{
+        VALUES ?status {{ sss:Dangerous sss:AttentionNeeded }}
+        ?c a sss:SpaceCell ; sss:hasSpaceStatus ?status ;
+           sss:hasBoundingBox [ sss:minX ?x0 ; sss:minY ?y0 ; sss:minZ ?z0 ; sss:maxX ?x1 ; sss:maxY ?y1 ;
+                                sss:maxZ ?z1 ] . {where} }}"""))
+    out = {"dangerous": None, "attention_needed": None}
+    if not rows:
+        return out
+    status = np.array([r["status"].value.endswith("Dangerous") for r in rows])
+    boxes = np.array([[float(r[k].value) for k in ("x0", "y0", "z0", "x1", "y1", "z1")] for r in rows])
+    gap = np.maximum(0.0, np.maximum(boxes[:, :3] - np.asarray(hi), np.asarray(lo) - boxes[:, 3:]))
+    distance = np.sqrt((gap ** 2).sum(axis=1))
+    for name, mask in (("dangerous", status), ("attention_needed", ~status)):
+        if mask.any():
+            k = np.flatnonzero(mask)[np.argmin(distance[mask])]
+            out[name] = {"cell": rows[k]["c"].value, "distance_m": round(float(distance[k]), 3),
+                         "scan": None if rows[k]["scan"] is None else rows[k]["scan"].value}
     return out
 
 

@@ -30,11 +30,13 @@ COMMAND_POST = f"""
 @prefix xsd: <http://www.w3.org/2001/XMLSchema#> .
 data:scenario a sss:Scenario ; rdfs:label "earthquake, 11:40 local time" ; sss:disasterTime sss:Daytime .
 <{UGV}> a sss:UGV ; rdfs:label "tracked UGV" ; sss:maxSlope "18.0"^^xsd:double ;
-    sss:carriesScanner <{SCANNER}> ; sss:hasFootprint data:ugv-1-footprint .
+    sss:carriesScanner <{SCANNER}> ; sss:hasFootprint data:ugv-1-footprint ; sss:robotHeight "0.5"^^xsd:double .
 data:ugv-1-footprint a sss:Footprint ; sss:footprintLength "0.8"^^xsd:double ; sss:footprintWidth "0.6"^^xsd:double .
 <{SCANNER}> a sss:LaserScanner ; rdfs:label "terrestrial laser scanner on the UGV" ;
     sss:maxLaserRange "187.0"^^xsd:double .
-<{UAV}> a sss:UAV ; rdfs:label "quadcopter UAV" .
+<{UAV}> a sss:UAV ; rdfs:label "quadcopter UAV" ; sss:hasFootprint data:uav-1-footprint ;
+    sss:robotHeight "1.0"^^xsd:double .
+data:uav-1-footprint a sss:Footprint ; sss:footprintLength "1.0"^^xsd:double ; sss:footprintWidth "1.0"^^xsd:double .
 """
 
 BUILDINGS = """

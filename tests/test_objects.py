@@ -184,3 +184,93 @@ def test_bad_filters_name_the_problem():
         list_objects(kb, victim="many")
     with pytest.raises(KnowledgeBaseError, match="bbox"):
         list_objects(kb, bbox=(0, 0, float("nan"), 1))
+
+
+def _edges(model, wanted=("attention_needed", "dangerous", "free", "free")):
+    """Each edge of the space grid whose four cells have the statuses ``wanted``: (axis, the four cells)."""
+    cells = {tuple(c.index): c for c in model.space_cells}
+    found = []
+    for index in cells:
+        for axis in range(3):
+            a, b = (d for d in range(3) if d != axis)
+            four = []
+            for da in (0, 1):
+                for db in (0, 1):
+                    k = list(index)
+                    k[a] += da
+                    k[b] += db
+                    four.append(cells.get(tuple(k)))
+            if all(four) and sorted(c.status for c in four) == sorted(wanted):
+                found.append((axis, four))
+    return found
+
+
+@pytest.mark.e2e
+def test_the_papers_uav_on_the_verge_of_free_attention_needed_and_dangerous_cells(site):
+    """Fig. 8 on the extracted scan: a 1 m UAV on an edge of the grid, between two free cells, one that
+    needs attention and one that is dangerous, is told exactly those four, and that both kinds are at 0 m."""
+    base, model, report = site
+    edges = _edges(model)
+    assert edges, "the extracted scan has no edge between two free, an attention-needed and a dangerous cell"
+    for _axis, four in edges[:3]:
+        lo = [max(c.bbox_min[d] for c in four) for d in range(3)]
+        hi = [min(c.bbox_max[d] for c in four) for d in range(3)]
+        centre = [(a + b) / 2 for a, b in zip(lo, hi, strict=True)]   # the middle of the shared edge
+        found = get(base, "/space", x=centre[0], y=centre[1], z=centre[2] - 0.5, size="1,1,1")
+        cells = {f"{report.scan}/cell-{'-'.join(map(str, c.index))}": c.status for c in four}
+        touched = {r["object"]: r["relation"] for r in found["relations"] if "/cell-" in r["object"]}
+        assert touched == {iri: "PO" for iri in cells}
+        statuses = {"Free": "free", "Dangerous": "dangerous", "AttentionNeeded": "attention_needed"}
+        point = found["point"]   # the box stands on it, half a metre under the edge's middle
+        assert sorted(statuses[c["status"]] for c in found["cells"]) == sorted(
+            c.status for c in model.space_cells if all(a <= v <= b for a, v, b in zip(c.bbox_min, point, c.bbox_max,
+                                                                                    strict=True)))
+        for status in ("dangerous", "attention_needed"):
+            near = found["nearest"][status]
+            assert near["distance_m"] == 0 and cells[near["cell"]] == status
+
+
+def _box_distance(lo, hi, cell):
+    gap = [max(0.0, cell.bbox_min[d] - hi[d], lo[d] - cell.bbox_max[d]) for d in range(3)]
+    return sum(g * g for g in gap) ** 0.5
+
+
+@pytest.mark.e2e
+@settings(max_examples=12, deadline=None)
+@given(st.floats(0, 1), st.floats(0, 1), st.floats(0, 1))
+def test_the_nearest_dangerous_and_attention_needed_cells_are_the_nearest_in_the_model(site, u, v, w):
+    base, model, report = site
+    lo = [min(c.bbox_min[d] for c in model.space_cells) for d in range(3)]
+    hi = [max(c.bbox_max[d] for c in model.space_cells) for d in range(3)]
+    at = [a + t * (b - a) for a, b, t in zip(lo, hi, (u, v, w), strict=True)]
+    found = get(base, "/space", x=at[0], y=at[1], z=at[2], size="0.8,0.6,0.5")
+    box_lo, box_hi = found["robot_box"]["bbox_min"], found["robot_box"]["bbox_max"]
+    for status in ("dangerous", "attention_needed"):
+        best = min(_box_distance(box_lo, box_hi, c) for c in model.space_cells if c.status == status)
+        assert found["nearest"][status]["distance_m"] == pytest.approx(best, abs=1e-3)
+
+
+@pytest.mark.e2e
+def test_a_robots_box_comes_from_the_knowledge_base(site):
+    from conftest import TOKEN
+
+    base, model, report = site
+    r = httpx.get(base + "/space", params={"robot": ROBOT})
+    assert r.status_code == 400 and "no footprint" in r.json()["error"]
+    facts = (f"<{ROBOT}> <https://w3id.org/sss/ontology#hasFootprint> <{ROBOT}-footprint> ; "
+             f"<https://w3id.org/sss/ontology#robotHeight> 0.5 . <{ROBOT}-footprint> "
+             f"<https://w3id.org/sss/ontology#footprintLength> 0.8 ; "
+             f"<https://w3id.org/sss/ontology#footprintWidth> 0.6 .")
+    put = httpx.put(base + "/store", params={"graph": "https://w3id.org/sss/graph/ingest/fleet"}, content=facts,
+                    headers={"content-type": "text/turtle", "authorization": f"Bearer {TOKEN}"})
+    assert put.status_code in (201, 204), put.text
+    found = get(base, "/space", robot=ROBOT)
+    last = model.scanner_origins[-1]
+    assert found["robot"]["pose_from"] == report.scan and found["robot"]["size"] == [0.8, 0.6, 0.5]
+    assert found["robot"]["at"] == pytest.approx([last[0], last[1], last[2] - 0.5])
+    assert found["robot_box"]["bbox_max"][2] == pytest.approx(last[2])   # the scanner on the robot's top
+    given_at = get(base, "/space", robot=ROBOT, x=last[0], y=last[1], z=0)
+    assert given_at["robot"]["pose_from"] is None and given_at["robot_box"]["bbox_min"][2] == 0
+    assert httpx.get(base + "/space", params={"x": 1, "y": 2}).status_code == 400
+    assert httpx.get(base + "/space").status_code == 400
+    assert httpx.get(base + "/space", params={"robot": "no iri"}).status_code == 400

@@ -128,3 +128,24 @@ def test_sss_plan_prints_the_path_or_the_reason(demo_kb, tmp_path):
     assert out.returncode == 1 and "no path: the goal lies in a building cell" in out.stderr
     out = run_sss("plan", "--from", "1,nan", "--to", "1,2", data=data, in_process=True)
     assert out.returncode == 2 and "--from must be 2 numbers" in out.stderr
+
+
+def test_sss_space_tells_a_robot_what_is_around_it(demo_kb, tmp_path):
+    import shutil
+
+    data = tmp_path / "kb"
+    shutil.copytree(demo_kb, data)
+    out = run_sss("space", "--robot", UGV, data=data, in_process=True)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0].startswith("data:ugv-1: 0.8 x 0.6 x 0.5 m at ") and "(from data:scan/" in lines[0]
+    assert lines[2].startswith("nearest dangerous cell: ") and lines[3].startswith("nearest attention needed cell")
+    found = json.loads(run_sss("space", "--robot", UGV, "--json", data=data, in_process=True).stdout)
+    x, y, z = found["robot"]["at"]
+    again = json.loads(run_sss("space", "--at", f"{x},{y},{z}", "--size", "0.8,0.6,0.5", "--json", data=data,
+                               in_process=True).stdout)
+    assert again["relations"] == found["relations"] and again["nearest"] == found["nearest"]
+    out = run_sss("space", "--robot", UAV, data=data, in_process=True)
+    assert out.returncode == 1 and "no scan says where" in out.stderr
+    out = run_sss("space", data=data, in_process=True)
+    assert out.returncode == 1 and "give a position" in out.stderr

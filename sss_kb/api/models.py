@@ -236,13 +236,34 @@ class RobotBox(BaseModel):
     bbox_max: list[float]
 
 
+class NearestCell(BaseModel):
+    cell: str
+    distance_m: float = Field(description="from the robot box (or the point) to the cell's box; 0 when they touch")
+    scan: str | None
+
+
+class Nearest(BaseModel):
+    dangerous: NearestCell | None
+    attention_needed: NearestCell | None
+
+
+class RobotPlaced(BaseModel):
+    robot: str
+    size: list[float] = Field(description="length, width, height in metres")
+    at: list[float]
+    pose_from: str | None = Field(description="the scan whose scanner pose placed the robot; null when given")
+
+
 class SpaceAt(BaseModel):
-    """The space cells that hold a point (latest scan first), and the relations of a robot box placed there."""
+    """The space cells that hold a point (latest scan first), the nearest dangerous and attention-needed
+    cells, and the relations of a robot box placed there."""
 
     point: list[float]
     cells: list[SpaceCellAt]
+    nearest: Nearest
     robot_box: RobotBox | None = None
     relations: list[ObjectRelation] | None = None
+    robot: RobotPlaced | None = None
 
 
 class JobRecord(BaseModel):

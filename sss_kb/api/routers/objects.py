@@ -87,11 +87,19 @@ async def relations(subject: str = Query(..., description="the IRI of an object,
 
 
 @router.get("/space", response_model=SpaceAt, responses=problems(400, 422))
-async def space(x: float, y: float, z: float,
+async def space(x: float | None = None, y: float | None = None, z: float | None = None,
                 size: str | None = Query(None, description="length,width,height in metres of a robot box standing "
                                                            "on the point", examples=["0.8,0.6,0.5"]),
+                robot: str | None = Query(None, description="a robot of the knowledge base: its footprint and "
+                                                            "sss:robotHeight, at x, y, z or where its latest scan "
+                                                            "put it"),
                 kb: KnowledgeBase = Depends(get_kb)) -> SpaceAt:
-    """The status of the space cells at the point (one per scan that saw it, latest first), and the RCC8
-    relations of a robot box of ``size`` placed there."""
-    found = await run_in_threadpool(objects.space_at, kb, x, y, z, size=_numbers(size, 3, "size"))
+    """The status of the space cells at the point (one per scan that saw it, latest first), the nearest
+    dangerous and attention-needed cells, and the RCC8 relations of a robot box of ``size`` (or of
+    ``robot``) placed there; ``sss space``."""
+    given = [v for v in (x, y, z) if v is not None]
+    if len(given) not in (0, 3):
+        raise HTTPException(400, "give all of x, y and z, or none of them with a robot")
+    found = await run_in_threadpool(objects.space_around, kb, at=given or None, size=_numbers(size, 3, "size"),
+                                    robot=robot)
     return SpaceAt.model_validate(found)
