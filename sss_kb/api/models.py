@@ -313,3 +313,67 @@ class PlanRequest(BaseModel):
         if v is not None and info.field_name == "footprint" and min(v) < 0:
             raise ValueError("a footprint's length and width must not be negative")
         return v
+
+
+def _finite_points(v):
+    if v is not None and not all(math.isfinite(x) for p in v for x in (p if isinstance(p, list) else [p])):
+        raise ValueError("must be finite numbers")
+    return v
+
+
+class SimulateRequest(BaseModel):
+    """A run of the simulator: a robot (or a virtual box) along a path planned between two points, or along
+    waypoints."""
+
+    model_config = ConfigDict(populate_by_name=True, extra="forbid")
+
+    robot: str | None = Field(None, description="a robot of the knowledge base: its box and its limits")
+    start: list[float] | None = Field(None, alias="from", min_length=2, max_length=2,
+                                      description="plan the path from here, site metres")
+    goal: list[float] | None = Field(None, alias="to", min_length=2, max_length=2, description="to here")
+    waypoints: list[list[float]] | None = Field(None, min_length=1, max_length=10_000,
+                                                description="the path itself: [x, y, z] of the box's bottom centre")
+    size: list[float] | None = Field(None, min_length=3, max_length=3, description="length, width, height, m")
+    speed: float = Field(1.0, gt=0, le=100, description="m/s along the path")
+    step: float = Field(0.25, ge=0.01, le=100, description="m the box moves in one time step")
+    method: Literal["diffusion", "shortest"] = "diffusion"
+    max_slope: float | None = Field(None, gt=0, le=90)
+    virtual: bool = Field(False, description="the box is a virtual shape, not the robot")
+    time: str | None = Field(None, description="the run's start, xsd:dateTime (default now)")
+
+    @field_validator("start", "goal", "size")
+    @classmethod
+    def _finite(cls, v, info):
+        _finite_points(v)
+        if v is not None and info.field_name == "size" and min(v) <= 0:
+            raise ValueError("a box's length, width and height must be positive")
+        return v
+
+    @field_validator("waypoints")
+    @classmethod
+    def _points(cls, v):
+        if v is not None and any(len(p) != 3 for p in v):
+            raise ValueError("each waypoint is [x, y, z]")
+        return _finite_points(v)
+
+
+class HypothesisRequest(BaseModel):
+    """If ``building`` collapses into a heap ``heap_height`` high, is the path from ``from`` to ``to`` open?"""
+
+    model_config = ConfigDict(populate_by_name=True, extra="forbid")
+
+    building: str = Field(description="IRI of a building of the site")
+    start: list[float] = Field(alias="from", min_length=2, max_length=2)
+    goal: list[float] = Field(alias="to", min_length=2, max_length=2)
+    robot: str | None = None
+    max_slope: float | None = Field(None, gt=0, le=90)
+    heap_height: float = Field(5.0, gt=0, le=50, description="m")
+    block: float = Field(1.5, ge=0.2, le=10, description="edge of a rubble block, m")
+    method: Literal["diffusion", "shortest"] = "diffusion"
+    step: float = Field(0.25, ge=0.01, le=100)
+    seed: int = 0
+
+    @field_validator("start", "goal")
+    @classmethod
+    def _finite(cls, v):
+        return _finite_points(v)

@@ -292,7 +292,8 @@ def plan_path(terrain: TerrainGrid, start, goal, robot: RobotLimits | None = Non
     by_label = passable_by_label(terrain, unknown_passable=unknown_passable)
     for name, cell in (("start", s), ("goal", g)):
         if not by_label[cell]:
-            raise NoPath(f"the {name} lies in a {TERRAIN_CLASSES[terrain.classes[cell]]} cell")
+            what = TERRAIN_CLASSES[terrain.classes[cell]]
+            raise NoPath(f"the {name} lies in {'an' if what[0] in 'aeiou' else 'a'} {what} cell")
         if not free[cell]:
             slope = terrain.slope_deg[cell]
             why = (f"its slope is {slope:.0f} degrees" if robot and slope > robot.max_slope_deg
