@@ -149,3 +149,27 @@ def test_sss_space_tells_a_robot_what_is_around_it(demo_kb, tmp_path):
     assert out.returncode == 1 and "no scan says where" in out.stderr
     out = run_sss("space", data=data, in_process=True)
     assert out.returncode == 1 and "give a position" in out.stderr
+
+
+def test_sss_figures_draws_the_papers_figures_6_to_8(demo_kb, tmp_path):
+    import shutil
+
+    from PIL import Image
+
+    from sss_kb.objects import space_at
+    from sss_kb.planning.figures import _latest_cells, _verge
+    from sss_kb.store import open_knowledge_base
+
+    data = tmp_path / "kb"
+    shutil.copytree(demo_kb, data)
+    out = run_sss("figures", tmp_path / "figs", data=data, in_process=True)
+    assert out.returncode == 0, out.stderr
+    for name in ("traversability.png", "slopes.png", "space_uav.png"):
+        image = Image.open(tmp_path / "figs" / name)
+        assert image.format == "PNG" and image.size[0] > 600 and len(set(image.getdata())) > 20
+    # the UAV of figure 8 is put on the verge of two free, an attention-needed and a dangerous cell
+    with open_knowledge_base(data, None) as kb:
+        cells = _latest_cells(kb)
+        found = space_at(kb, *_verge(cells), size=(1, 1, 1))
+    touched = sorted(cells[r["object"]][0] for r in found["relations"] if r["object"] in cells)
+    assert touched == ["AttentionNeeded", "Dangerous", "Free", "Free"]
