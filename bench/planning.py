@@ -8,7 +8,7 @@ and its path's length in cells; the diffusion path's length against Dijkstra's o
 blocked cell diagonally, which SSS's moves never do, so its length is a lower bound, not the same
 problem. A second table times the two halves of the diffusion method (the multigrid solve and the
 descent) by map size, the solve with pyamg's classical (Ruge-Stueben) multigrid, SSS's choice, and
-with its smoothed aggregation as the baseline.
+with its smoothed aggregation as the baseline, and the solve's peak memory.
 
     python bench/planning.py [--size N] [--rounds R] [--seed S]
 """
@@ -43,6 +43,18 @@ def skimage_route(free, start, goal):
     costs = np.where(free, 1.0, np.inf)   # infinite costs are impassable
     route, _ = route_through_array(costs, start, goal, fully_connected=True, geometric=True)
     return np.array(route)
+
+
+def traced_peak_mb(fn) -> float:
+    """The most memory numpy and Python held at once while ``fn`` ran, MB (tracemalloc sees numpy's arrays)."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        fn()
+        return tracemalloc.get_traced_memory()[1] / 2 ** 20
+    finally:
+        tracemalloc.stop()
 
 
 def main() -> None:
@@ -81,10 +93,13 @@ def main() -> None:
         t_sa, _ = best_of(lambda f=f, s=s, g=g: harmonic_potential(f, g, s, amg="smoothed_aggregation"), 1)
         t_descent, path = best_of(lambda f=f, s=s, g=g, phi=phi: diffusion_path(f, s, g, potential=phi), 1)
         t_dijkstra, short = best_of(lambda f=f, s=s, g=g: shortest_path(f, s, g), 1)
+        peak = traced_peak_mb(lambda f=f, s=s, g=g: harmonic_potential(f, g, s))
         rows.append([f"{n} x {n}", f"{int(f.sum()):,}", f"{t_solve:.2f}", f"{t_sa:.2f}", f"{t_sa / t_solve:.2f}",
-                     f"{t_descent:.2f}", f"{t_dijkstra:.2f}", f"{path_length(path) / path_length(short):.3f}"])
+                     f"{peak:.0f}", f"{t_descent:.2f}", f"{t_dijkstra:.2f}",
+                     f"{path_length(path) / path_length(short):.3f}"])
     print(markdown_table(["map", "free cells", "potential s (classical AMG)", "smoothed aggregation s",
-                          "aggregation / classical", "descent s", "Dijkstra s", "length / Dijkstra"], rows))
+                          "aggregation / classical", "potential peak MB", "descent s", "Dijkstra s",
+                          "length / Dijkstra"], rows))
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ for a GIS, RCC8 relations and the space at a point; against a real `sss serve` o
 import copy
 
 import httpx
+import numpy as np
 import pyproj
 import pytest
 from conftest import serve_sss, stop_server
@@ -11,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from extractors.model import SemanticModel, SemanticObject
+from extractors.pointcloud import ASPRS_BUILDING
 from sss_kb.ingest import ingest_model
 from sss_kb.objects import LOCAL_CRS, list_objects, objects_geojson
 from sss_kb.rules import run_rules
@@ -274,3 +276,26 @@ def test_a_robots_box_comes_from_the_knowledge_base(site):
     assert httpx.get(base + "/space", params={"x": 1, "y": 2}).status_code == 400
     assert httpx.get(base + "/space").status_code == 400
     assert httpx.get(base + "/space", params={"robot": "no iri"}).status_code == 400
+
+
+@pytest.mark.e2e
+def test_a_uav_at_the_cable_is_in_a_cell_that_needs_attention_beside_a_dangerous_one(site, small_scan):
+    """The paper's cable between two buildings: the cell it hangs in needs attention, and the dangerous
+    cell of a building is a few metres from a UAV beside it."""
+    base, model, report = site
+    cable = next(o for o in small_scan.scene.objects if o.kind == "cable")
+    middle = (np.asarray(cable.bbox_min) + np.asarray(cable.bbox_max)) / 2 + small_scan.cloud.offset
+    found = get(base, "/space", x=middle[0], y=middle[1], z=middle[2] - 0.5, size="1,1,1")
+    assert [c["status"] for c in found["cells"]] == ["AttentionNeeded"]
+    held = small_scan.cloud.xyz[np.asarray(small_scan.cloud.instance) == cable.instance] + small_scan.cloud.offset
+    cell = found["cells"][0]
+    assert held.size and all(((held >= cell["bbox_min"]) & (held <= cell["bbox_max"])).all(axis=1))
+    near = found["nearest"]
+    assert near["attention_needed"]["distance_m"] == 0 and near["dangerous"]["distance_m"] < 5
+    # the dangerous cell is a building's: most of the points in it are building points, by the scene's truth
+    danger = next(c for c in model.space_cells if near["dangerous"]["cell"].endswith(
+        "/cell-" + "-".join(map(str, c.index))))
+    world = small_scan.cloud.xyz + small_scan.cloud.offset
+    inside = ((world >= danger.bbox_min) & (world < danger.bbox_max)).all(axis=1)
+    truth = np.asarray(small_scan.cloud.classification)[inside]
+    assert inside.sum() == danger.points and (truth == ASPRS_BUILDING).mean() > 0.5

@@ -290,3 +290,15 @@ def test_a_mosaic_puts_the_later_scan_on_top_and_refuses_grids_that_do_not_line_
     cov["ranges"]["height"]["values"] = cov["ranges"]["height"]["values"][:-1]
     with pytest.raises(ValueError, match="height range"):
         TerrainGrid.from_coverage(cov)
+
+
+def test_the_diffusion_method_refuses_a_terrain_too_large_for_it():
+    from extractors.terrain import TerrainGrid
+    from sss_kb.planning.plan import MAX_DIFFUSION_CELLS
+
+    n = int(np.sqrt(MAX_DIFFUSION_CELLS)) + 1
+    flat = np.zeros((n, n), np.float32)
+    t = TerrainGrid(origin=np.zeros(2), cell=1.0, height=flat, slope_deg=flat, roughness=flat, step=flat,
+                    classes=np.zeros((n, n), np.int8), ground_points=np.ones((n, n), np.int32))
+    with pytest.raises(ValueError, match="more than the diffusion method takes"):
+        plan_path(t, (0.5, 0.5), (5.5, 0.5))

@@ -68,6 +68,9 @@ def test_too_large_a_step_jumps_and_the_bisection_finds_the_relations_between():
     near = 0.01 + 0.0025   # eps, and the finest step the bisection takes
     assert abs(fine.events[0].time_s - 4.5) <= near and abs(fine.events[3].time_s - 5.5) <= near
     assert simulate([probe], [cell], step=0.25).final_relations() == {}
+    far = Actor("urn:x:far", (1.0, 1.0, 1.0), np.array([[0.0, 0, 0], [1e6, 0, 0]]))
+    with pytest.raises(ValueError, match="more than 200,000: give a larger step"):
+        simulate([far], [cell], step=0.25)
 
 
 @pytest.mark.slow

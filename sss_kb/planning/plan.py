@@ -14,6 +14,8 @@ from .planners import NoPath, connected, diffusion_path, path_length, shortest_p
 from .traversability import RobotLimits, passable_by_label, traversable
 
 PLANNERS = {"diffusion": diffusion_path, "shortest": shortest_path}
+# the multigrid solve's time and memory grow with the cells (bench/planning.py measures them)
+MAX_DIFFUSION_CELLS = 4_000_000
 SSS = "https://w3id.org/sss/ontology#"
 
 
@@ -284,6 +286,10 @@ def plan_path(terrain: TerrainGrid, start, goal, robot: RobotLimits | None = Non
     """
     if method not in PLANNERS:
         raise ValueError(f"unknown planner {method!r}; expected one of {', '.join(PLANNERS)}")
+    if method == "diffusion" and terrain.classes.size > MAX_DIFFUSION_CELLS:
+        raise ValueError(f"a terrain of {terrain.classes.size:,} cells is more than the diffusion method takes "
+                         f"({MAX_DIFFUSION_CELLS:,}): use the shortest-path planner, or extract with a larger "
+                         f"terrain cell")
     try:
         s, g = terrain.cell_of(start), terrain.cell_of(goal)
     except ValueError as exc:

@@ -31,6 +31,8 @@ from ..qstrr.geometry import box_pair_relations
 from ..qstrr.relations import DC, EC, EQ, NAMES, NTPP, NTPPI, PO, TPP, TPPI
 from ..spatial_relations import EPS, Region
 
+MAX_STEPS = 200_000          # a run longer than this is refused: a larger step, or a shorter path
+MAX_PAIR_STEPS = 100_000_000  # steps times regions within reach, each a relation held in memory
 NEIGHBOURS = frozenset(frozenset(p) for p in ((DC, EC), (EC, PO), (PO, TPP), (PO, TPPI), (PO, EQ), (TPP, NTPP),
                                               (TPP, EQ), (TPPI, NTPPI), (TPPI, EQ)))
 
@@ -198,6 +200,9 @@ def simulate(actors: list[Actor], regions: list[Region], *, step: float = 0.25, 
     times = np.r_[np.arange(0.0, duration, dt), duration] if duration > 0 else np.array([0.0])
     corners = [a.waypoint_times() for a in actors]   # each step a straight move: the waypoints are steps' ends
     times = np.unique(np.round(np.concatenate([times, *corners]), 9))
+    if len(times) > MAX_STEPS:
+        raise ValueError(f"a run of {duration * speed:.0f} m in steps of {step:g} m is {len(times):,} steps, more than "
+                         f"{MAX_STEPS:,}: give a larger step")
     lo = np.array([r.bbox_min for r in regions], dtype=float).reshape(-1, 3)
     hi = np.array([r.bbox_max for r in regions], dtype=float).reshape(-1, 3)
     result = SimulationResult(steps=len(times) - 1, step_m=step, duration_s=duration,
@@ -210,6 +215,9 @@ def simulate(actors: list[Actor], regions: list[Region], *, step: float = 0.25, 
         near = np.flatnonzero(reach)
         if not len(near):
             continue
+        if len(times) * len(near) > MAX_PAIR_STEPS:
+            raise ValueError(f"{len(near):,} regions within reach over {len(times):,} steps is too large a run: "
+                             f"give a larger step or a shorter path")
         b_lo, b_hi = lo[near], hi[near]
         rel = np.empty((len(times), len(near)), dtype=np.uint8)
         for k in range(len(times)):

@@ -23,6 +23,7 @@ _GEOJSON = {200: {"description": "A GeoJSON Feature: the path as a LineString in
 
 def _plan(kb: KnowledgeBase, request: PlanRequest) -> dict:
     from ...planning import NoPath, no_path_feature, plan_on_site
+    from ...store import KnowledgeBaseError
 
     try:
         return plan_on_site(kb, request.start, request.goal, robot=request.robot, max_slope_deg=request.max_slope,
@@ -31,6 +32,10 @@ def _plan(kb: KnowledgeBase, request: PlanRequest) -> dict:
                             scan=request.scan, unknown_passable=request.unknown_passable).geojson()
     except NoPath as exc:
         return no_path_feature(str(exc), getattr(exc, "robot", None))
+    except ValueError as exc:   # a request too large for a planner
+        if isinstance(exc, KnowledgeBaseError):
+            raise
+        raise KnowledgeBaseError(str(exc)) from None
 
 
 @router.post("/plan", response_class=Response, responses={**_GEOJSON, **problems(400, 422)})
