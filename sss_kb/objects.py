@@ -468,6 +468,116 @@ def objects_geojson(kb: KnowledgeBase, **filters) -> dict:
     return collection
 
 
+def cells_geojson(kb: KnowledgeBase, *, scan: str | None = None) -> dict:
+    """The space cells of the latest scan (or of ``scan``) as a GeoJSON FeatureCollection of squares seen
+    from above, each with its ``status``, ``z_min``, ``z_max``, ``index`` and ``points``; in WGS 84 when the
+    scan has a CRS, else in its local metres (``"sss:crs"``), as :func:`objects_geojson`.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+    scan : str, optional
+        The scan whose cells are given.
+
+    Returns
+    -------
+    collection : dict
+
+    Examples
+    --------
+    >>> from extractors.model import SemanticModel, SpaceCell
+    >>> from sss_kb.ingest import ingest_model
+    >>> kb = KnowledgeBase()
+    >>> cell = SpaceCell(index=[0, 0, 1], bbox_min=[0, 0, 10], bbox_max=[10, 10, 20], status="dangerous",
+    ...                  points=40, fill=0.2)
+    >>> _ = ingest_model(kb, SemanticModel(source="scan.las", space_cells=[cell]), time="2026-01-01T10:00:00Z")
+    >>> f = cells_geojson(kb)["features"][0]
+    >>> f["properties"]["status"], f["properties"]["z_min"], f["geometry"]["coordinates"][0][:2]
+    ('Dangerous', 10.0, [[10.0, 0.0], [10.0, 10.0]])
+    """
+    import shapely
+    from shapely.geometry import box, mapping
+
+    if scan is None:
+        latest = list(kb.query(SPARQL_PREFIXES + """SELECT ?scan WHERE { ?c a sss:SpaceCell ;
+            sss:extractedFrom ?scan . OPTIONAL { ?scan sss:scanTime ?t } } ORDER BY DESC(?t) LIMIT 1"""))
+        if not latest:
+            return {"type": "FeatureCollection", "features": [], "sss:crs": LOCAL_CRS}
+        scan = latest[0][0].value
+    node = f"<{_checked_iri(scan)}>"
+    crs_rows = list(kb.query(SPARQL_PREFIXES + f"""SELECT ?wkt WHERE {{ ?c sss:extractedFrom {node} ;
+        geo:hasGeometry/geo:asWKT ?wkt }} LIMIT 1"""))
+    crs = LOCAL_CRS
+    if crs_rows and crs_rows[0][0].value.startswith("<"):
+        crs = crs_rows[0][0].value[1:].partition(">")[0]
+    project = _transformer(kb, crs, {})
+    features = []
+    for r in kb.query(SPARQL_PREFIXES + f"""SELECT ?c ?s ?n ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 WHERE {{
+            ?c a sss:SpaceCell ; sss:extractedFrom {node} ; sss:hasSpaceStatus ?s ;
+               sss:hasBoundingBox [ sss:minX ?x0 ; sss:minY ?y0 ; sss:minZ ?z0 ; sss:maxX ?x1 ; sss:maxY ?y1 ;
+                                    sss:maxZ ?z1 ] . OPTIONAL {{ ?c sss:pointCount ?n }} }}"""):
+        v = {k: float(r[k].value) for k in ("x0", "y0", "z0", "x1", "y1", "z1")}
+        shape = box(v["x0"], v["y0"], v["x1"], v["y1"])
+        if project is not None:
+            shape = shapely.transform(shape, project, interleaved=False)
+        iri = r["c"].value
+        index = [int(k) for k in iri.rsplit("/cell-", 1)[-1].split("-")] if "/cell-" in iri else None
+        features.append({"type": "Feature", "id": iri, "geometry": json.loads(json.dumps(mapping(shape))),
+                         "properties": {"iri": iri, "status": _local(r["s"].value), "z_min": v["z0"],
+                                        "z_max": v["z1"], "index": index,
+                                        "points": int(r["n"].value) if r["n"] is not None else None}})
+    out = {"type": "FeatureCollection", "features": features, "sss:scan": scan}
+    if project is None:
+        out["sss:crs"] = LOCAL_CRS
+    return out
+
+
+def list_robots(kb: KnowledgeBase) -> list[dict]:
+    """The robots the knowledge base knows: ``iri``, ``label``, ``type`` (``UGV``, ``UAV`` or ``Robot``),
+    ``max_slope``, ``size`` (length, width, height, or None) and ``position`` (where its latest scan put
+    it, or None) with ``pose_from``.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+
+    Returns
+    -------
+    robots : list of dict
+
+    Examples
+    --------
+    >>> from sss_kb.site_demo import COMMAND_POST
+    >>> kb = KnowledgeBase()
+    >>> _ = kb.load_data(COMMAND_POST.encode(), "ttl", graph="https://w3id.org/sss/graph/ingest/cp", name="facts")
+    >>> [(r["type"], r["max_slope"], r["size"]) for r in list_robots(kb)]
+    [('UAV', None, [1.0, 1.0, 1.0]), ('UGV', 18.0, [0.8, 0.6, 0.5])]
+    """
+    rows = kb.query(SPARQL_PREFIXES + """SELECT ?r (SAMPLE(?l) AS ?label) (SAMPLE(?t) AS ?type)
+        (SAMPLE(?m) AS ?slope) WHERE {
+          ?r a ?t . VALUES ?t { sss:UGV sss:UAV sss:Robot }
+          OPTIONAL { ?r rdfs:label ?l } OPTIONAL { ?r sss:maxSlope ?m }
+          FILTER NOT EXISTS { ?r a ?sub . ?sub rdfs:subClassOf sss:Robot . FILTER (?t = sss:Robot && ?sub != ?t) }
+        } GROUP BY ?r ORDER BY ?r""")
+    robots = []
+    for row in rows:
+        iri = row["r"].value
+        slope = row["slope"]
+        entry = {"iri": iri, "label": row["label"].value if row["label"] is not None else None,
+                 "type": _local(row["type"].value), "max_slope": float(slope.value) if slope is not None else None,
+                 "size": None, "position": None, "pose_from": None}
+        try:
+            box = robot_box(kb, iri)
+            entry.update(size=box["size"], position=box["at"], pose_from=box["pose_from"])
+        except KnowledgeBaseError:
+            try:
+                entry["size"] = robot_box(kb, iri, at=(0.0, 0.0, 0.0))["size"]
+            except KnowledgeBaseError:
+                pass
+        robots.append(entry)
+    return robots
+
+
 def _transformer(kb: KnowledgeBase, crs: str, cache: dict):
     """A function from the CRS's x, y to WGS 84 longitude, latitude; None for the local frame."""
     if crs in cache:

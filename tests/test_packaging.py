@@ -29,7 +29,9 @@ def test_wheel_holds_the_data_files(wheel):
         assert f"sss_kb/ontology_files/{module}.ttl" in names
     for f in ("sss_kb/ontology_files/catalog-v001.xml", "sss_kb/ontology_files/release/sss.owl",
               "sss_kb/ontology_files/examples/demo-scene.ttl", "sss_kb/rule_files/shapes.ttl",
-              "sss_kb/java/ProfileCheck.class"):
+              "sss_kb/java/ProfileCheck.class", "sss_kb/api/static/index.html", "sss_kb/api/static/sss.js",
+              "sss_kb/api/static/vendor/leaflet-1.9.4/leaflet.js", "sss_kb/api/static/vendor/leaflet-1.9.4/LICENSE",
+              "sss_kb/api/static/vendor/leaflet-1.9.4/images/marker-icon.png"):
         assert f in names, f
     assert any(n.endswith("entry_points.txt") for n in names)
 

@@ -104,6 +104,11 @@ def create_app(data_dir: str | os.PathLike | KnowledgeBase | None = None, *, max
         app.include_router(router, responses=problems(502))
     for router in ROUTERS:
         app.include_router(router, dependencies=[Depends(require_read)], responses=problems(502))
+    from fastapi.staticfiles import StaticFiles
+
+    from .routers.page import STATIC
+
+    app.mount("/static", StaticFiles(directory=STATIC), name="static")   # the page's files: open, as the page
     if os.environ.get("SSS_QUERY_FAST_PATH", "1") != "0":
         app.add_middleware(QueryFastPath)   # inside the CORS middleware, added after it
     if cors_origins:

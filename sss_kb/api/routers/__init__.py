@@ -9,6 +9,7 @@ from . import (
     jobs,
     objects,
     ontology,
+    page,
     planning,
     rules,
     simulation,
@@ -16,8 +17,8 @@ from . import (
     store,
 )
 
-OPEN_ROUTERS = (health.router,)   # answers without a token, for monitors
+OPEN_ROUTERS = (health.router, page.router)   # answer without a token: monitors, and the page itself
 ROUTERS = (sparql.router, store.router, objects.router, planning.router, simulation.router, jobs.router, graphs.router,
-           export.router, ontology.router, consistency.router, rules.router)
+           export.router, ontology.router, consistency.router, rules.router, page.data_router)
 
 __all__ = ["OPEN_ROUTERS", "ROUTERS"]

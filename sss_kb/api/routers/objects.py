@@ -67,6 +67,24 @@ async def objects_geojson(area: str | None = _AREA, bbox: str | None = _BBOX, da
     return Response(json.dumps(doc), media_type="application/geo+json")
 
 
+@router.get("/cells.geojson", response_class=Response, responses={
+    200: {"description": "A GeoJSON FeatureCollection of the space cells seen from above", "content": {
+        "application/geo+json": {}}}, **problems(400, 422)})
+async def cells_geojson(scan: str | None = Query(None, description="a scan's IRI (default: the latest)"),
+                        kb: KnowledgeBase = Depends(get_kb)) -> Response:
+    """The latest scan's space cells as squares with their status and height range (``z_min``, ``z_max``)."""
+    import json
+
+    doc = await run_in_threadpool(objects.cells_geojson, kb, scan=scan)
+    return Response(json.dumps(doc), media_type="application/geo+json")
+
+
+@router.get("/robots", responses=problems(422))
+async def robots(kb: KnowledgeBase = Depends(get_kb)) -> list[dict]:
+    """The robots: type, label, maximum slope, box size and where their latest scan put them."""
+    return await run_in_threadpool(objects.list_robots, kb)
+
+
 @router.get("/objects/{id:path}", response_model=ObjectDetail, responses=problems(400, 404, 422))
 async def object_detail(id: str, kb: KnowledgeBase = Depends(get_kb)) -> ObjectDetail:
     """One object by its id (its IRI after ``https://w3id.org/sss/data/``): every fact about it with its
