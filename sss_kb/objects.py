@@ -578,10 +578,12 @@ def list_robots(kb: KnowledgeBase) -> list[dict]:
     return robots
 
 
-def _transformer(kb: KnowledgeBase, crs: str, cache: dict):
-    """A function from the CRS's x, y to WGS 84 longitude, latitude; None for the local frame."""
-    if crs in cache:
-        return cache[crs]
+def _transformer(kb: KnowledgeBase, crs: str, cache: dict, *, inverse: bool = False):
+    """A function from the CRS's x, y to WGS 84 longitude, latitude (``inverse``: back); None for the local
+    frame."""
+    key = (crs, inverse)
+    if key in cache:
+        return cache[key]
     import pyproj
 
     source = None
@@ -595,6 +597,32 @@ def _transformer(kb: KnowledgeBase, crs: str, cache: dict):
         source = pyproj.CRS.from_wkt(described[0]) if described else None
     fn = None
     if source is not None:
-        fn = pyproj.Transformer.from_crs(source, pyproj.CRS.from_epsg(4326), always_xy=True).transform
-    cache[crs] = fn
+        ends = (source, pyproj.CRS.from_epsg(4326))
+        fn = pyproj.Transformer.from_crs(*(ends[::-1] if inverse else ends), always_xy=True).transform
+    cache[key] = fn
     return fn
+
+
+def site_transform(kb: KnowledgeBase, crs: str | None, *, to_wgs84: bool = True):
+    """The function between a scan's CRS (an IRI) and WGS 84 longitude, latitude, ``(x, y) -> (x', y')``;
+    None for the local frame, which has no place on the Earth.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+    crs : str or None
+        The CRS IRI (as :func:`~sss_kb.mapping.crs_iri` gives it).
+    to_wgs84 : bool, optional
+        From the scan's CRS to WGS 84, or back.
+
+    Returns
+    -------
+    callable or None
+
+    Examples
+    --------
+    >>> to = site_transform(KnowledgeBase(), "http://www.opengis.net/def/crs/EPSG/0/2154")
+    >>> [round(v, 3) for v in to(652000.0, 6862000.0)]
+    [2.346, 48.856]
+    """
+    return _transformer(kb, crs or LOCAL_CRS, {}, inverse=not to_wgs84)

@@ -113,3 +113,146 @@ def test_a_preset_question_returns_rows_and_downloads_as_csv(server, browser, tm
     assert "SPARQL syntax error" in page.text_content("#query-status")
     assert [e for e in errors if "400" not in e] == []   # the refused query is the only failed request
     page.close()
+
+
+def _building_with_probability(server):
+    return next(o for o in httpx.get(server + "/objects", params={"area": "building"}).json()["objects"]
+                if o["victim_probability"] not in (None, "NoVictims"))
+
+
+def _click(page, iri):
+    at = page.evaluate(f"sss.pixelOf({json.dumps(iri)})")
+    page.mouse.click(at["x"], at["y"])
+    page.wait_for_selector("#state-form")
+
+
+@needs_chromium
+@pytest.mark.e2e
+def test_without_the_token_the_page_shows_the_refusal_and_nothing_changes(server, browser):
+    page, errors, _ = open_page(browser, server)
+    building = _building_with_probability(server)
+    _click(page, building["iri"])
+    page.check("#state-checked")
+    page.click("#state-form button[type=submit]")
+    page.wait_for_selector("#state-message .error")
+    assert "refused" in page.text_content("#state-message") and "token" in page.text_content("#state-message")
+    after = next(o for o in httpx.get(server + "/objects").json()["objects"] if o["iri"] == building["iri"])
+    assert after["checked"] == building["checked"] and after["victim_probability"] == building["victim_probability"]
+    page.close()
+
+
+@needs_chromium
+@pytest.mark.e2e
+def test_marking_a_building_checked_changes_the_knowledge_base_and_the_map(server, browser):
+    from conftest import TOKEN
+
+    page, errors, _ = open_page(browser, server)
+    page.fill("#token", TOKEN)
+    building = _building_with_probability(server)
+    _click(page, building["iri"])
+    page.check("#state-checked")
+    page.select_option("#state-use", "ResidentialBuilding")
+    page.fill("#state-victims", "2")
+    page.click("#state-form button[type=submit]")
+    page.wait_for_function("document.querySelector('#state-message').textContent.startsWith('saved')")
+    assert "victim probability NoVictims" in page.text_content("#state-message")
+    after = next(o for o in httpx.get(server + "/objects").json()["objects"] if o["iri"] == building["iri"])
+    assert after["checked"] is True and after["victim_probability"] == "NoVictims"
+    victims = httpx.post(server + "/sparql", data={"query": f"SELECT ?v WHERE {{ ?v a "
+                         f"<https://w3id.org/sss/ontology#LiveVictim> ; <https://w3id.org/sss/ontology#"
+                         f"victimLocatedIn> <{building['iri']}> }}"}).json()["results"]["bindings"]
+    assert len(victims) == 2
+    # the map redraws the building from the knowledge base: checked, and its new probability
+    page.wait_for_function(f"sss.objects.find(f => f.properties.iri === {json.dumps(building['iri'])})"
+                           ".properties.checked === true")
+    style = page.evaluate(f"""(() => {{ let s = null; sss.layers.objects.eachLayer(l => {{
+        if (l.feature.properties.iri === {json.dumps(building['iri'])}) s = l.options; }}); return s; }})()""")
+    assert style["dashArray"] and style["color"] == "#0072B2"
+    assert not errors
+    page.close()
+
+
+@needs_chromium
+@pytest.mark.e2e
+def test_an_ingest_during_the_session_appears_without_a_reload(server, browser, tmp_path):
+    from conftest import WRITE
+
+    from extractors.model import SemanticModel, SemanticObject
+
+    page, errors, _ = open_page(browser, server)
+    page.wait_for_function("sss.generation !== undefined && sss.generation !== null", timeout=10_000)
+    before = page.evaluate("sss.buildings")
+    x0, y0 = page.evaluate("sss.objects[0].geometry.coordinates[0][0]")
+    hut = SemanticObject(id=0, area_class="building", bbox_min=[x0 + 200, y0 + 200, 100],
+                         bbox_max=[x0 + 210, y0 + 208, 106], points=900, centroid=[x0 + 205, y0 + 204, 103])
+    model = tmp_path / "model.json"
+    SemanticModel(source="late-scan.las", objects=[hut]).to_json(model)
+    r = httpx.post(server + "/ingest", params={"format": "json", "time": "2026-12-13T14:00:00Z"},
+                   content=model.read_bytes(), headers=WRITE, timeout=60)
+    assert r.status_code == 202, r.text
+    page.wait_for_function(f"sss.buildings === {before + 1}", timeout=30_000)
+    assert page.evaluate("sss.refreshes") >= 1 and f"{before + 1} buildings" in page.text_content("#status")
+    assert not errors
+    page.close()
+
+
+@pytest.mark.e2e
+def test_a_statement_about_a_building_is_checked_before_it_is_written(server):
+    from conftest import WRITE
+
+    objects = httpx.get(server + "/objects").json()["objects"]
+    building = next(o for o in objects if o["kind"] == "building")["iri"].removeprefix("https://w3id.org/sss/data/")
+    ground = next(o for o in objects if o["kind"] == "ground")["iri"].removeprefix("https://w3id.org/sss/data/")
+    before = httpx.get(server + "/export", params={"format": "nq"}).text
+    assert httpx.patch(server + "/objects/" + building, json={"checked": True}).status_code == 401
+    for target, body, status, words in ((ground, {"checked": True}, 400, "is not a building"),
+                                        (building, {"use": "Castle"}, 400, "unknown building use"),
+                                        (building, {}, 400, "state at least one"),
+                                        (building, {"live_victims": -1}, 422, "live_victims"),
+                                        (building, {"checked": True, "colour": "red"}, 422, "colour"),
+                                        ("bad id", {"checked": True}, 400, "not an object id")):
+        r = httpx.patch(server + "/objects/" + target, json=body, headers=WRITE)
+        assert r.status_code == status and words in r.json()["error"], (body, r.text)
+    assert httpx.get(server + "/export", params={"format": "nq"}).text == before
+    uses = httpx.get(server + "/building-uses").json()
+    assert {"ResidentialBuilding", "SchoolBuilding"} <= {u["use"] for u in uses} and "DebrisHeap" not in str(uses)
+
+
+@needs_chromium
+@pytest.mark.e2e
+def test_a_path_planned_on_the_map_for_a_robot_or_the_reason_there_is_none(server, browser):
+    import numpy as np
+    from test_plan_service import far_ends
+
+    from extractors.terrain import BUILDING, TerrainGrid
+    from sss_kb.planning import RobotLimits
+    from sss_kb.site_demo import UGV
+
+    terrain = TerrainGrid.from_coverage(httpx.get(server + "/terrain").json())
+    *_, start, goal = far_ends(terrain, RobotLimits(18, length=0.8, width=0.6))
+    page, errors, _ = open_page(browser, server)
+    page.click("#tab-plan")
+    page.select_option("#plan-robot", UGV)
+    page.click("#legend-box summary")   # the legend folded away, as a user would before clicking under it
+    # zoomed in on the two ends, as a user would, so that a click lands in its cell
+    page.evaluate(f"void sss.map.fitBounds([[{start[1]}, {start[0]}], [{goal[1]}, {goal[0]}]], "
+                  f"{{padding: [120, 120], animate: false}})")
+    page.click("#plan-pick")
+    for x, y in (start, goal):
+        at = page.evaluate(f"sss.pixelAt({x}, {y})")
+        page.mouse.click(at["x"], at["y"])
+    page.wait_for_function("document.querySelector('#plan-status').textContent.includes('path:')", timeout=30_000)
+    clicked = [[float(v) for v in page.input_value(f"#plan-{end}").split(",")] for end in ("from", "to")]
+    assert np.allclose(clicked, [start, goal], atol=terrain.cell / 2)   # each click lands in its cell
+    same = httpx.post(server + "/plan", json={"from": clicked[0], "to": clicked[1], "robot": UGV}).json()
+    shown = page.evaluate("sss.lastPlan")
+    assert shown["properties"]["found"] and shown["properties"]["robot"]["iri"] == UGV
+    assert shown["properties"]["length_m"] == same["properties"]["length_m"]
+    assert f"{same['properties']['length_m']:.1f} m" in page.text_content("#plan-status")
+    building = terrain.centre(*np.argwhere(terrain.classes == BUILDING)[0])
+    page.fill("#plan-to", f"{building[0]}, {building[1]}")
+    page.click("#plan-run")
+    page.wait_for_selector("#plan-reason")
+    assert page.text_content("#plan-reason") == "no path: the goal lies in a building cell"
+    assert not errors
+    page.close()

@@ -173,3 +173,47 @@ def test_sss_figures_draws_the_papers_figures_6_to_8(demo_kb, tmp_path):
         found = space_at(kb, *_verge(cells), size=(1, 1, 1))
     touched = sorted(cells[r["object"]][0] for r in found["relations"] if r["object"] in cells)
     assert touched == ["AttentionNeeded", "Dangerous", "Free", "Free"]
+
+
+def test_a_path_in_wgs84_on_a_site_whose_scan_has_a_crs(tmp_path):
+    import pyproj
+
+    from extractors.model import SemanticModel
+    from extractors.terrain import terrain_grid
+    from sss_kb.ingest import ingest_model
+    from sss_kb.store import KnowledgeBase
+
+    x0, y0 = 652_000.0, 6_862_000.0   # Lambert-93, in Paris
+    xy = np.mgrid[0:40:0.25, 0:20:0.25].reshape(2, -1).T + [x0, y0]
+    terrain = terrain_grid(np.c_[xy, np.full(len(xy), 35.0)], np.full(len(xy), 2))
+    model = SemanticModel(source="paris.las", crs_wkt=pyproj.CRS.from_epsg(2154).to_wkt(), terrain=terrain.coverage())
+    with KnowledgeBase(tmp_path / "kb") as kb:
+        kb.ensure_ontology()
+        ingest_model(kb, model, time="2026-01-01T10:00:00Z")
+    base, proc = serve_sss(tmp_path / "kb")
+    try:
+        to_wgs84 = pyproj.Transformer.from_crs(2154, 4326, always_xy=True).transform
+        ends = [to_wgs84(x0 + 2.5, y0 + 2.5), to_wgs84(x0 + 37.5, y0 + 2.5)]
+        r = httpx.post(base + "/plan", json={"from": list(ends[0]), "to": list(ends[1]), "lonlat": True,
+                                             "method": "shortest"})
+        feature = r.json()
+        assert r.status_code == 200 and feature["properties"]["found"], r.text
+        line = np.array(feature["geometry"]["coordinates"])
+        assert np.allclose(line[0], ends[0], atol=1e-7) and np.allclose(line[-1], ends[1], atol=1e-7)
+        assert 2.3 < line[:, 0].min() and line[:, 1].max() < 48.9   # degrees, not metres
+        assert feature["properties"]["length_m"] == pytest.approx(35.0, abs=0.01)
+        metres = httpx.post(base + "/plan", json={"from": [x0 + 2.5, y0 + 2.5], "to": [x0 + 37.5, y0 + 2.5],
+                                                  "method": "shortest"}).json()
+        assert metres["properties"]["length_m"] == feature["properties"]["length_m"]
+    finally:
+        stop_server(proc)
+    # a site with no CRS has no place in WGS 84
+    with KnowledgeBase(tmp_path / "local") as kb:
+        kb.ensure_ontology()
+        ingest_model(kb, SemanticModel(source="here.las", terrain=terrain.coverage()), time="2026-01-01T10:00:00Z")
+    base, proc = serve_sss(tmp_path / "local")
+    try:
+        r = httpx.post(base + "/plan", json={"from": [2.35, 48.85], "to": [2.36, 48.85], "lonlat": True})
+        assert r.status_code == 400 and "no CRS" in r.json()["error"]
+    finally:
+        stop_server(proc)

@@ -304,6 +304,8 @@ class PlanRequest(BaseModel):
                                                                               "field, or Dijkstra")
     scan: str | None = Field(None, description="plan on this scan's terrain alone")
     unknown_passable: bool = Field(False, description="let the robot into cells no point fell in")
+    lonlat: bool = Field(False, description="the ends are WGS 84 longitude, latitude, and so is the path (for a "
+                                            "site whose scans have a CRS)")
 
     @field_validator("start", "goal", "footprint")
     @classmethod
@@ -377,3 +379,14 @@ class HypothesisRequest(BaseModel):
     @classmethod
     def _finite(cls, v):
         return _finite_points(v)
+
+
+class BuildingState(BaseModel):
+    """What the command post states about a building; a member left out is left as it was."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    checked: bool | None = Field(None, description="a team has searched it")
+    use: str | None = Field(None, description="its use, a class of GET /building-uses",
+                            examples=["ResidentialBuilding"])
+    live_victims: int | None = Field(None, ge=0, le=10_000, description="live victims found in it")

@@ -12,9 +12,10 @@ from starlette.concurrency import run_in_threadpool
 from ... import objects
 from ...store import KnowledgeBase
 from ...vocab import DATA
+from ..auth import require_write
 from ..deps import get_kb
 from ..errors import problems
-from ..models import ObjectDetail, ObjectRelation, SiteObjects, SpaceAt
+from ..models import BuildingState, ObjectDetail, ObjectRelation, SiteObjects, SpaceAt
 
 router = APIRouter(tags=["objects"])
 
@@ -95,6 +96,28 @@ async def object_detail(id: str, kb: KnowledgeBase = Depends(get_kb)) -> ObjectD
     if found is None:
         raise HTTPException(404, f"nothing is known of <{DATA}{id}>")
     return ObjectDetail.model_validate(found)
+
+
+@router.patch("/objects/{id:path}", dependencies=[Depends(require_write)], responses=problems(400, 401, 403, 422))
+async def state_object(id: str, state: BuildingState, kb: KnowledgeBase = Depends(get_kb)) -> dict:
+    """What the command post states about a building: checked, its use, the live victims found in it. Written
+    to the command post's graph in one update (the ingests' earlier word on its check and use gives way),
+    then the rules run again; answers the building as ``/objects`` lists it, its new victim probability
+    included."""
+    from ...command_post import state_building
+
+    if not _ID.fullmatch(id) or any(part in (".", "..") for part in id.split("/")):
+        raise HTTPException(400, f"{id!r} is not an object id: letters, digits, '._~-' and '/' between them")
+    return await run_in_threadpool(state_building, kb, f"{DATA}{id}", checked=state.checked, use=state.use,
+                                   live_victims=state.live_victims)
+
+
+@router.get("/building-uses")
+async def building_uses(kb: KnowledgeBase = Depends(get_kb)) -> list[dict]:
+    """The uses a building may be given (``PATCH /objects/{id}``): each class's local name and label."""
+    from ...command_post import building_uses as uses
+
+    return await run_in_threadpool(uses, kb)
 
 
 @router.get("/relations", response_model=list[ObjectRelation], responses=problems(400, 422))

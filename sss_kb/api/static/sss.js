@@ -69,13 +69,15 @@ function drawObjects(map, doc) {
 }
 
 function drawCells(map, doc) {
-  const canvas = L.canvas({padding: 0.2});
+  const canvas = sss.canvas || (sss.canvas = L.canvas({padding: 0.2}));
   const levels = [...new Set(doc.features.map(f => f.properties.z_min))].sort((a, b) => a - b);
   const slider = document.getElementById("height");
+  const keep = sss.cellLevels ? sss.cellLevels[+slider.value] : undefined;
   slider.max = Math.max(0, levels.length - 1);
-  slider.value = Math.min(1, levels.length - 1);
+  slider.value = levels.includes(keep) ? levels.indexOf(keep) : Math.min(1, levels.length - 1);
+  sss.cellLevels = levels;
   const layer = L.layerGroup().addTo(map);
-  const show = () => {
+  sss.showCells = () => {
     layer.clearLayers();
     const z = levels[+slider.value];
     const here = doc.features.filter(f => f.properties.z_min === z);
@@ -88,8 +90,7 @@ function drawCells(map, doc) {
       : `${z.toFixed(0)} to ${(here[0] ? here[0].properties.z_max : z).toFixed(0)} m (${here.length} cells)`;
     sss.cellsShown = here.length;
   };
-  slider.addEventListener("input", show);
-  show();
+  sss.showCells();
   sss.layers.cells = layer;
 }
 
@@ -132,8 +133,10 @@ async function showObject(iri) {
       for (const r of rows) t.append(el("tr", {}, ...r.map(c => el("td", {}, c))));
       return t;
     };
+    const props = (sss.objects.find(f => f.properties.iri === iri) || {properties: {}}).properties;
     box.replaceChildren(
       el("h2", {"data-iri": iri}, short(iri)),
+      props.kind === "building" ? stateForm(iri, props) : "",
       el("h3", {}, "facts"), table(["property", "value", "graph"], d.facts.map(f => [short(f.predicate), short(f.object), short(f.graph)])),
       el("h3", {}, "RCC8 relations"), table(["relation", "to"], d.relations.map(r => [r.relation, short(r.object)])),
       el("h3", {}, "seen by"), table(["scan", "time", "robot"], d.observations.map(o => [short(o.scan), o.time, short(o.robot)])),
@@ -143,8 +146,148 @@ async function showObject(iri) {
   }
 }
 
+function stateForm(iri, p) {
+  // what a team states about the building: written with the token, then the rules run again
+  const form = el("form", {id: "state-form", "aria-label": "what the team states"});
+  const checked = el("input", {type: "checkbox", id: "state-checked"});
+  checked.checked = !!p.checked;
+  const use = el("select", {id: "state-use"}, el("option", {value: ""}, "(use unchanged)"));
+  for (const u of sss.uses) use.append(el("option", {value: u.use}, u.label || u.use));
+  const victims = el("input", {type: "number", id: "state-victims", min: "0", max: "10000", placeholder: "unchanged"});
+  const message = el("p", {id: "state-message", role: "status", "aria-live": "polite"});
+  form.append(
+    el("p", {}, `damage ${local(p.damage || p.estimated_damage) || "not estimated"}, victim probability `,
+       el("strong", {id: "state-probability"}, local(p.victim_probability) || "not inferred")),
+    el("label", {}, checked, " checked by a team"), " ",
+    el("label", {}, "use ", use), " ",
+    el("label", {}, "live victims found ", victims), " ",
+    el("button", {type: "submit"}, "Save"), message);
+  form.addEventListener("submit", async e => {
+    e.preventDefault();
+    const body = {checked: checked.checked};
+    if (use.value) body.use = use.value;
+    if (victims.value !== "") body.live_victims = +victims.value;
+    message.textContent = "saving…";
+    try {
+      const id = iri.startsWith(DATA) ? iri.slice(DATA.length) : iri;
+      const done = await (await api("/objects/" + id, {method: "PATCH", body: JSON.stringify(body),
+                                                      headers: {"Content-Type": "application/json"}})).json();
+      message.textContent = `saved; the rules ran: victim probability ${local(done.victim_probability) || "none"}`;
+      await refresh();
+    } catch (err) {
+      message.replaceChildren(el("span", {class: "error"}, "refused: " + err.message));
+    }
+  });
+  return form;
+}
+
+async function refresh() {
+  const [objects, cells, robots] = await Promise.all(
+    ["/objects.geojson", "/cells.geojson", "/robots"].map(p => api(p).then(r => r.json())));
+  for (const name of ["objects", "cells", "robots"]) if (sss.layers[name]) sss.map.removeLayer(sss.layers[name]);
+  draw(objects, cells, robots);
+  sss.refreshes = (sss.refreshes || 0) + 1;
+}
+
+function draw(objects, cells, robots) {
+  drawObjects(sss.map, objects);
+  drawCells(sss.map, cells);
+  drawRobots(sss.map, robots, "sss:crs" in objects);
+  sss.objects = objects.features;
+  sss.cells = cells.features;
+  sss.robots = robots;
+  const buildings = objects.features.filter(f => f.properties.kind === "building");
+  sss.buildings = buildings.length;
+  const list = document.getElementById("object-list");
+  list.replaceChildren(el("option", {value: ""}, "—"));
+  for (const f of objects.features) list.append(el("option", {value: f.properties.iri}, `${f.properties.subclass || f.properties.kind} ${f.properties.id}`));
+  setStatus(`${buildings.length} buildings, ${objects.features.length - buildings.length} other objects, ` +
+            `${cells.features.length} space cells, ${robots.length} robots` +
+            (sss.generation != null ? ` · updated ${new Date().toLocaleTimeString()}` : ""));
+}
+
+async function listen() {
+  // Server-Sent Events read with fetch, which can send the token (EventSource cannot)
+  for (;;) {
+    try {
+      const r = await api("/events", {headers: {Accept: "text/event-stream"}});
+      const reader = r.body.getReader();
+      const decoder = new TextDecoder();
+      let buffer = "";
+      for (;;) {
+        const {value, done} = await reader.read();
+        if (done) break;
+        buffer += decoder.decode(value, {stream: true});
+        let end;
+        while ((end = buffer.indexOf("\n\n")) >= 0) {
+          const message = buffer.slice(0, end);
+          buffer = buffer.slice(end + 2);
+          const data = message.split("\n").filter(l => l.startsWith("data: ")).map(l => l.slice(6)).join("");
+          if (!data) continue;
+          const generation = JSON.parse(data).generation;
+          const first = sss.generation == null;
+          sss.generation = generation;
+          if (!first) await refresh();
+        }
+      }
+    } catch (e) { /* the server went away: try again shortly */ }
+    await new Promise(done => setTimeout(done, 2000));
+  }
+}
+
+function pickEnds() {
+  // the next two clicks on the map are the start and the goal
+  selectTab("plan");
+  const status = document.getElementById("plan-status");
+  status.textContent = "click the start on the map";
+  sss.map.getContainer().style.cursor = "crosshair";
+  const ends = [];
+  const take = e => {
+    const xy = [e.latlng.lng, e.latlng.lat];
+    ends.push(xy);
+    document.getElementById(ends.length === 1 ? "plan-from" : "plan-to").value =
+      xy.map(v => v.toFixed(sss.local ? 2 : 7)).join(", ");
+    if (ends.length === 1) { status.textContent = "now click the goal"; sss.map.once("click", take); return; }
+    sss.map.getContainer().style.cursor = "";
+    plan();
+  };
+  sss.map.once("click", take);
+}
+
+async function plan() {
+  const status = document.getElementById("plan-status");
+  const parse = id => document.getElementById(id).value.split(",").map(Number);
+  const from = parse("plan-from"), to = parse("plan-to");
+  if (from.length !== 2 || to.length !== 2 || [...from, ...to].some(v => !Number.isFinite(v))) {
+    status.replaceChildren(el("span", {class: "error"}, "give the start and the goal as two numbers each"));
+    return;
+  }
+  const body = {from, to, method: document.getElementById("plan-method").value, lonlat: !sss.local};
+  const robot = document.getElementById("plan-robot").value;
+  if (robot) body.robot = robot;
+  status.textContent = "planning…";
+  if (sss.layers.path) sss.map.removeLayer(sss.layers.path);
+  try {
+    const f = await (await api("/plan", {method: "POST", body: JSON.stringify(body), headers: {"Content-Type": "application/json"}})).json();
+    sss.lastPlan = f;
+    const layer = L.layerGroup().addTo(sss.map);
+    L.circleMarker([from[1], from[0]], {radius: 6, color: "#000", fillColor: "#009E73", fillOpacity: 1}).addTo(layer);
+    L.circleMarker([to[1], to[0]], {radius: 6, color: "#000", fillColor: "#D55E00", fillOpacity: 1}).addTo(layer);
+    sss.layers.path = layer;
+    if (!f.properties.found) {
+      status.replaceChildren(el("span", {class: "error", id: "plan-reason"}, "no path: " + f.properties.reason));
+      return;
+    }
+    L.polyline(f.geometry.coordinates.map(([x, y]) => [y, x]), {color: "#0072B2", weight: 4}).addTo(layer);
+    const p = f.properties;
+    status.textContent = `${p.method} path: ${p.length_m.toFixed(1)} m (cost ${p.cost_m.toFixed(1)} m, climb ${p.climb_m.toFixed(1)} m), ${p.cells} cells`;
+  } catch (e) {
+    status.replaceChildren(el("span", {class: "error"}, e.message));
+  }
+}
+
 function selectTab(name) {
-  for (const t of ["object", "query"]) {
+  for (const t of ["object", "query", "plan"]) {
     document.getElementById("tab-" + t).setAttribute("aria-selected", String(t === name));
     document.getElementById(t).hidden = t !== name;
   }
@@ -191,12 +334,19 @@ async function main() {
   document.getElementById("token").addEventListener("change", e => sessionStorage.setItem("sss-token", e.target.value));
   document.getElementById("tab-object").addEventListener("click", () => selectTab("object"));
   document.getElementById("tab-query").addEventListener("click", () => selectTab("query"));
+  document.getElementById("tab-plan").addEventListener("click", () => selectTab("plan"));
+  document.getElementById("plan-pick").addEventListener("click", pickEnds);
+  document.getElementById("plan-run").addEventListener("click", plan);
   document.getElementById("run").addEventListener("click", query);
   document.getElementById("csv").addEventListener("click", downloadCsv);
+  document.getElementById("height").addEventListener("input", () => sss.showCells && sss.showCells());
   legend();
-  const [objects, cells, robots, presets] = await Promise.all(
-    ["/objects.geojson", "/cells.geojson", "/robots", "/queries"].map(p => api(p).then(r => r.json())));
-  const isLocal = "sss:crs" in objects;
+  const [objects, cells, robots, presets, uses] = await Promise.all(
+    ["/objects.geojson", "/cells.geojson", "/robots", "/queries", "/building-uses"].map(p => api(p).then(r => r.json())));
+  sss.uses = uses;
+  for (const r of robots.filter(r => r.max_slope != null))
+    document.getElementById("plan-robot").append(el("option", {value: r.iri}, `${r.type} ${short(r.iri)} (${r.max_slope}°)`));
+  const isLocal = sss.local = "sss:crs" in objects;
   const map = L.map("map", isLocal ? {crs: L.CRS.Simple, minZoom: -8, maxZoom: 6, zoomSnap: 0.25} : {zoomSnap: 0.25});
   sss.map = map;
   const controls = L.control({position: "bottomleft"});
@@ -207,30 +357,26 @@ async function main() {
     return box;
   };
   controls.addTo(map);
-  const drawn = drawObjects(map, objects);
-  drawCells(map, cells);
-  drawRobots(map, robots, isLocal);
-  const bounds = drawn.getBounds();
+  draw(objects, cells, robots);
+  const bounds = sss.layers.objects.getBounds();
   if (bounds.isValid()) map.fitBounds(bounds, {padding: [20, 20]}); else map.setView([0, 0], 0);
   if (window.innerWidth < 1000) document.getElementById("legend-box").open = false;
-  sss.objects = objects.features;
-  sss.cells = cells.features;
-  sss.robots = robots;
-  const buildings = objects.features.filter(f => f.properties.kind === "building");
-  sss.buildings = buildings.length;
-  const list = document.getElementById("object-list");
-  list.append(el("option", {value: ""}, "—"));
-  for (const f of objects.features) list.append(el("option", {value: f.properties.iri}, `${f.properties.subclass || f.properties.kind} ${f.properties.id}`));
-  list.addEventListener("change", e => e.target.value && showObject(e.target.value));
+  document.getElementById("object-list").addEventListener("change", e => e.target.value && showObject(e.target.value));
   const select = document.getElementById("presets");
   presets.forEach((p, k) => select.append(el("option", {value: String(k)}, p.title)));
   const pick = () => { document.getElementById("sparql").value = presets[+select.value].query; };
   select.addEventListener("change", pick);
   if (presets.length) pick();
-  setStatus(`${buildings.length} buildings, ${objects.features.length - buildings.length} other objects, ` +
-            `${cells.features.length} space cells, ${robots.length} robots`);
   sss.ready = true;
+  listen();
 }
+
+// the pixel of a site point (x, y in the map's frame), for tests that click as a user would
+sss.pixelAt = (x, y) => {
+  const p = sss.map.latLngToContainerPoint(L.latLng(y, x));
+  const box = document.getElementById("map").getBoundingClientRect();
+  return {x: box.left + p.x, y: box.top + p.y};
+};
 
 // the pixel of an object's middle, for tests that click it as a user would
 sss.pixelOf = iri => {
