@@ -493,11 +493,8 @@ def cells_geojson(kb: KnowledgeBase, *, scan: str | None = None) -> dict:
     >>> _ = ingest_model(kb, SemanticModel(source="scan.las", space_cells=[cell]), time="2026-01-01T10:00:00Z")
     >>> f = cells_geojson(kb)["features"][0]
     >>> f["properties"]["status"], f["properties"]["z_min"], f["geometry"]["coordinates"][0][:2]
-    ('Dangerous', 10.0, [[10.0, 0.0], [10.0, 10.0]])
+    ('Dangerous', 10.0, [[0.0, 0.0], [10.0, 0.0]])
     """
-    import shapely
-    from shapely.geometry import box, mapping
-
     if scan is None:
         latest = list(kb.query(SPARQL_PREFIXES + """SELECT ?scan WHERE { ?c a sss:SpaceCell ;
             sss:extractedFrom ?scan . OPTIONAL { ?scan sss:scanTime ?t } } ORDER BY DESC(?t) LIMIT 1"""))
@@ -511,21 +508,27 @@ def cells_geojson(kb: KnowledgeBase, *, scan: str | None = None) -> dict:
     if crs_rows and crs_rows[0][0].value.startswith("<"):
         crs = crs_rows[0][0].value[1:].partition(">")[0]
     project = _transformer(kb, crs, {})
-    features = []
-    for r in kb.query(SPARQL_PREFIXES + f"""SELECT ?c ?s ?n ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 WHERE {{
+    rows = [[r[k] for k in ("c", "s", "n", "x0", "y0", "z0", "x1", "y1", "z1")]
+            for r in kb.query(SPARQL_PREFIXES + f"""SELECT ?c ?s ?n ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 WHERE {{
             ?c a sss:SpaceCell ; sss:extractedFrom {node} ; sss:hasSpaceStatus ?s ;
                sss:hasBoundingBox [ sss:minX ?x0 ; sss:minY ?y0 ; sss:minZ ?z0 ; sss:maxX ?x1 ; sss:maxY ?y1 ;
-                                    sss:maxZ ?z1 ] . OPTIONAL {{ ?c sss:pointCount ?n }} }}"""):
-        v = {k: float(r[k].value) for k in ("x0", "y0", "z0", "x1", "y1", "z1")}
-        shape = box(v["x0"], v["y0"], v["x1"], v["y1"])
-        if project is not None:
-            shape = shapely.transform(shape, project, interleaved=False)
-        iri = r["c"].value
+                                    sss:maxZ ?z1 ] . OPTIONAL {{ ?c sss:pointCount ?n }} }}""")]
+    import numpy as np
+
+    box = np.array([[float(v.value) for v in r[3:]] for r in rows]).reshape(-1, 6)
+    # each square's ring, counter-clockwise from its south-west corner; reprojected in one call of pyproj
+    xs = box[:, [0, 3, 3, 0, 0]]
+    ys = box[:, [1, 1, 4, 4, 1]]
+    if project is not None and len(box):
+        xs, ys = (np.asarray(a).reshape(xs.shape) for a in project(xs.ravel(), ys.ravel()))
+    rings = np.stack([xs, ys], axis=-1).round(8 if project is not None else 3).tolist()
+    features = []
+    for r, v, ring in zip(rows, box.tolist(), rings, strict=True):
+        iri = r[0].value
         index = [int(k) for k in iri.rsplit("/cell-", 1)[-1].split("-")] if "/cell-" in iri else None
-        features.append({"type": "Feature", "id": iri, "geometry": json.loads(json.dumps(mapping(shape))),
-                         "properties": {"iri": iri, "status": _local(r["s"].value), "z_min": v["z0"],
-                                        "z_max": v["z1"], "index": index,
-                                        "points": int(r["n"].value) if r["n"] is not None else None}})
+        features.append({"type": "Feature", "id": iri, "geometry": {"type": "Polygon", "coordinates": [ring]},
+                         "properties": {"iri": iri, "status": _local(r[1].value), "z_min": v[2], "z_max": v[5],
+                                        "index": index, "points": int(r[2].value) if r[2] is not None else None}})
     out = {"type": "FeatureCollection", "features": features, "sss:scan": scan}
     if project is None:
         out["sss:crs"] = LOCAL_CRS

@@ -11,6 +11,13 @@ import pytest
 from conftest import run_sss, serve_sss, stop_server
 
 CHROMIUM = shutil.which("chromium")
+# SSS_SCREENSHOTS=docs/figures makes the tests leave their screenshots there (docs/api.md shows them)
+SCREENSHOTS = os.environ.get("SSS_SCREENSHOTS")
+
+
+def screenshot(page, name: str) -> None:
+    if SCREENSHOTS:
+        page.screenshot(path=os.path.join(SCREENSHOTS, name))
 needs_chromium = pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"),
                                     reason="Debian's chromium is not installed (make install does it as root)")
 
@@ -84,6 +91,7 @@ def test_clicking_a_building_shows_its_facts_relations_and_provenance(server, br
     assert "sss:extractedFrom" in detail and "RCC8 relations" in detail and "graph:ingest/" in detail
     facts = httpx.get(server + "/objects/" + iri.removeprefix("https://w3id.org/sss/data/")).json()
     assert page.locator("#object-detail table").first.locator("tr").count() == len(facts["facts"]) + 1
+    screenshot(page, "page_object.png")
     assert not errors
     page.close()
 
@@ -101,6 +109,7 @@ def test_a_preset_question_returns_rows_and_downloads_as_csv(server, browser, tm
     expected = httpx.post(server + "/sparql", content=presets[0]["query"],
                           headers={"content-type": "application/sparql-query"}).json()["results"]["bindings"]
     assert rows == len(expected) > 0 and f"{rows} rows" in page.text_content("#query-status")
+    screenshot(page, "page_query.png")
     with page.expect_download() as download:
         page.click("#csv")
     csv = (tmp_path / "q.csv")
@@ -174,7 +183,79 @@ def test_marking_a_building_checked_changes_the_knowledge_base_and_the_map(serve
 
 @needs_chromium
 @pytest.mark.e2e
+def test_a_path_planned_on_the_map_for_a_robot_or_the_reason_there_is_none(server, browser):
+    import numpy as np
+    from test_plan_service import far_ends
+
+    from extractors.terrain import BUILDING, TerrainGrid
+    from sss_kb.planning import RobotLimits
+    from sss_kb.site_demo import UGV
+
+    terrain = TerrainGrid.from_coverage(httpx.get(server + "/terrain").json())
+    *_, start, goal = far_ends(terrain, RobotLimits(18, length=0.8, width=0.6))
+    page, errors, _ = open_page(browser, server)
+    page.click("#tab-plan")
+    page.select_option("#plan-robot", UGV)
+    page.click("#legend-box summary")   # the legend folded away, as a user would before clicking under it
+    # zoomed in on the two ends, as a user would, so that a click lands in its cell
+    page.evaluate(f"void sss.map.fitBounds([[{start[1]}, {start[0]}], [{goal[1]}, {goal[0]}]], "
+                  f"{{padding: [120, 120], animate: false}})")
+    page.click("#plan-pick")
+    for x, y in (start, goal):
+        at = page.evaluate(f"sss.pixelAt({x}, {y})")
+        page.mouse.click(at["x"], at["y"])
+    page.wait_for_function("document.querySelector('#plan-status').textContent.includes('path:')", timeout=30_000)
+    clicked = [[float(v) for v in page.input_value(f"#plan-{end}").split(",")] for end in ("from", "to")]
+    assert np.allclose(clicked, [start, goal], atol=terrain.cell / 2)   # each click lands in its cell
+    same = httpx.post(server + "/plan", json={"from": clicked[0], "to": clicked[1], "robot": UGV}).json()
+    shown = page.evaluate("sss.lastPlan")
+    assert shown["properties"]["found"] and shown["properties"]["robot"]["iri"] == UGV
+    assert shown["properties"]["length_m"] == same["properties"]["length_m"]
+    assert f"{same['properties']['length_m']:.1f} m" in page.text_content("#plan-status")
+    screenshot(page, "page_plan.png")
+    building = terrain.centre(*np.argwhere(terrain.classes == BUILDING)[0])
+    page.fill("#plan-to", f"{building[0]}, {building[1]}")
+    page.click("#plan-run")
+    page.wait_for_selector("#plan-reason")
+    assert page.text_content("#plan-reason") == "no path: the goal lies in a building cell"
+    assert not errors
+    page.close()
+
+
+@needs_chromium
+@pytest.mark.e2e
+def test_the_page_is_usable_from_the_keyboard_and_on_a_tablet(server, browser):
+    page, errors, _ = open_page(browser, server)
+    # the tabs, the question and its run are reached and worked with the keyboard alone
+    page.focus("#tab-query")
+    page.keyboard.press("Enter")
+    assert page.is_visible("#query") and not page.is_visible("#object")
+    page.focus("#run")
+    page.keyboard.press("Enter")
+    page.wait_for_selector("#result-table tr:nth-child(2)", timeout=20_000)
+    # an object is reached without the mouse too: the list beside the map
+    iri = page.evaluate("sss.objects.find(f => f.properties.kind === 'building').properties.iri")
+    page.focus("#tab-object")
+    page.keyboard.press("Enter")
+    page.select_option("#object-list", iri)
+    page.wait_for_selector(f"#object-detail h2[data-iri='{iri}']")
+    page.close()
+    tablet = browser.new_page(viewport={"width": 800, "height": 1280}, is_mobile=True, has_touch=True)
+    tablet.goto(server + "/")
+    tablet.wait_for_function("window.sss && window.sss.ready", timeout=30_000)
+    map_box, panel = tablet.locator("#map").bounding_box(), tablet.locator("#panel").bounding_box()
+    assert map_box["width"] == pytest.approx(800, abs=2) and map_box["height"] > 400   # the map above
+    assert panel["y"] >= map_box["y"] + map_box["height"] - 1 and panel["width"] > 700   # the panel below it
+    assert not tablet.evaluate("document.getElementById('legend-box').open")   # folded on a small screen
+    screenshot(tablet, "page_tablet.png")
+    tablet.close()
+    assert not errors
+
+
+@needs_chromium
+@pytest.mark.e2e
 def test_an_ingest_during_the_session_appears_without_a_reload(server, browser, tmp_path):
+    # last on this server: the building it adds far off changes the map's extent for the tests after it
     from conftest import WRITE
 
     from extractors.model import SemanticModel, SemanticObject
@@ -218,41 +299,60 @@ def test_a_statement_about_a_building_is_checked_before_it_is_written(server):
     assert {"ResidentialBuilding", "SchoolBuilding"} <= {u["use"] for u in uses} and "DebrisHeap" not in str(uses)
 
 
+@pytest.fixture(scope="module")
+def large_site(tmp_path_factory):
+    """1,000 buildings and 10,000 space cells, with the rules' facts, served."""
+    from extractors.synthetic.site_model import grid_site_model
+    from sss_kb.ingest import ingest_model
+    from sss_kb.rules import run_rules
+    from sss_kb.store import KnowledgeBase
+
+    data = tmp_path_factory.mktemp("large")
+    with KnowledgeBase(data) as kb:
+        kb.ensure_ontology()
+        ingest_model(kb, grid_site_model(1000, 10_000), time="2026-12-13T12:00:00Z")
+        run_rules(kb)
+    base, proc = serve_sss(data)
+    yield base
+    stop_server(proc)
+
+
 @needs_chromium
 @pytest.mark.e2e
-def test_a_path_planned_on_the_map_for_a_robot_or_the_reason_there_is_none(server, browser):
-    import numpy as np
-    from test_plan_service import far_ends
+@pytest.mark.slow
+def test_a_site_of_a_thousand_buildings_and_ten_thousand_cells_is_drawn_whole(large_site, browser):
+    import time
 
-    from extractors.terrain import BUILDING, TerrainGrid
-    from sss_kb.planning import RobotLimits
-    from sss_kb.site_demo import UGV
-
-    terrain = TerrainGrid.from_coverage(httpx.get(server + "/terrain").json())
-    *_, start, goal = far_ends(terrain, RobotLimits(18, length=0.8, width=0.6))
-    page, errors, _ = open_page(browser, server)
-    page.click("#tab-plan")
-    page.select_option("#plan-robot", UGV)
-    page.click("#legend-box summary")   # the legend folded away, as a user would before clicking under it
-    # zoomed in on the two ends, as a user would, so that a click lands in its cell
-    page.evaluate(f"void sss.map.fitBounds([[{start[1]}, {start[0]}], [{goal[1]}, {goal[0]}]], "
-                  f"{{padding: [120, 120], animate: false}})")
-    page.click("#plan-pick")
-    for x, y in (start, goal):
-        at = page.evaluate(f"sss.pixelAt({x}, {y})")
-        page.mouse.click(at["x"], at["y"])
-    page.wait_for_function("document.querySelector('#plan-status').textContent.includes('path:')", timeout=30_000)
-    clicked = [[float(v) for v in page.input_value(f"#plan-{end}").split(",")] for end in ("from", "to")]
-    assert np.allclose(clicked, [start, goal], atol=terrain.cell / 2)   # each click lands in its cell
-    same = httpx.post(server + "/plan", json={"from": clicked[0], "to": clicked[1], "robot": UGV}).json()
-    shown = page.evaluate("sss.lastPlan")
-    assert shown["properties"]["found"] and shown["properties"]["robot"]["iri"] == UGV
-    assert shown["properties"]["length_m"] == same["properties"]["length_m"]
-    assert f"{same['properties']['length_m']:.1f} m" in page.text_content("#plan-status")
-    building = terrain.centre(*np.argwhere(terrain.classes == BUILDING)[0])
-    page.fill("#plan-to", f"{building[0]}, {building[1]}")
-    page.click("#plan-run")
-    page.wait_for_selector("#plan-reason")
-    assert page.text_content("#plan-reason") == "no path: the goal lies in a building cell"
-    assert not errors
+    started = time.perf_counter()
+    page, errors, outside = open_page(browser, large_site)
+    ready = time.perf_counter() - started
+    assert page.evaluate("sss.buildings") == 1000 and page.evaluate("sss.cells.length") >= 10_000
+    drawn = page.evaluate("(() => { let n = 0; sss.layers.objects.eachLayer(() => n++); return n; })()")
+    assert drawn == 1000 and page.evaluate("sss.cellsShown") == page.evaluate(
+        "sss.cells.filter(f => f.properties.z_min === sss.cellLevels[+document.getElementById('height').value])"
+        ".length")
+    # bench/page.py times it against its target; here it is only reported
+    print(f"\n1,000 buildings and 10,000 cells drawn {ready:.2f} s after the page was asked for")
+    screenshot(page, "page_large_site.png")
+    assert not errors and not outside
     page.close()
+
+
+@needs_chromium
+@pytest.mark.e2e
+def test_on_a_server_with_a_read_token_the_page_asks_for_it(tmp_path, browser):
+    run_sss("demo", "--example", "--no-check", data=tmp_path / "kb", check=True)
+    base, proc = serve_sss(tmp_path / "kb", env={"SSS_READ_TOKEN": "look-only"})
+    try:
+        page = browser.new_page()
+        page.goto(base + "/")
+        page.wait_for_function("document.getElementById('status').textContent.includes('could not be loaded')")
+        assert "token" in page.text_content("#status")
+        page.fill("#token", "look-only")
+        page.press("#token", "Enter")   # the change reloads the page with the token
+        page.wait_for_function("window.sss && window.sss.ready", timeout=30_000)
+        assert page.evaluate("sss.buildings") == httpx.get(base + "/objects", params={"area": "building"}, headers={
+            "authorization": "Bearer look-only"}).json()["count"] > 0
+        page.close()
+    finally:
+        stop_server(proc)

@@ -69,7 +69,9 @@ function drawObjects(map, doc) {
 }
 
 function drawCells(map, doc) {
-  const canvas = sss.canvas || (sss.canvas = L.canvas({padding: 0.2}));
+  // one canvas for the thousands of cells; ?renderer=svg draws them as SVG paths (bench/page.py's baseline)
+  const svg = new URLSearchParams(location.search).get("renderer") === "svg";
+  const canvas = sss.canvas || (sss.canvas = svg ? L.svg() : L.canvas({padding: 0.2}));
   const levels = [...new Set(doc.features.map(f => f.properties.z_min))].sort((a, b) => a - b);
   const slider = document.getElementById("height");
   const keep = sss.cellLevels ? sss.cellLevels[+slider.value] : undefined;
@@ -201,7 +203,8 @@ function draw(objects, cells, robots) {
   const list = document.getElementById("object-list");
   list.replaceChildren(el("option", {value: ""}, "—"));
   for (const f of objects.features) list.append(el("option", {value: f.properties.iri}, `${f.properties.subclass || f.properties.kind} ${f.properties.id}`));
-  setStatus(`${buildings.length} buildings, ${objects.features.length - buildings.length} other objects, ` +
+  const others = objects.features.filter(f => !["building", "ground"].includes(f.properties.kind)).length;
+  setStatus(`${buildings.length} buildings, ${others} other objects, ` +
             `${cells.features.length} space cells, ${robots.length} robots` +
             (sss.generation != null ? ` · updated ${new Date().toLocaleTimeString()}` : ""));
 }
@@ -331,7 +334,10 @@ async function downloadCsv() {
 
 async function main() {
   document.getElementById("token").value = sessionStorage.getItem("sss-token") || "";
-  document.getElementById("token").addEventListener("change", e => sessionStorage.setItem("sss-token", e.target.value));
+  document.getElementById("token").addEventListener("change", e => {
+    sessionStorage.setItem("sss-token", e.target.value);
+    if (!sss.ready) location.reload();   // a server with a read token: load the site with it now
+  });
   document.getElementById("tab-object").addEventListener("click", () => selectTab("object"));
   document.getElementById("tab-query").addEventListener("click", () => selectTab("query"));
   document.getElementById("tab-plan").addEventListener("click", () => selectTab("plan"));
