@@ -6,10 +6,10 @@ import argparse
 import sys
 
 from .. import __version__
-from . import demo, extract, figures, ingest, kb, ontology, plan, query, rcc8, rules, serve, simulate, space
+from . import demo, extract, figures, gis, ingest, kb, ontology, plan, query, rcc8, rules, serve, simulate, space
 
 # The order of `sss --help`.
-GROUPS = (ontology, kb, ingest, rules, query, plan, space, simulate, figures, demo, extract, rcc8, serve)
+GROUPS = (ontology, kb, ingest, gis, rules, query, plan, space, simulate, figures, demo, extract, rcc8, serve)
 
 
 def build_parser() -> argparse.ArgumentParser:
