@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 BENCHES = ["sparql_engine.py", "ingest.py", "rules.py", "server_load.py", "rcc8.py", "synthetic.py", "preprocess.py",
-           "extract.py", "real_scans.py", "kinds.py", "damage.py", "planning.py", "page.py"]
+           "extract.py", "real_scans.py", "kinds.py", "damage.py", "planning.py", "page.py", "gis.py"]
 
 if __name__ == "__main__":
     here = Path(__file__).parent
