@@ -429,6 +429,70 @@ def _nearest_cells(kb: KnowledgeBase, lo, hi, scan: str | None) -> dict:
     return out
 
 
+def osm_tags(kb: KnowledgeBase, iris: list[str]) -> dict[str, dict[str, str]]:
+    """The OpenStreetMap tags of objects, by the ontology's own annotations: the most specific class's
+    ``sss:osmTag`` (``building=school``), each property value whose property has an ``sss:osmKey``
+    (``name``, ``building:levels``, ``surface``, ``highway``, the material's ``building:material``), the
+    damage level's OSM value (``damage=intact|damaged|destroyed``: the stated or inferred level, else the
+    scan's estimate), and ``building:condition`` for a collapsed building (``ruins``).
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+    iris : list of str
+        The objects.
+
+    Returns
+    -------
+    tags : dict
+        Each object's IRI to its tags (``{}`` when it has none).
+
+    Examples
+    --------
+    >>> from sss_kb.demo import load_demo_scene
+    >>> kb = KnowledgeBase()
+    >>> _ = load_demo_scene(kb)
+    >>> osm_tags(kb, ["https://w3id.org/sss/data/building-2"])["https://w3id.org/sss/data/building-2"]
+    {'building': 'school', 'building:condition': 'ruins', 'building:levels': '2', 'building:material': 'brick', \
+'damage': 'destroyed'}
+    """
+    out: dict[str, dict[str, str]] = {i: {} for i in iris}
+    if not iris:
+        return out
+    values = " ".join(f"<{_checked_iri(i)}>" for i in iris)
+    rows = kb.query(SPARQL_PREFIXES + f"""SELECT ?o ?tag ?depth ?c WHERE {{
+        VALUES ?o {{ {values} }}
+        {{ ?o a ?c . ?c sss:osmTag ?tag . FILTER (!CONTAINS(?tag, "*"))
+           {{ SELECT ?c (COUNT(?up) AS ?depth) WHERE {{ ?c rdfs:subClassOf* ?up . ?up rdfs:subClassOf* sss:Building }}
+             GROUP BY ?c }} }}
+        UNION {{ ?o ?p ?v . ?p sss:osmKey ?key . FILTER (isLiteral(?v) && ?key != "addr:*")
+                 BIND (CONCAT(?key, "=", STR(?v)) AS ?tag) }}
+        UNION {{ ?o ?p ?i . ?p sss:osmKey ?key . ?i sss:osmTag ?tag . FILTER (STRSTARTS(?tag, CONCAT(?key, "="))) }}
+        UNION {{ {{ ?o sss:hasDamageLevel ?level }} UNION {{ ?o sss:estimatedDamageLevel ?level
+                   FILTER NOT EXISTS {{ ?o sss:hasDamageLevel ?stated }} }}
+                 ?level sss:osmDamageState/sss:osmTag ?tag }}
+    }}""")
+    best_class: dict[str, tuple[tuple, str]] = {}
+    for r in rows:
+        iri, tag = r["o"].value, r["tag"].value
+        key, _, value = tag.partition("=")
+        if r["depth"] is not None:
+            # the deepest class under sss:Building names the building; of its tags, the value its name
+            # holds (school for SchoolBuilding, not university), else the shortest
+            name = r["c"].value.rsplit("#", 1)[-1].lower()
+            rank = (int(r["depth"].value), value in name, -len(value))
+            if key == "building" and rank > best_class.get(iri, ((-1, False, 0), ""))[0]:
+                best_class[iri] = (rank, value)
+            continue
+        out[iri].setdefault(key, value)
+    for iri, (_, value) in best_class.items():
+        out[iri]["building"] = value
+    for tags in out.values():
+        if tags.get("damage") == "destroyed":
+            tags["building:condition"] = "ruins"
+    return {i: dict(sorted(t.items(), key=lambda kv: (kv[0] != "building", kv[0]))) for i, t in out.items()}
+
+
 def objects_geojson(kb: KnowledgeBase, **filters) -> dict:
     """The objects of :func:`list_objects` (same filters) as a GeoJSON FeatureCollection of footprints.
 
@@ -443,7 +507,9 @@ def objects_geojson(kb: KnowledgeBase, **filters) -> dict:
 
     features, local = [], False
     transformers: dict[str, object] = {}
-    for obj in list_objects(kb, **filters):
+    found = list_objects(kb, **filters)
+    tags = osm_tags(kb, [o["iri"] for o in found])
+    for obj in found:
         crs, shape = LOCAL_CRS, None
         if obj["footprint"]:
             text = obj["footprint"].strip()
@@ -459,6 +525,7 @@ def objects_geojson(kb: KnowledgeBase, **filters) -> dict:
             shape = shapely.transform(shape, project, interleaved=False)
         props = {k: obj[k] for k in ("iri", "id", "kind", "subclass", "label", "damage", "estimated_damage",
                                      "victim_probability", "checked", "points")}
+        props["osm"] = tags.get(obj["iri"], {})
         props["height"] = round(obj["bbox_max"][2] - obj["bbox_min"][2], 3)
         features.append({"type": "Feature", "id": obj["iri"], "geometry": json.loads(json.dumps(mapping(shape))),
                          "properties": props})

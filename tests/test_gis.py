@@ -134,3 +134,57 @@ def test_hermit_finds_the_helsinki_map_consistent_with_the_ontology():
         load_osm(kb, HELSINKI)
         report = check_consistency(kb)
     assert report.hermit_consistent is True, report.hermit_findings
+
+
+def test_the_map_goes_back_out_with_what_the_knowledge_base_learnt(tmp_path):
+    import osmium
+
+    from sss_kb.gis.export import osm_change, osm_geojson
+    from sss_kb.objects import osm_tags
+
+    cathedral = "https://w3id.org/sss/data/osm/way/419479428"
+    with KnowledgeBase() as kb:
+        kb.ensure_ontology()
+        load_osm(kb, HELSINKI)
+        assert osm_change(kb)[1] == 0   # nothing learnt: nothing to change
+        kb.update(f"INSERT DATA {{ GRAPH <https://w3id.org/sss/graph/ingest/command-post> {{ <{cathedral}> "
+                  f"<{SSS}hasDamageLevel> <{SSS}Collapsed> }} }}")
+        document, modified = osm_change(kb)
+        exported = osm_geojson(kb)
+        first = {o: osm_tags(kb, [o])[o] for o in (cathedral,)}
+        buildings = {r[0].value: osm_tags(kb, [r[0].value])[r[0].value] for r in kb.query(
+            f"SELECT DISTINCT ?b WHERE {{ ?b <{SSS}osmId> ?id ; a/<http://www.w3.org/2000/01/rdf-schema#subClassOf>* "
+            f"<{SSS}Building> }}")}
+    # the change: the cathedral, its own nodes and every tag of its map, damage destroyed
+    change = tmp_path / "damage.osc"
+    change.write_bytes(document)
+    assert modified == 1
+    def ways(path, only=None):   # pyosmium's objects live only while the file is read
+        return [(w.id, w.version, [n.ref for n in w.nodes], dict(w.tags))
+                for w in osmium.FileProcessor(str(path), osmium.osm.WAY) if only is None or w.id == only]
+
+    (way,) = ways(change)
+    (original,) = ways(HELSINKI, 419479428)
+    assert way[:3] == original[:3]   # the same element, version and nodes
+    assert way[3] == {**original[3], "damage": "destroyed", "building:condition": "ruins"}
+    assert first[cathedral]["damage"] == "destroyed"
+    # the round trip: the export loaded again gives the same buildings with the same tags
+    path = tmp_path / "export.geojson"
+    path.write_text(json.dumps(exported))
+    with KnowledgeBase() as again:
+        again.ensure_ontology()
+        load_osm(again, path)
+        back = {r[0].value: osm_tags(again, [r[0].value])[r[0].value] for r in again.query(
+            f"SELECT DISTINCT ?b WHERE {{ ?b <{SSS}osmId> ?id ; a/<http://www.w3.org/2000/01/rdf-schema#subClassOf>* "
+            f"<{SSS}Building> }}")}
+    assert back.keys() == buildings.keys() and len(back) > 400
+    assert back == buildings
+
+
+def test_sss_gis_export_writes_the_change_file(tmp_path):
+    data = tmp_path / "kb"
+    assert run_sss("gis", "load", HELSINKI, data=data, in_process=True).returncode == 0
+    out = run_sss("gis", "export", "--out", tmp_path / "c.osc", data=data, in_process=True)
+    assert out.returncode == 0 and "wrote 0 modified buildings" in out.stdout
+    out = run_sss("gis", "export", "--format", "geojson", data=data, in_process=True)
+    assert json.loads(out.stdout)["type"] == "FeatureCollection"

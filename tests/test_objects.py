@@ -19,6 +19,8 @@ from sss_kb.rules import run_rules
 from sss_kb.store import KnowledgeBase, KnowledgeBaseError
 
 TIME = "2026-05-04T09:30:00Z"
+OSM_DAMAGE = {"NoDamage": "intact", "LightDamage": "damaged", "MediumDamage": "damaged", "HeavyDamage": "damaged",
+              "Collapsed": "destroyed"}   # the levels' sss:osmDamageState in the ontology
 ROBOT = "https://w3id.org/sss/data/ugv-7"
 SCANNER = "https://w3id.org/sss/data/ugv-7-scanner"
 
@@ -126,6 +128,16 @@ def test_geojson_of_a_scan_without_crs_is_the_local_frame(site):
         assert f["geometry"]["type"] == "Polygon" and ring[0] == ring[-1]
         assert all(o["bbox_min"][0] - 1 <= x <= o["bbox_max"][0] + 1 for x, _ in ring)
         assert f["properties"]["kind"] == "building" and f["properties"]["height"] > 0
+        # the HDM/OSM tags QGIS and the HOT tools read: the building, and the damage the scan (or a rule) gave
+        osm = f["properties"]["osm"]
+        level = f["properties"]["damage"] or f["properties"]["estimated_damage"]
+        assert osm["building"] == "yes"
+        if level:
+            assert osm["damage"] == OSM_DAMAGE[level]
+            assert (osm.get("building:condition") == "ruins") == (level == "Collapsed")
+        else:
+            assert "damage" not in osm
+    assert {f["properties"]["osm"].get("damage") for f in doc["features"]} >= {"intact", "damaged"}
 
 
 @pytest.mark.e2e

@@ -1,4 +1,5 @@
-"""`sss gis load`: OpenStreetMap buildings and roads into the knowledge base as HDM individuals."""
+"""`sss gis load|export`: OpenStreetMap buildings and roads in as HDM individuals, and out again with what
+the knowledge base learnt of them."""
 
 from __future__ import annotations
 
@@ -28,6 +29,27 @@ def cmd_load(args) -> int:
     return 0
 
 
+def cmd_export(args) -> int:
+    import sys
+
+    from ..gis.export import osm_change, osm_geojson
+
+    with open_kb(args, ontology=False) as kb:
+        if args.format == "geojson":
+            data, what = json.dumps(osm_geojson(kb)).encode(), "features"
+            count = data.count(b'"type": "Feature"')
+        else:
+            data, count = osm_change(kb)
+            what = "modified buildings, for review in JOSM (SSS uploads nothing)"
+    if args.out:
+        with open(args.out, "wb") as f:
+            f.write(data)
+        print(f"wrote {count} {what} to {args.out}")
+    else:
+        sys.stdout.write(data.decode("utf-8"))
+    return 0
+
+
 def register(sub) -> None:
     g = sub.add_parser("gis", help="GIS in: OpenStreetMap buildings and roads as HDM individuals")
     gsub = g.add_subparsers(dest="gis_command", required=True, metavar="ACTION")
@@ -40,3 +62,10 @@ def register(sub) -> None:
     ld.add_argument("--replace", action="store_true", help="replace the graph when it holds data already")
     ld.add_argument("--json", action="store_true", help="print the report as JSON")
     ld.set_defaults(func=cmd_load)
+    ex = gsub.add_parser("export", help="the map's features as the knowledge base knows them now: GeoJSON with "
+                         "their OSM tags, or an OSM change file (.osc) of the buildings whose damage or status "
+                         "changed")
+    ex.add_argument("--format", choices=("osm", "geojson"), default="osm",
+                    help="osm: an osmChange document (.osc); geojson: every feature with its tags (default osm)")
+    ex.add_argument("--out", metavar="FILE", help="write it here (default: standard output)")
+    ex.set_defaults(func=cmd_export)
