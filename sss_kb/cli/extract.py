@@ -38,6 +38,17 @@ def cmd_synth(args) -> int:
     print(f"wrote {len(scan.cloud)} points to {out} and ground truth to {truth} in {time.perf_counter() - t0:.1f} s")
     print(f"  scanners: {len(scan.cloud.scanner_origins)}, angular step {scan.model.angular_step_deg:.4f} deg, "
           f"classes (ASPRS code: points) {counts}")
+    if args.map:
+        import json
+
+        from extractors.synthetic.osm_map import scene_osm_map
+
+        xml, map_truth = scene_osm_map(scan.scene, seed=args.seed)
+        Path(args.map).write_bytes(xml)
+        Path(f"{args.map}.truth.json").write_text(json.dumps(map_truth, indent=1))   # beside the scan's truth
+        print(f"wrote the scene's OpenStreetMap map ({len(map_truth['buildings'])} buildings, "
+              f"{sum(1 for b in map_truth['buildings'].values() if any(b['shift']))} shifted, "
+              f"{len(map_truth['missing'])} missing, {len(map_truth['phantom'])} never built) to {args.map}")
     return 0
 
 
@@ -169,6 +180,9 @@ def _register_synth(sub) -> None:
                     help="scan the same scene again from other stations near the same places (K = 1, 2, ...)")
     sy.add_argument("--collapse", type=int, action="append", default=[], metavar="INSTANCE",
                     help="the same scene with this building (its instance in FILE.truth.json) collapsed; repeatable")
+    sy.add_argument("--map", metavar="FILE.osm", help="also the scene's OpenStreetMap map as OSM XML (its CRS "
+                    "EPSG:32633), with some buildings a metre or two off, one missing and one never built; "
+                    "which ones in FILE.osm.truth.json")
     sy.set_defaults(func=cmd_synth)
 
 
