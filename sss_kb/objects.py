@@ -216,6 +216,66 @@ def _checked_iri(iri: str) -> str:
         raise KnowledgeBaseError(f"{iri!r} is not an absolute IRI: {exc}") from None
 
 
+def robot_dimensions(kb: KnowledgeBase, iri: str) -> list[float] | None:
+    """A robot's length, width (its ``sss:hasFootprint``) and ``sss:robotHeight``, m; None when the knowledge
+    base gives it no footprint or no height.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+    iri : str
+
+    Returns
+    -------
+    list of float or None
+
+    Raises
+    ------
+    KnowledgeBaseError
+        For an IRI that is not one, or a robot the knowledge base does not know.
+
+    Examples
+    --------
+    >>> from sss_kb.site_demo import COMMAND_POST, UGV
+    >>> kb = KnowledgeBase()
+    >>> _ = kb.load_data(COMMAND_POST.encode(), "ttl", graph="https://w3id.org/sss/graph/ingest/cp", name="facts")
+    >>> robot_dimensions(kb, UGV)
+    [0.8, 0.6, 0.5]
+    """
+    node = f"<{_checked_iri(iri)}>"
+    rows = list(kb.query(SPARQL_PREFIXES + f"""SELECT ?type ?length ?width ?height WHERE {{
+        {node} a ?type .
+        OPTIONAL {{ {node} sss:hasFootprint ?f . ?f sss:footprintLength ?length ; sss:footprintWidth ?width }}
+        OPTIONAL {{ {node} sss:robotHeight ?height }} }} LIMIT 1"""))
+    if not rows:
+        raise KnowledgeBaseError(f"the knowledge base knows no robot <{iri}>")
+    row = rows[0]
+    if row["length"] is None or row["height"] is None:
+        return None
+    return [float(row[k].value) for k in ("length", "width", "height")]
+
+
+def latest_cell_scan(kb: KnowledgeBase) -> str | None:
+    """The latest scan that has space cells (by its ``sss:scanTime``), or None.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+
+    Returns
+    -------
+    str or None
+
+    Examples
+    --------
+    >>> latest_cell_scan(KnowledgeBase()) is None
+    True
+    """
+    rows = list(kb.query(SPARQL_PREFIXES + """SELECT ?scan WHERE { ?c a sss:SpaceCell ; sss:extractedFrom ?scan .
+        OPTIONAL { ?scan sss:scanTime ?t } } ORDER BY DESC(?t) LIMIT 1"""))
+    return rows[0][0].value if rows else None
+
+
 def robot_box(kb: KnowledgeBase, iri: str, at=None) -> dict:
     """The box a robot of the knowledge base takes up: its footprint and ``sss:robotHeight``, standing on
     ``at`` or, without it, under its scanner's pose in the latest scan it made (the last station of a scan
@@ -244,17 +304,10 @@ def robot_box(kb: KnowledgeBase, iri: str, at=None) -> dict:
     [1.0, 1.0, 1.0]
     """
     node = f"<{_checked_iri(iri)}>"
-    rows = list(kb.query(SPARQL_PREFIXES + f"""SELECT ?type ?length ?width ?height WHERE {{
-        {node} a ?type .
-        OPTIONAL {{ {node} sss:hasFootprint ?f . ?f sss:footprintLength ?length ; sss:footprintWidth ?width }}
-        OPTIONAL {{ {node} sss:robotHeight ?height }} }} LIMIT 1"""))
-    if not rows:
-        raise KnowledgeBaseError(f"the knowledge base knows no robot <{iri}>")
-    row = rows[0]
-    if row["length"] is None or row["height"] is None:
+    size = robot_dimensions(kb, iri)
+    if size is None:
         raise KnowledgeBaseError(f"<{iri}> has no footprint (sss:hasFootprint) or no sss:robotHeight: give its "
                                  f"size")
-    size = [float(row[k].value) for k in ("length", "width", "height")]
     source = None
     if at is None:
         # a scan from several stations: the last station is where the robot stopped
@@ -562,12 +615,9 @@ def cells_geojson(kb: KnowledgeBase, *, scan: str | None = None) -> dict:
     >>> f["properties"]["status"], f["properties"]["z_min"], f["geometry"]["coordinates"][0][:2]
     ('Dangerous', 10.0, [[0.0, 0.0], [10.0, 0.0]])
     """
+    scan = scan or latest_cell_scan(kb)
     if scan is None:
-        latest = list(kb.query(SPARQL_PREFIXES + """SELECT ?scan WHERE { ?c a sss:SpaceCell ;
-            sss:extractedFrom ?scan . OPTIONAL { ?scan sss:scanTime ?t } } ORDER BY DESC(?t) LIMIT 1"""))
-        if not latest:
-            return {"type": "FeatureCollection", "features": [], "sss:crs": LOCAL_CRS}
-        scan = latest[0][0].value
+        return {"type": "FeatureCollection", "features": [], "sss:crs": LOCAL_CRS}
     node = f"<{_checked_iri(scan)}>"
     crs_rows = list(kb.query(SPARQL_PREFIXES + f"""SELECT ?wkt WHERE {{ ?c sss:extractedFrom {node} ;
         geo:hasGeometry/geo:asWKT ?wkt }} LIMIT 1"""))
@@ -636,13 +686,12 @@ def list_robots(kb: KnowledgeBase) -> list[dict]:
         entry = {"iri": iri, "label": row["label"].value if row["label"] is not None else None,
                  "type": _local(row["type"].value), "max_slope": float(slope.value) if slope is not None else None,
                  "size": None, "position": None, "pose_from": None}
-        try:
-            box = robot_box(kb, iri)
-            entry.update(size=box["size"], position=box["at"], pose_from=box["pose_from"])
-        except KnowledgeBaseError:
+        entry["size"] = robot_dimensions(kb, iri)
+        if entry["size"] is not None:
             try:
-                entry["size"] = robot_box(kb, iri, at=(0.0, 0.0, 0.0))["size"]
-            except KnowledgeBaseError:
+                box = robot_box(kb, iri)
+                entry.update(position=box["at"], pose_from=box["pose_from"])
+            except KnowledgeBaseError:   # no scan says where it is
                 pass
         robots.append(entry)
     return robots

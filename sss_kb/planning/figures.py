@@ -264,13 +264,16 @@ def _far_ends(terrain: TerrainGrid, free: np.ndarray):
 
 def _latest_cells(kb) -> dict:
     """The latest scan's space cells: IRI to (status local name, bbox_min, bbox_max)."""
+    from ..objects import latest_cell_scan
     from ..vocab import SPARQL_PREFIXES
 
-    rows = kb.query(SPARQL_PREFIXES + """SELECT ?c ?s ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 WHERE {
-        { SELECT ?scan WHERE { ?scan a sss:Scan ; sss:scanTime ?t } ORDER BY DESC(?t) LIMIT 1 }
+    scan = latest_cell_scan(kb)
+    if scan is None:
+        return {}
+    rows = kb.query(SPARQL_PREFIXES + f"""SELECT ?c ?s ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 WHERE {{ BIND (<{scan}> AS ?scan)
         ?c a sss:SpaceCell ; sss:extractedFrom ?scan ; sss:hasSpaceStatus ?s ;
            sss:hasBoundingBox [ sss:minX ?x0 ; sss:minY ?y0 ; sss:minZ ?z0 ; sss:maxX ?x1 ; sss:maxY ?y1 ;
-                                sss:maxZ ?z1 ] }""")
+                                sss:maxZ ?z1 ] }}""")
     return {r["c"].value: (r["s"].value.rsplit("#", 1)[-1], [float(r[k].value) for k in ("x0", "y0", "z0")],
                            [float(r[k].value) for k in ("x1", "y1", "z1")]) for r in rows}
 

@@ -91,7 +91,7 @@ def no_path_feature(reason: str, robot: RobotLimits | None = None) -> dict:
 def plan_on_site(kb, start, goal, *, robot: str | None = None, max_slope_deg: float | None = None,
                  footprint: tuple[float, float] | None = None, max_step: float | None = None,
                  max_roughness: float | None = None, method: str = "diffusion", scan: str | None = None,
-                 unknown_passable: bool = False) -> PlannedPath:
+                 unknown_passable: bool = False, terrain: TerrainGrid | None = None) -> PlannedPath:
     """A path across the site's terrain as the knowledge base holds it, for a robot it knows or one described.
 
     Parameters
@@ -111,6 +111,8 @@ def plan_on_site(kb, start, goal, *, robot: str | None = None, max_slope_deg: fl
         As :func:`plan_path`.
     scan : str, optional
         Plan on this scan's terrain alone (:func:`site_terrain`).
+    terrain : TerrainGrid, optional
+        The site's terrain, when the caller has read it already (``scan`` is then not read again).
 
     Returns
     -------
@@ -148,7 +150,7 @@ def plan_on_site(kb, start, goal, *, robot: str | None = None, max_slope_deg: fl
                              width=width, max_step=max_step if max_step is not None else limits.max_step,
                              max_roughness=max_roughness if max_roughness is not None else limits.max_roughness,
                              iri=limits.iri)
-    terrain = site_terrain(kb, scan=scan)
+    terrain = site_terrain(kb, scan=scan) if terrain is None else terrain
     try:
         found = plan_path(terrain, start, goal, limits, method=method, unknown_passable=unknown_passable)
     except NoPath as exc:

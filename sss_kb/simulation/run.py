@@ -54,13 +54,10 @@ def site_regions(kb, *, scan: str | None = None) -> list[Region]:
     ['cell', 'object']
     """
     from ..mapping import iri
-    from ..objects import list_objects
+    from ..objects import latest_cell_scan, list_objects
 
     regions = [Region(o["iri"], "object", tuple(o["bbox_min"]), tuple(o["bbox_max"])) for o in list_objects(kb)]
-    if scan is None:
-        latest = list(kb.query(SPARQL_PREFIXES + """SELECT ?scan WHERE { ?c a sss:SpaceCell ; sss:extractedFrom ?scan .
-            ?scan sss:scanTime ?t } ORDER BY DESC(?t) LIMIT 1"""))
-        scan = latest[0][0].value if latest else None
+    scan = scan or latest_cell_scan(kb)
     only = f"?c sss:extractedFrom {iri(scan)} ." if scan else ""
     for r in kb.query(SPARQL_PREFIXES + f"""SELECT ?c ?x0 ?y0 ?z0 ?x1 ?y1 ?z1 WHERE {{ ?c a sss:SpaceCell . {only}
             ?c sss:hasBoundingBox [ sss:minX ?x0 ; sss:minY ?y0 ; sss:minZ ?z0 ; sss:maxX ?x1 ; sss:maxY ?y1 ;
@@ -73,15 +70,11 @@ def site_regions(kb, *, scan: str | None = None) -> list[Region]:
 def robot_size(kb, robot: str | None, limits=None) -> tuple[float, float, float]:
     """The robot's box (length, width, height): its footprint and ``sss:robotHeight``, else the planner's
     footprint with a 0.5 m height, else a half-metre cube."""
-    from ..objects import robot_box
-    from ..store import KnowledgeBaseError
+    from ..objects import robot_dimensions
 
-    if robot:
-        try:
-            return tuple(robot_box(kb, robot, at=(0.0, 0.0, 0.0))["size"])
-        except KnowledgeBaseError as exc:
-            if "knows no robot" in str(exc) or "absolute IRI" in str(exc):
-                raise
+    size = robot_dimensions(kb, robot) if robot else None
+    if size is not None:
+        return tuple(size)
     if limits is not None and limits.length > 0 and limits.width > 0:
         return (limits.length, limits.width, DEFAULT_SIZE[2])
     return DEFAULT_SIZE
@@ -209,8 +202,10 @@ def simulate_on_site(kb, *, robot: str | None = None, start=None, goal=None, way
     if (waypoints is None) == (start is None or goal is None):
         raise ValueError("give either a start and a goal to plan between, or the waypoints")
     if waypoints is None:
-        planned = plan_on_site(kb, start, goal, robot=robot, max_slope_deg=max_slope_deg, method=method)
-        path = ground_path(site_terrain(kb), planned.xy)
+        terrain = site_terrain(kb)
+        planned = plan_on_site(kb, start, goal, robot=robot, max_slope_deg=max_slope_deg, method=method,
+                               terrain=terrain)
+        path = ground_path(terrain, planned.xy)
         limits = planned.robot
     else:
         path, limits = np.asarray(waypoints, dtype=float), None
@@ -275,11 +270,11 @@ def collapse_hypothesis(kb, building: str, *, start, goal, robot: str | None = N
     if target is None or target["kind"] != "building":
         raise KnowledgeBaseError(f"<{building}> is not a building of the site")
     hypothesis = {"building": building, "collapses_to_heap_m": heap_height}
+    terrain = site_terrain(kb)
     try:
-        now = plan_on_site(kb, start, goal, robot=robot, max_slope_deg=max_slope_deg, method=method)
+        now = plan_on_site(kb, start, goal, robot=robot, max_slope_deg=max_slope_deg, method=method, terrain=terrain)
     except NoPath as exc:
         return {"open": None, "reason": f"there is no path even now: {exc}", "hypothesis": hypothesis}
-    terrain = site_terrain(kb)
     lo, hi = np.array(target["bbox_min"]), np.array(target["bbox_max"])
     reach = 3 * heap_height + 10.0   # only buildings the rubble can reach hold it back
     obstacles = [(o["bbox_min"], o["bbox_max"]) for o in objects if o["kind"] == "building"

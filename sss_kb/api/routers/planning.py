@@ -25,12 +25,13 @@ def _plan(kb: KnowledgeBase, request: PlanRequest) -> dict:
     from ...planning import NoPath, no_path_feature, plan_on_site
     from ...store import KnowledgeBaseError
 
-    start, goal, forth = request.start, request.goal, None
+    start, goal, forth, terrain = request.start, request.goal, None, None
     if request.lonlat:   # a map in WGS 84: the ends back to the site's CRS, the path out to WGS 84
         from ...objects import site_transform
         from ...planning import site_terrain
 
-        crs = site_terrain(kb, scan=request.scan).crs
+        terrain = site_terrain(kb, scan=request.scan)
+        crs = terrain.crs
         back, forth = site_transform(kb, crs, to_wgs84=False), site_transform(kb, crs)
         if back is None:
             raise KnowledgeBaseError("the site's scans have no CRS: give the ends in site metres, without lonlat")
@@ -39,7 +40,8 @@ def _plan(kb: KnowledgeBase, request: PlanRequest) -> dict:
         feature = plan_on_site(kb, start, goal, robot=request.robot, max_slope_deg=request.max_slope,
                                footprint=tuple(request.footprint) if request.footprint else None,
                                max_step=request.max_step, max_roughness=request.max_roughness, method=request.method,
-                               scan=request.scan, unknown_passable=request.unknown_passable).geojson()
+                               scan=request.scan, unknown_passable=request.unknown_passable,
+                               terrain=terrain).geojson()
         if forth is not None:
             feature["geometry"]["coordinates"] = [[round(v, 8) for v in forth(x, y)]
                                                   for x, y in feature["geometry"]["coordinates"]]
